@@ -1,0 +1,20 @@
+# server: the `safeflight` executable, its command-line and file helpers.
+
+add_library(sf_cli cli.cpp)
+target_include_directories(sf_cli PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_definitions(sf_cli PUBLIC SAFEFLIGHT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(sf_cli PRIVATE safeflight_warnings)
+
+add_library(sf_io png_io.cpp)
+target_link_libraries(sf_io PUBLIC sf_sensor PRIVATE PNG::PNG safeflight_warnings)
+
+add_executable(safeflight
+  main.cpp
+  commands/render.cpp
+  commands/serve.cpp
+  commands/bench.cpp)
+target_link_libraries(safeflight PRIVATE
+  sf_sim sf_bench sf_cli sf_io
+  PkgConfig::HTTPLIB nlohmann_json::nlohmann_json Threads::Threads safeflight_warnings)
+# The binary sits at the top of the build folder: build/safeflight.
+set_target_properties(safeflight PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

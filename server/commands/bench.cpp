@@ -1,0 +1,28 @@
+// `safeflight bench NAME`: dispatches to the benchmarks of bench/.
+
+#include "bench/bench.hpp"
+#include "server/cli.hpp"
+#include "server/commands/commands.hpp"
+
+#include <iostream>
+
+namespace sf::commands {
+
+int bench(const Args& args) {
+  static const char* kHelp =
+      "usage: safeflight bench NAME [options]\n\n"
+      "Benchmarks of docs/benchmarks.md. Each prints a table and progress on stderr,\n"
+      "and with --json one JSON object on stdout.\n\n"
+      "benchmarks:\n"
+      "  render      frames per second of the simulated RGB-D camera\n\n"
+      "Run 'safeflight bench NAME --help' for a benchmark's options.\n";
+  if (args.empty() || args[0] == "--help" || args[0] == "-h") {
+    std::cout << kHelp;
+    return args.empty() ? 2 : 0;
+  }
+  const Args rest(args.begin() + 1, args.end());
+  if (args[0] == "render") return sf::bench::renderBench(rest);
+  throw cli::UsageError("unknown benchmark '" + args[0] + "' (see 'safeflight bench --help')");
+}
+
+}  // namespace sf::commands

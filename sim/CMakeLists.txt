@@ -1,0 +1,11 @@
+# sim: the world the planner flies in when no drone is attached.
+add_library(sf_sim
+  scenario.cpp
+  pedestrian.cpp
+  quadrotor.cpp
+  rgbd_renderer.cpp
+  rng.cpp
+  world.cpp)
+target_link_libraries(sf_sim
+  PUBLIC sf_geometry sf_sensor
+  PRIVATE nlohmann_json::nlohmann_json safeflight_warnings)

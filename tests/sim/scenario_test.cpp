@@ -1,0 +1,5 @@
+#include "sim/scenario.hpp"
+
+#include <gtest/gtest.h>
+
+TEST(Scenario, Placeholder) { SUCCEED(); }
