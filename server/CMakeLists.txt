@@ -8,13 +8,17 @@ target_link_libraries(sf_cli PRIVATE safeflight_warnings)
 add_library(sf_io png_io.cpp)
 target_link_libraries(sf_io PUBLIC sf_sensor PRIVATE PNG::PNG safeflight_warnings)
 
-add_executable(safeflight
-  main.cpp
+# The subcommands, as a library so that tests run them in-process.
+add_library(sf_commands
   commands/render.cpp
   commands/serve.cpp
   commands/bench.cpp)
-target_link_libraries(safeflight PRIVATE
-  sf_sim sf_bench sf_cli sf_io
-  PkgConfig::HTTPLIB nlohmann_json::nlohmann_json Threads::Threads safeflight_warnings)
+target_link_libraries(sf_commands
+  PUBLIC sf_cli
+  PRIVATE sf_sim sf_bench sf_io PkgConfig::HTTPLIB nlohmann_json::nlohmann_json Threads::Threads
+          safeflight_warnings)
+
+add_executable(safeflight main.cpp)
+target_link_libraries(safeflight PRIVATE sf_commands sf_sim safeflight_warnings)
 # The binary sits at the top of the build folder: build/safeflight.
 set_target_properties(safeflight PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

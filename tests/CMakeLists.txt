@@ -1,8 +1,24 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_executable(sim_tests
-  sim/scenario_test.cpp)
-target_link_libraries(sim_tests PRIVATE sf_sim GTest::gtest_main safeflight_warnings)
-target_compile_definitions(sim_tests PRIVATE SAFEFLIGHT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-gtest_discover_tests(sim_tests)
+function(safeflight_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE GTest::gtest_main safeflight_warnings)
+  target_compile_definitions(${name} PRIVATE SAFEFLIGHT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30)
+endfunction()
+
+safeflight_test(sim_tests
+  sim/scenario_test.cpp
+  sim/pedestrian_test.cpp
+  sim/quadrotor_test.cpp
+  sim/rgbd_renderer_test.cpp
+  sim/world_test.cpp)
+target_link_libraries(sim_tests PRIVATE sf_sim)
+
+find_package(PkgConfig REQUIRED)
+safeflight_test(server_tests
+  server/cli_test.cpp
+  server/commands_test.cpp)
+target_link_libraries(server_tests PRIVATE sf_commands sf_io nlohmann_json::nlohmann_json PkgConfig::HTTPLIB
+                                           Threads::Threads)

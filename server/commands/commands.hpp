@@ -11,6 +11,8 @@ using Args = std::vector<std::string>;
 
 int render(const Args& args);
 int serve(const Args& args);
+/// Asks a running serve() to return (as SIGINT does). Safe from any thread.
+void stopServing();
 int bench(const Args& args);
 
 }  // namespace sf::commands

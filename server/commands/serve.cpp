@@ -9,17 +9,20 @@
 #include <httplib.h>
 #include <nlohmann/json.hpp>
 
+#include <atomic>
 #include <csignal>
 #include <iostream>
 
 namespace sf::commands {
 
 namespace {
-httplib::Server* g_server = nullptr;
-extern "C" void stopOnSignal(int) {
-  if (g_server) g_server->stop();
-}
+std::atomic<httplib::Server*> g_server{nullptr};
+extern "C" void stopOnSignal(int) { stopServing(); }
 }  // namespace
+
+void stopServing() {
+  if (httplib::Server* s = g_server.load()) s->stop();
+}
 
 int serve(const Args& args) {
   cli::ArgParser p("safeflight serve [options]",

@@ -1,0 +1,119 @@
+// The subcommands run in-process, as a user would run them.
+
+#include "server/commands/commands.hpp"
+#include "server/png_io.hpp"
+
+#include <httplib.h>
+#include <nlohmann/json.hpp>
+
+#include <gtest/gtest.h>
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+namespace sf::commands {
+namespace {
+
+namespace fs = std::filesystem;
+const std::string kSource = SAFEFLIGHT_SOURCE_DIR;
+
+fs::path freshDir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("safeflight_test_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  return dir;
+}
+
+TEST(RenderCommand, WritesImagesThatDecodeToTheScene) {
+  const fs::path dir = freshDir("render");
+  ASSERT_EQ(render({"--scenario", kSource + "/scenarios/corridor.json", "--t", "7", "--out", dir.string()}), 0);
+  for (const char* f : {"depth.png", "rgb.png", "mask.png", "depth_color.png", "mask_color.png", "frame.json"})
+    EXPECT_TRUE(fs::exists(dir / f)) << f;
+
+  const auto depth = io::readPng16((dir / "depth.png").string());
+  const auto mask = io::readPng16((dir / "mask.png").string());
+  ASSERT_EQ(depth.width, 640);
+  ASSERT_EQ(depth.height, 480);
+  nlohmann::json meta;
+  std::ifstream(dir / "frame.json") >> meta;
+  // At t = 7 the walker is at x = 5, 4.5 m ahead: the centre pixel is the person.
+  int person_id = -1;
+  for (const auto& o : meta["objects"])
+    if (o["class"] == "person") person_id = o["id"];
+  ASSERT_GT(person_id, 0);
+  EXPECT_EQ(mask.at(320, 240), person_id);
+  const double z = depth.at(320, 240) / 1000.0;
+  if (z > 0) {  // 1 % of pixels are invalid
+    EXPECT_NEAR(z, 4.35, 0.35);
+  }
+  EXPECT_NEAR(meta["intrinsics"]["fx"].get<double>(), 320.0 / std::tan(43.5 * M_PI / 180), 1e-9);
+  EXPECT_GT(meta["valid_depth_fraction"].get<double>(), 0.5);
+  fs::remove_all(dir);
+}
+
+TEST(RenderCommand, SameSeedSameFiles) {
+  const fs::path a = freshDir("render_a"), b = freshDir("render_b");
+  const std::string scen = kSource + "/scenarios/scene2.json";
+  ASSERT_EQ(render({"--scenario", scen, "--t", "3.3", "--seed", "9", "--out", a.string()}), 0);
+  ASSERT_EQ(render({"--scenario", scen, "--t", "3.3", "--seed", "9", "--out", b.string()}), 0);
+  EXPECT_EQ(io::readPng16((a / "depth.png").string()).data, io::readPng16((b / "depth.png").string()).data);
+  fs::remove_all(a);
+  fs::remove_all(b);
+}
+
+TEST(PngIo, SixteenBitRoundTrip) {
+  sensor::Image<std::uint16_t> img(37, 11);
+  for (std::size_t i = 0; i < img.data.size(); ++i) img.data[i] = static_cast<std::uint16_t>(i * 1777);
+  const fs::path f = fs::temp_directory_path() / ("safeflight_png_" + std::to_string(::getpid()) + ".png");
+  io::writePng(f.string(), img);
+  EXPECT_EQ(io::readPng16(f.string()).data, img.data);
+  fs::remove(f);
+  EXPECT_THROW(io::readPng16("/nonexistent.png"), std::runtime_error);
+}
+
+// A port nobody listens on now: bind port 0, read what the kernel chose, close.
+int freePort() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t len = sizeof addr;
+  if (fd < 0 || ::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 ||
+      ::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len) != 0)
+    throw std::runtime_error("no free port");
+  ::close(fd);
+  return ntohs(addr.sin_port);
+}
+
+TEST(ServeCommand, AnswersHealthzAndStops) {
+  const int port = freePort();
+  int rc = -1;
+  std::thread server([&] {
+    rc = serve({"--port", std::to_string(port), "--scenario", kSource + "/scenarios/corridor.json"});
+  });
+  httplib::Client client("127.0.0.1", port);
+  auto res = client.Get("/healthz");
+  for (int i = 0; i < 200 && !res; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    res = client.Get("/healthz");
+  }
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 200);
+  EXPECT_EQ(nlohmann::json::parse(res->body)["status"], "ok");
+  const auto missing = client.Get("/nope");
+  ASSERT_TRUE(missing);
+  EXPECT_EQ(missing->status, 404);
+  EXPECT_EQ(nlohmann::json::parse(missing->body)["error"]["code"], "not_found");
+  stopServing();
+  server.join();
+  EXPECT_EQ(rc, 0);
+}
+
+}  // namespace
+}  // namespace sf::commands
