@@ -12,7 +12,9 @@ namespace sf::bench {
 class ProgressBar {
  public:
   ProgressBar(std::string label, long total)
-      : label_(std::move(label)), total_(total > 0 ? total : 1), tty_(isatty(fileno(stderr)) != 0) {}
+      : label_(std::move(label)),
+        total_(total > 0 ? total : 1),
+        tty_(isatty(fileno(stderr)) != 0) {}
   ~ProgressBar() { finish(); }
   ProgressBar(const ProgressBar&) = delete;
   ProgressBar& operator=(const ProgressBar&) = delete;

@@ -40,7 +40,7 @@ bool ArgParser::parse(const std::vector<std::string>& args, std::ostream& out) {
     bool inline_value = false;
     if (const auto eq = name.find('='); eq != std::string::npos) {
       value = name.substr(eq + 1);
-      name = name.substr(0, eq);
+      name.resize(eq);
       inline_value = true;
     }
     const Spec* s = nullptr;
@@ -49,11 +49,12 @@ bool ArgParser::parse(const std::vector<std::string>& args, std::ostream& out) {
     if (!s) throw UsageError("unknown option --" + name + " (see --help)");
     if (s->is_flag) {
       if (inline_value) throw UsageError("--" + name + " takes no value");
-      values_[name] = "1";
+      values_.insert_or_assign(name, std::string(1, '1'));
       continue;
     }
     if (!inline_value) {
-      if (i + 1 >= args.size()) throw UsageError("--" + name + " needs a value (" + s->metavar + ")");
+      if (i + 1 >= args.size())
+        throw UsageError("--" + name + " needs a value (" + s->metavar + ")");
       value = args[++i];
     }
     values_[name] = value;
@@ -125,7 +126,8 @@ std::vector<double> ArgParser::getDoubles(const std::string& name, std::size_t c
     out.push_back(x);
   }
   if (out.size() != count)
-    throw UsageError("--" + name + ": expected " + std::to_string(count) + " comma-separated numbers, got '" + v + "'");
+    throw UsageError("--" + name + ": expected " + std::to_string(count) +
+                     " comma-separated numbers, got '" + v + "'");
   return out;
 }
 

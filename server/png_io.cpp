@@ -37,9 +37,9 @@ void write(const std::string& path, const sensor::Image<T>& image, int bit_depth
   {
     png_init_io(png, f.get());
     png_set_compression_level(png, 3);
-    png_set_IHDR(png, info, static_cast<png_uint_32>(image.width), static_cast<png_uint_32>(image.height),
-                 bit_depth, color_type, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
-                 PNG_FILTER_TYPE_DEFAULT);
+    png_set_IHDR(png, info, static_cast<png_uint_32>(image.width),
+                 static_cast<png_uint_32>(image.height), bit_depth, color_type, PNG_INTERLACE_NONE,
+                 PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     png_write_info(png, info);
     if (bit_depth == 16) png_set_swap(png);  // PNG is big-endian; our buffer is host order
     const std::size_t row = static_cast<std::size_t>(image.width) * image.channels;
@@ -91,8 +91,10 @@ sensor::Image<std::uint16_t> readPng16(const std::string& path) {
     }
     png_set_swap(png);
     for (int v = 0; v < out.height; ++v)
-      png_read_row(png, reinterpret_cast<png_bytep>(out.data.data() + static_cast<std::size_t>(v) * out.width),
-                   nullptr);
+      png_read_row(
+          png,
+          reinterpret_cast<png_bytep>(out.data.data() + static_cast<std::size_t>(v) * out.width),
+          nullptr);
   }
   png_destroy_read_struct(&png, &info, nullptr);
   if (!is_gray16) throw std::runtime_error(path + " is not a 16-bit grey PNG");

@@ -6,9 +6,8 @@
 namespace sf::sim {
 
 PedestrianPath::PedestrianPath(const PersonSpec& spec, const BodyParams& body)
-    : spec_(spec), body_(body) {
+    : spec_(spec), body_(body), points_(spec.waypoints_m) {
   // Unroll one cycle into a single polyline: out and back, or around and closed.
-  points_ = spec.waypoints_m;
   if (spec.mode == PathMode::kBackAndForth) {
     for (auto it = spec.waypoints_m.rbegin() + 1; it != spec.waypoints_m.rend(); ++it)
       points_.push_back(*it);
@@ -26,7 +25,8 @@ PersonState PedestrianPath::at(double t_s) const {
   if (s < 0.0) s += cycle_m_;
   // Segment k spans [cumulative_m_[k], cumulative_m_[k+1]).
   auto it = std::upper_bound(cumulative_m_.begin(), cumulative_m_.end(), s);
-  std::size_t k = static_cast<std::size_t>(std::max<std::ptrdiff_t>(it - cumulative_m_.begin() - 1, 0));
+  std::size_t k =
+      static_cast<std::size_t>(std::max<std::ptrdiff_t>(it - cumulative_m_.begin() - 1, 0));
   k = std::min(k, points_.size() - 2);
   const Eigen::Vector2d a = points_[k], b = points_[k + 1];
   const double len = (b - a).norm();

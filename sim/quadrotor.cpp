@@ -22,9 +22,9 @@ void QuadrotorModel::step(const Setpoint& sp, double dt_s) {
   while (remaining > 1e-12) {
     const double h = std::min(gains_.substep_s, remaining);
     remaining -= h;
-    const Eigen::Vector3d a_cmd =
-        sp.accel_mps2 + gains_.position_gain * (sp.position_m - state_.position_m) +
-        gains_.velocity_gain * (sp.velocity_mps - state_.velocity_mps);
+    const Eigen::Vector3d a_cmd = sp.accel_mps2 +
+                                  gains_.position_gain * (sp.position_m - state_.position_m) +
+                                  gains_.velocity_gain * (sp.velocity_mps - state_.velocity_mps);
     const Eigen::Vector3d a = clampNorm(a_cmd, limits_.max_accel_mps2);
     state_.velocity_mps = clampNorm(state_.velocity_mps + a * h, limits_.max_speed_mps);
     state_.position_m += state_.velocity_mps * h;  // semi-implicit Euler

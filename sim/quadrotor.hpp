@@ -24,7 +24,9 @@ struct Setpoint {
   double yaw_rad = 0.0;
 
   /// Hold position `p` with heading `yaw`.
-  static Setpoint hover(const Eigen::Vector3d& p, double yaw) { return {p, {0, 0, 0}, {0, 0, 0}, yaw}; }
+  static Setpoint hover(const Eigen::Vector3d& p, double yaw) {
+    return {p, {0, 0, 0}, {0, 0, 0}, yaw};
+  }
 };
 
 struct TrackingGains {

@@ -32,10 +32,10 @@ void appendBoxFaces(const std::array<Eigen::Vector3d, 8>& corners, std::uint16_t
 
 /// What the camera produced for one frame, plus the simulator's ground truth.
 struct RenderOutput {
-  sensor::DepthImageMm depth_mm;              ///< noisy, quantized; 0 = invalid
-  sensor::RgbImage rgb;                       ///< flat-shaded
-  sensor::Image<std::uint16_t> object_id;     ///< instance mask; 0 = sky
-  std::size_t valid_pixels = 0;               ///< non-zero depth pixels
+  sensor::DepthImageMm depth_mm;           ///< noisy, quantized; 0 = invalid
+  sensor::RgbImage rgb;                    ///< flat-shaded
+  sensor::Image<std::uint16_t> object_id;  ///< instance mask; 0 = sky
+  std::size_t valid_pixels = 0;            ///< non-zero depth pixels
 };
 
 class RgbdRenderer {
@@ -55,8 +55,8 @@ class RgbdRenderer {
   CameraParams camera_;
   DepthNoiseParams noise_;
   sensor::PinholeIntrinsics intrinsics_;
-  std::vector<float> inv_depth_;         ///< z-buffer of 1/z; 0 = empty
-  std::vector<std::int32_t> face_index_; ///< winning face per pixel, -1 = none
+  std::vector<float> inv_depth_;          ///< z-buffer of 1/z; 0 = empty
+  std::vector<std::int32_t> face_index_;  ///< winning face per pixel, -1 = none
 };
 
 }  // namespace sf::sim

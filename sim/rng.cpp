@@ -6,7 +6,9 @@
 namespace sf::sim {
 namespace {
 
-double normalCdf(double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); }
+double normalCdf(double x) {
+  return 0.5 * std::erfc(-x / std::sqrt(2.0));
+}
 
 // Inverts the normal CDF by bisection: slow but unconditionally robust, and run
 // once for the table.

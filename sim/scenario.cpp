@@ -15,12 +15,18 @@ using nlohmann::json;
 
 const char* to_string(ObjectClass c) {
   switch (c) {
-    case ObjectClass::kNone: return "none";
-    case ObjectClass::kFloor: return "floor";
-    case ObjectClass::kWall: return "wall";
-    case ObjectClass::kPillar: return "pillar";
-    case ObjectClass::kBox: return "box";
-    case ObjectClass::kPerson: return "person";
+    case ObjectClass::kNone:
+      return "none";
+    case ObjectClass::kFloor:
+      return "floor";
+    case ObjectClass::kWall:
+      return "wall";
+    case ObjectClass::kPillar:
+      return "pillar";
+    case ObjectClass::kBox:
+      return "box";
+    case ObjectClass::kPerson:
+      return "person";
   }
   return "unknown";
 }
@@ -136,7 +142,8 @@ class ObjectReader {
       fail(path, "expected an array of " + std::to_string(N) + " numbers, got " +
                      (v.is_array() ? "an array of " + std::to_string(v.size()) : typeName(v)));
     Eigen::Matrix<double, N, 1> out;
-    for (int i = 0; i < N; ++i) out[i] = checkNumber(v[i], path + "/" + std::to_string(i), -1e6, 1e6);
+    for (int i = 0; i < N; ++i)
+      out[i] = checkNumber(v[i], path + "/" + std::to_string(i), -1e6, 1e6);
     return out;
   }
   const json& array(const std::string& key, bool required) {
@@ -194,7 +201,8 @@ void readCamera(ObjectReader r, CameraParams& c) {
   r.update("rate_hz", c.rate_hz, 1.0, 1000.0);
   r.update("min_range_m", c.min_range_m, 0.01, 100.0);
   r.update("max_range_m", c.max_range_m, 0.1, 65.0);
-  if (c.max_range_m <= c.min_range_m) r.fail(r.at("max_range_m"), "must be greater than min_range_m");
+  if (c.max_range_m <= c.min_range_m)
+    r.fail(r.at("max_range_m"), "must be greater than min_range_m");
   r.finish();
 }
 
@@ -267,7 +275,8 @@ Scenario parseScenario(std::string_view json_text, const std::string& source) {
     // nlohmann's message carries line and column; keep only its description.
     std::string what = e.what();
     const auto pos = what.find("] ");
-    throw ScenarioError(source, "", "malformed JSON: " + (pos == std::string::npos ? what : what.substr(pos + 2)));
+    throw ScenarioError(
+        source, "", "malformed JSON: " + (pos == std::string::npos ? what : what.substr(pos + 2)));
   }
 
   Scenario s;
@@ -284,7 +293,8 @@ Scenario parseScenario(std::string_view json_text, const std::string& source) {
   if (root.has("vehicle")) readVehicle(root.object("vehicle"), s.vehicle);
   if (root.has("camera")) readCamera(root.object("camera"), s.camera);
   if (root.has("depth_noise")) readDepthNoise(root.object("depth_noise"), s.depth_noise);
-  if (root.has("detector_noise")) readDetectorNoise(root.object("detector_noise"), s.detector_noise);
+  if (root.has("detector_noise"))
+    readDetectorNoise(root.object("detector_noise"), s.detector_noise);
   if (root.has("pose_noise")) {
     ObjectReader r = root.object("pose_noise");
     r.update("position_sigma_m", s.pose_noise.position_sigma_m, 0.0, 1.0);
@@ -304,7 +314,8 @@ Scenario parseScenario(std::string_view json_text, const std::string& source) {
     o.name = r.string("name", std::nullopt);
     const std::string kind = r.string("kind", std::nullopt);
     const auto cls = objectClassFromString(kind);
-    if (!cls || (*cls != ObjectClass::kWall && *cls != ObjectClass::kPillar && *cls != ObjectClass::kBox))
+    if (!cls ||
+        (*cls != ObjectClass::kWall && *cls != ObjectClass::kPillar && *cls != ObjectClass::kBox))
       r.fail(r.at("kind"), "\"" + kind + "\" is not a static kind (wall, pillar, box)");
     o.cls = *cls;
     o.box = readBox(r);
@@ -318,7 +329,8 @@ Scenario parseScenario(std::string_view json_text, const std::string& source) {
   if (root.has("floor")) {
     ObjectReader f = root.object("floor");
     const auto lo = f.vec<2>("min"), hi = f.vec<2>("max");
-    if (!(lo.array() < hi.array()).all()) f.fail(f.at("max"), "max must be greater than min on both axes");
+    if (!(lo.array() < hi.array()).all())
+      f.fail(f.at("max"), "max must be greater than min on both axes");
     s.floor = {Eigen::Vector3d(lo.x(), lo.y(), -0.1), Eigen::Vector3d(hi.x(), hi.y(), 0.0)};
     f.finish();
   } else {
@@ -348,7 +360,8 @@ Scenario parseScenario(std::string_view json_text, const std::string& source) {
   {
     ObjectReader u = root.object("uav");
     s.start.position_m = u.vec<3>("start_m");
-    if (!s.geofence.contains(s.start.position_m)) u.fail(u.at("start_m"), "is outside the geofence");
+    if (!s.geofence.contains(s.start.position_m))
+      u.fail(u.at("start_m"), "is outside the geofence");
     s.start.yaw_rad = geometry::deg2rad(u.number("start_yaw_deg", 0.0, -360.0, 360.0));
     if (u.has("goal_m")) {
       s.goal_m = u.vec<3>("goal_m");

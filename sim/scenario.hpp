@@ -56,10 +56,10 @@ struct BodyParams {
 };
 
 struct VehicleParams {
-  double radius_m = 0.20;            ///< collision sphere
-  double max_speed_mps = 1.5;        ///< per-axis-free norm limit
-  double max_accel_mps2 = 3.0;       ///< norm limit
-  double max_yaw_rate_radps = 2.0;   ///< heading change limit
+  double radius_m = 0.20;           ///< collision sphere
+  double max_speed_mps = 1.5;       ///< per-axis-free norm limit
+  double max_accel_mps2 = 3.0;      ///< norm limit
+  double max_yaw_rate_radps = 2.0;  ///< heading change limit
 };
 
 struct UavStart {
@@ -81,17 +81,18 @@ struct CameraParams {
 /// valid pixels dropped to 0, quantized to `quantization_m`.
 struct DepthNoiseParams {
   bool enabled = true;
-  double sigma_coeff_per_m = 0.0042;  ///< sigma(z) = coeff * z^2, metres (subpixel 0.08, baseline 50 mm, f 383 px)
-  double invalid_fraction = 0.01;     ///< in [0, 1)
-  double quantization_m = 0.001;      ///< depth image unit; fixed at 1 mm by the 16-bit format
+  double sigma_coeff_per_m =
+      0.0042;  ///< sigma(z) = coeff * z^2, metres (subpixel 0.08, baseline 50 mm, f 383 px)
+  double invalid_fraction = 0.01;  ///< in [0, 1)
+  double quantization_m = 0.001;   ///< depth image unit; fixed at 1 mm by the 16-bit format
 };
 
 /// Noise of `SimDetector` (the simulated stand-in for an RGB detector).
 struct DetectorNoiseParams {
-  double edge_jitter_px = 3.0;             ///< sigma of each box edge
-  double miss_rate = 0.05;                 ///< fraction of true detections dropped per frame
-  double false_positives_per_frame = 0.02; ///< mean count of spurious boxes
-  int latency_frames = 1;                  ///< boxes describe the frame this many frames ago
+  double edge_jitter_px = 3.0;              ///< sigma of each box edge
+  double miss_rate = 0.05;                  ///< fraction of true detections dropped per frame
+  double false_positives_per_frame = 0.02;  ///< mean count of spurious boxes
+  int latency_frames = 1;                   ///< boxes describe the frame this many frames ago
 };
 
 struct PoseNoiseParams {
@@ -101,9 +102,9 @@ struct PoseNoiseParams {
 struct Scenario {
   std::string name;
   std::string description;
-  std::string source;          ///< file it was read from, for messages
-  std::uint64_t seed = 1;      ///< default seed; commands may override
-  geometry::Aabb floor;        ///< rendered slab whose top face is the floor z = 0
+  std::string source;      ///< file it was read from, for messages
+  std::uint64_t seed = 1;  ///< default seed; commands may override
+  geometry::Aabb floor;    ///< rendered slab whose top face is the floor z = 0
   std::vector<StaticObject> statics;
   std::vector<Landmark> landmarks;
   std::vector<PersonSpec> people;

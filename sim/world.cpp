@@ -11,11 +11,16 @@ namespace {
 
 std::array<std::uint8_t, 3> classColor(ObjectClass c) {
   switch (c) {
-    case ObjectClass::kFloor: return {128, 128, 124};
-    case ObjectClass::kWall: return {214, 204, 182};
-    case ObjectClass::kPillar: return {160, 164, 186};
-    case ObjectClass::kBox: return {168, 118, 64};
-    default: return {255, 0, 255};
+    case ObjectClass::kFloor:
+      return {128, 128, 124};
+    case ObjectClass::kWall:
+      return {214, 204, 182};
+    case ObjectClass::kPillar:
+      return {160, 164, 186};
+    case ObjectClass::kBox:
+      return {168, 118, 64};
+    default:
+      return {255, 0, 255};
   }
 }
 
@@ -24,10 +29,14 @@ constexpr std::array<std::array<std::uint8_t, 3>, 6> kPersonColors = {
     {{200, 40, 40}, {40, 90, 200}, {40, 160, 70}, {220, 150, 30}, {140, 60, 170}, {30, 160, 170}}};
 
 std::array<Eigen::Vector3d, 8> aabbCorners(const geometry::Aabb& b) {
-  return {Eigen::Vector3d(b.min.x(), b.min.y(), b.min.z()), Eigen::Vector3d(b.max.x(), b.min.y(), b.min.z()),
-          Eigen::Vector3d(b.max.x(), b.max.y(), b.min.z()), Eigen::Vector3d(b.min.x(), b.max.y(), b.min.z()),
-          Eigen::Vector3d(b.min.x(), b.min.y(), b.max.z()), Eigen::Vector3d(b.max.x(), b.min.y(), b.max.z()),
-          Eigen::Vector3d(b.max.x(), b.max.y(), b.max.z()), Eigen::Vector3d(b.min.x(), b.max.y(), b.max.z())};
+  return {Eigen::Vector3d(b.min.x(), b.min.y(), b.min.z()),
+          Eigen::Vector3d(b.max.x(), b.min.y(), b.min.z()),
+          Eigen::Vector3d(b.max.x(), b.max.y(), b.min.z()),
+          Eigen::Vector3d(b.min.x(), b.max.y(), b.min.z()),
+          Eigen::Vector3d(b.min.x(), b.min.y(), b.max.z()),
+          Eigen::Vector3d(b.max.x(), b.min.y(), b.max.z()),
+          Eigen::Vector3d(b.max.x(), b.max.y(), b.max.z()),
+          Eigen::Vector3d(b.min.x(), b.max.y(), b.max.z())};
 }
 
 }  // namespace
@@ -40,7 +49,8 @@ World::World(Scenario scenario, std::uint64_t seed)
   std::uint16_t next_id = 1;
   objects_.push_back({0, "sky", ObjectClass::kNone});
   objects_.push_back({next_id, "floor", ObjectClass::kFloor});
-  appendBoxFaces(aabbCorners(scenario_.floor), next_id++, classColor(ObjectClass::kFloor), static_faces_);
+  appendBoxFaces(aabbCorners(scenario_.floor), next_id++, classColor(ObjectClass::kFloor),
+                 static_faces_);
   for (const auto& o : scenario_.statics) {
     objects_.push_back({next_id, o.name, o.cls});
     appendBoxFaces(aabbCorners(o.box), next_id++, classColor(o.cls), static_faces_);
@@ -84,7 +94,8 @@ Clearance World::clearance() const {
       c.nearest_person = static_cast<int>(i);
     }
   }
-  for (const auto& o : scenario_.statics) c.to_static_m = std::min(c.to_static_m, geometry::distance(o.box, p) - r);
+  for (const auto& o : scenario_.statics)
+    c.to_static_m = std::min(c.to_static_m, geometry::distance(o.box, p) - r);
   return c;
 }
 
@@ -121,8 +132,8 @@ void World::captureFrame(CameraCapture& out) {
   Rng pose_rng(deriveSeed(seed_, useq, 2));
   const double sigma = scenario_.pose_noise.position_sigma_m;
   f.T_world_camera = out.T_world_camera_true;
-  f.T_world_camera.translation() +=
-      Eigen::Vector3d(pose_rng.normal(0, sigma), pose_rng.normal(0, sigma), pose_rng.normal(0, sigma));
+  f.T_world_camera.translation() += Eigen::Vector3d(
+      pose_rng.normal(0, sigma), pose_rng.normal(0, sigma), pose_rng.normal(0, sigma));
 }
 
 }  // namespace sf::sim

@@ -25,9 +25,9 @@ struct ObjectInfo {
 /// Ground-truth distances from the UAV's collision sphere (surface to surface;
 /// negative or zero means they touch).
 struct Clearance {
-  double to_people_m = 1e9;      ///< nearest pedestrian body
-  double to_static_m = 1e9;      ///< nearest wall, pillar or box (the floor not included)
-  int nearest_person = -1;       ///< index into people(), -1 when there are none
+  double to_people_m = 1e9;  ///< nearest pedestrian body
+  double to_static_m = 1e9;  ///< nearest wall, pillar or box (the floor not included)
+  int nearest_person = -1;   ///< index into people(), -1 when there are none
   bool collision() const { return to_people_m <= 0.0 || to_static_m <= 0.0; }
 };
 
@@ -59,7 +59,9 @@ class World {
   const std::vector<PersonState>& people() const { return people_now_; }
   const std::vector<ObjectInfo>& objects() const { return objects_; }
   /// Mask id of person i.
-  std::uint16_t personObjectId(std::size_t i) const { return first_person_id_ + static_cast<std::uint16_t>(i); }
+  std::uint16_t personObjectId(std::size_t i) const {
+    return first_person_id_ + static_cast<std::uint16_t>(i);
+  }
 
   Clearance clearance() const;
 

@@ -12,8 +12,12 @@
 
 namespace sf::geometry {
 
-constexpr double deg2rad(double deg) { return deg * std::numbers::pi / 180.0; }
-constexpr double rad2deg(double rad) { return rad * 180.0 / std::numbers::pi; }
+constexpr double deg2rad(double deg) {
+  return deg * std::numbers::pi / 180.0;
+}
+constexpr double rad2deg(double rad) {
+  return rad * 180.0 / std::numbers::pi;
+}
 
 /// Wraps an angle to (-pi, pi].
 inline double wrapAngle(double a) {

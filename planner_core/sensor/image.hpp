@@ -27,6 +27,6 @@ struct Image {
 };
 
 using DepthImageMm = Image<std::uint16_t>;  ///< depth along the optical axis, mm; 0 = invalid
-using RgbImage = Image<std::uint8_t>;        ///< 3 channels, R G B
+using RgbImage = Image<std::uint8_t>;       ///< 3 channels, R G B
 
 }  // namespace sf::sensor

@@ -33,7 +33,8 @@ std::array<std::uint8_t, 3> depthColor(std::uint16_t mm, double max_mm) {
 std::array<std::uint8_t, 3> idColor(std::uint16_t id) {
   if (id == 0) return {0, 0, 0};
   const std::uint32_t h = id * 2654435761u;
-  return {static_cast<std::uint8_t>(64 + (h >> 8) % 192), static_cast<std::uint8_t>(64 + (h >> 16) % 192),
+  return {static_cast<std::uint8_t>(64 + (h >> 8) % 192),
+          static_cast<std::uint8_t>(64 + (h >> 16) % 192),
           static_cast<std::uint8_t>(64 + (h >> 24) % 192)};
 }
 
@@ -61,7 +62,8 @@ int render(const Args& args) {
     scenario.depth_noise.enabled = false;
     scenario.pose_noise.position_sigma_m = 0.0;
   }
-  const std::uint64_t seed = p.get("seed").empty() ? scenario.seed : static_cast<std::uint64_t>(p.getInt("seed"));
+  const std::uint64_t seed =
+      p.get("seed").empty() ? scenario.seed : static_cast<std::uint64_t>(p.getInt("seed"));
   sim::World world(scenario, seed);
   if (!p.get("pose").empty()) {
     const auto v = p.getDoubles("pose", 4);
@@ -95,7 +97,8 @@ int render(const Args& args) {
 
   auto pose_json = [](const Eigen::Isometry3d& T) {
     nlohmann::json rows = nlohmann::json::array();
-    for (int r = 0; r < 4; ++r) rows.push_back({T.matrix()(r, 0), T.matrix()(r, 1), T.matrix()(r, 2), T.matrix()(r, 3)});
+    for (int r = 0; r < 4; ++r)
+      rows.push_back({T.matrix()(r, 0), T.matrix()(r, 1), T.matrix()(r, 2), T.matrix()(r, 3)});
     return rows;
   };
   nlohmann::json meta;
@@ -103,20 +106,25 @@ int render(const Args& args) {
   meta["t_s"] = t;
   meta["seed"] = seed;
   meta["sequence"] = f.sequence;
-  meta["intrinsics"] = {{"width", f.intrinsics.width}, {"height", f.intrinsics.height}, {"fx", f.intrinsics.fx},
-                        {"fy", f.intrinsics.fy},       {"cx", f.intrinsics.cx},         {"cy", f.intrinsics.cy}};
+  meta["intrinsics"] = {{"width", f.intrinsics.width}, {"height", f.intrinsics.height},
+                        {"fx", f.intrinsics.fx},       {"fy", f.intrinsics.fy},
+                        {"cx", f.intrinsics.cx},       {"cy", f.intrinsics.cy}};
   meta["depth_unit_m"] = 0.001;
   meta["T_world_camera"] = pose_json(f.T_world_camera);
   meta["T_world_camera_true"] = pose_json(cap.T_world_camera_true);
   meta["valid_depth_fraction"] =
-      static_cast<double>(std::count_if(f.depth_mm.data.begin(), f.depth_mm.data.end(), [](auto d) { return d != 0; })) /
+      static_cast<double>(std::count_if(f.depth_mm.data.begin(), f.depth_mm.data.end(),
+                                        [](auto d) { return d != 0; })) /
       static_cast<double>(f.depth_mm.data.size());
   nlohmann::json objects = nlohmann::json::array();
   std::vector<std::size_t> pixels(world.objects().size(), 0);
   for (auto id : cap.object_id.data)
     if (id < pixels.size()) ++pixels[id];
   for (const auto& o : world.objects())
-    objects.push_back({{"id", o.id}, {"name", o.name}, {"class", sim::to_string(o.cls)}, {"pixels", pixels[o.id]}});
+    objects.push_back({{"id", o.id},
+                       {"name", o.name},
+                       {"class", sim::to_string(o.cls)},
+                       {"pixels", pixels[o.id]}});
   meta["objects"] = objects;
   std::ofstream((dir / "frame.json").string()) << meta.dump(2) << "\n";
 

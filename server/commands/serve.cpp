@@ -17,7 +17,9 @@ namespace sf::commands {
 
 namespace {
 std::atomic<httplib::Server*> g_server{nullptr};
-extern "C" void stopOnSignal(int) { stopServing(); }
+extern "C" void stopOnSignal(int) {
+  stopServing();
+}
 }  // namespace
 
 void stopServing() {
@@ -38,12 +40,15 @@ int serve(const Args& args) {
 
   httplib::Server server;
   server.Get("/healthz", [&](const httplib::Request&, httplib::Response& res) {
-    res.set_content(nlohmann::json{{"status", "ok"}, {"scenario", scenario.name}}.dump(), "application/json");
+    res.set_content(nlohmann::json{{"status", "ok"}, {"scenario", scenario.name}}.dump(),
+                    "application/json");
   });
   server.set_error_handler([](const httplib::Request& req, httplib::Response& res) {
     if (res.status == 404) {
-      res.set_content(nlohmann::json{{"error", {{"code", "not_found"}, {"message", "no route " + req.path}}}}.dump(),
-                      "application/json");
+      res.set_content(
+          nlohmann::json{{"error", {{"code", "not_found"}, {"message", "no route " + req.path}}}}
+              .dump(),
+          "application/json");
     }
   });
   if (!server.bind_to_port(p.get("host"), static_cast<int>(port))) {
@@ -53,7 +58,8 @@ int serve(const Args& args) {
   g_server = &server;
   std::signal(SIGINT, stopOnSignal);
   std::signal(SIGTERM, stopOnSignal);
-  std::cerr << "safeflight serving " << scenario.name << " on http://" << p.get("host") << ":" << port << "\n";
+  std::cerr << "safeflight serving " << scenario.name << " on http://" << p.get("host") << ":"
+            << port << "\n";
   server.listen_after_bind();
   g_server = nullptr;
   return 0;

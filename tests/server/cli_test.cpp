@@ -9,7 +9,9 @@ namespace {
 
 ArgParser parser() {
   ArgParser p("prog [options]", "does things");
-  p.option("scenario", "FILE", "scenario").option("t", "SECONDS", "time", "0").flag("json", "json output");
+  p.option("scenario", "FILE", "scenario")
+      .option("t", "SECONDS", "time", "0")
+      .flag("json", "json output");
   return p;
 }
 
@@ -48,7 +50,8 @@ TEST(ArgParser, BadCommandLinesAreClearErrors) {
     }
     return std::string();
   };
-  EXPECT_NE(message({"--scenario", "a", "--bogus"}).find("unknown option --bogus"), std::string::npos);
+  EXPECT_NE(message({"--scenario", "a", "--bogus"}).find("unknown option --bogus"),
+            std::string::npos);
   EXPECT_NE(message({"--t", "1"}).find("missing required option --scenario"), std::string::npos);
   EXPECT_NE(message({"--scenario"}).find("needs a value"), std::string::npos);
   EXPECT_NE(message({"--scenario", "a", "--t", "soon"}).find("not a number"), std::string::npos);

@@ -25,15 +25,19 @@ namespace fs = std::filesystem;
 const std::string kSource = SAFEFLIGHT_SOURCE_DIR;
 
 fs::path freshDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("safeflight_test_" + name + "_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("safeflight_test_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   return dir;
 }
 
 TEST(RenderCommand, WritesImagesThatDecodeToTheScene) {
   const fs::path dir = freshDir("render");
-  ASSERT_EQ(render({"--scenario", kSource + "/scenarios/corridor.json", "--t", "7", "--out", dir.string()}), 0);
-  for (const char* f : {"depth.png", "rgb.png", "mask.png", "depth_color.png", "mask_color.png", "frame.json"})
+  ASSERT_EQ(render({"--scenario", kSource + "/scenarios/corridor.json", "--t", "7", "--out",
+                    dir.string()}),
+            0);
+  for (const char* f :
+       {"depth.png", "rgb.png", "mask.png", "depth_color.png", "mask_color.png", "frame.json"})
     EXPECT_TRUE(fs::exists(dir / f)) << f;
 
   const auto depth = io::readPng16((dir / "depth.png").string());
@@ -62,15 +66,18 @@ TEST(RenderCommand, SameSeedSameFiles) {
   const std::string scen = kSource + "/scenarios/scene2.json";
   ASSERT_EQ(render({"--scenario", scen, "--t", "3.3", "--seed", "9", "--out", a.string()}), 0);
   ASSERT_EQ(render({"--scenario", scen, "--t", "3.3", "--seed", "9", "--out", b.string()}), 0);
-  EXPECT_EQ(io::readPng16((a / "depth.png").string()).data, io::readPng16((b / "depth.png").string()).data);
+  EXPECT_EQ(io::readPng16((a / "depth.png").string()).data,
+            io::readPng16((b / "depth.png").string()).data);
   fs::remove_all(a);
   fs::remove_all(b);
 }
 
 TEST(PngIo, SixteenBitRoundTrip) {
   sensor::Image<std::uint16_t> img(37, 11);
-  for (std::size_t i = 0; i < img.data.size(); ++i) img.data[i] = static_cast<std::uint16_t>(i * 1777);
-  const fs::path f = fs::temp_directory_path() / ("safeflight_png_" + std::to_string(::getpid()) + ".png");
+  for (std::size_t i = 0; i < img.data.size(); ++i)
+    img.data[i] = static_cast<std::uint16_t>(i * 1777);
+  const fs::path f =
+      fs::temp_directory_path() / ("safeflight_png_" + std::to_string(::getpid()) + ".png");
   io::writePng(f.string(), img);
   EXPECT_EQ(io::readPng16(f.string()).data, img.data);
   fs::remove(f);
@@ -95,7 +102,8 @@ TEST(ServeCommand, AnswersHealthzAndStops) {
   const int port = freePort();
   int rc = -1;
   std::thread server([&] {
-    rc = serve({"--port", std::to_string(port), "--scenario", kSource + "/scenarios/corridor.json"});
+    rc =
+        serve({"--port", std::to_string(port), "--scenario", kSource + "/scenarios/corridor.json"});
   });
   httplib::Client client("127.0.0.1", port);
   auto res = client.Get("/healthz");

@@ -23,8 +23,9 @@ TEST(Pedestrian, BackAndForthAlongTheCorridor) {
     double t, x, vx;
   };
   // Starts at x = 12 walking toward -x, turns at x = 3 at t = 9, back at 12 at t = 18.
-  for (const auto& e : {Expect{0, 12, -1}, Expect{4.5, 7.5, -1}, Expect{8.999, 3.001, -1}, Expect{9.5, 3.5, 1},
-                        Expect{13.5, 7.5, 1}, Expect{18.0, 12, -1}, Expect{22.5, 7.5, -1}}) {
+  for (const auto& e :
+       {Expect{0, 12, -1}, Expect{4.5, 7.5, -1}, Expect{8.999, 3.001, -1}, Expect{9.5, 3.5, 1},
+        Expect{13.5, 7.5, 1}, Expect{18.0, 12, -1}, Expect{22.5, 7.5, -1}}) {
     const PersonState s = path.at(e.t);
     EXPECT_NEAR(s.position_m.x(), e.x, 1e-9) << "t=" << e.t;
     EXPECT_NEAR(s.position_m.y(), 0.0, 1e-12);

@@ -30,7 +30,8 @@ TEST(Quadrotor, RespectsSpeedAccelerationAndYawRateLimits) {
     const QuadState& s = quad.state();
     EXPECT_LE(s.velocity_mps.norm(), limits.max_speed_mps + 1e-9);
     EXPECT_LE((s.velocity_mps - prev.velocity_mps).norm() / dt, limits.max_accel_mps2 + 1e-6);
-    EXPECT_LE(std::abs(geometry::wrapAngle(s.yaw_rad - prev.yaw_rad)) / dt, limits.max_yaw_rate_radps + 1e-6);
+    EXPECT_LE(std::abs(geometry::wrapAngle(s.yaw_rad - prev.yaw_rad)) / dt,
+              limits.max_yaw_rate_radps + 1e-6);
     top_speed = std::max(top_speed, s.velocity_mps.norm());
     prev = s;
   }

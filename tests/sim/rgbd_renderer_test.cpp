@@ -12,7 +12,9 @@
 namespace sf::sim {
 namespace {
 
-CameraParams camera640() { return CameraParams{}; }
+CameraParams camera640() {
+  return CameraParams{};
+}
 
 DepthNoiseParams noNoise() {
   DepthNoiseParams n;
@@ -23,7 +25,8 @@ DepthNoiseParams noNoise() {
 // A 40 m x 40 m wall facing the camera at x = distance (camera at origin looking along +x).
 std::vector<Face> wallAt(double distance_m) {
   std::vector<Face> faces;
-  const geometry::Aabb box{Eigen::Vector3d(distance_m, -20, -20), Eigen::Vector3d(distance_m + 0.5, 20, 20)};
+  const geometry::Aabb box{Eigen::Vector3d(distance_m, -20, -20),
+                           Eigen::Vector3d(distance_m + 0.5, 20, 20)};
   std::array<Eigen::Vector3d, 8> c;
   for (int i = 0; i < 8; ++i) {
     const bool xhi = (i % 4 == 1 || i % 4 == 2), yhi = (i % 4 >= 2);
@@ -134,7 +137,8 @@ double rayYawBox(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const geome
   const Eigen::Vector3d ol(c * (o.x() - b.center_xy.x()) + s * (o.y() - b.center_xy.y()),
                            -s * (o.x() - b.center_xy.x()) + c * (o.y() - b.center_xy.y()), o.z());
   const Eigen::Vector3d dl(c * d.x() + s * d.y(), -s * d.x() + c * d.y(), d.z());
-  const Eigen::Vector3d lo(-b.length_m / 2, -b.width_m / 2, b.z_min_m), hi(b.length_m / 2, b.width_m / 2, b.z_max_m);
+  const Eigen::Vector3d lo(-b.length_m / 2, -b.width_m / 2, b.z_min_m),
+      hi(b.length_m / 2, b.width_m / 2, b.z_max_m);
   double t0 = 0, t1 = std::numeric_limits<double>::infinity();
   for (int i = 0; i < 3; ++i) {
     if (std::abs(dl[i]) < 1e-15) {
@@ -155,7 +159,8 @@ TEST(RgbdRenderer, AgreesWithAnIndependentRayCasterInSceneII) {
   s.pose_noise.position_sigma_m = 0.0;
   World world(s, 1);
   Rng rng(99);
-  const auto& K = sensor::PinholeIntrinsics::fromFov(640, 480, geometry::deg2rad(87), geometry::deg2rad(58));
+  const auto& K =
+      sensor::PinholeIntrinsics::fromFov(640, 480, geometry::deg2rad(87), geometry::deg2rad(58));
   for (int trial = 0; trial < 6; ++trial) {
     QuadState q;
     q.position_m = Eigen::Vector3d(rng.uniform(1, 15), rng.uniform(-4, 4), rng.uniform(0.5, 2.5));
@@ -168,7 +173,8 @@ TEST(RgbdRenderer, AgreesWithAnIndependentRayCasterInSceneII) {
     // Boxes in id order: floor, statics, people (as the world numbers them).
     std::vector<geometry::YawBox> boxes;
     auto fromAabb = [](const geometry::Aabb& a) {
-      return geometry::YawBox{a.center().head<2>(), 0.0, a.size().x(), a.size().y(), a.min.z(), a.max.z()};
+      return geometry::YawBox{a.center().head<2>(), 0.0,       a.size().x(),
+                              a.size().y(),         a.min.z(), a.max.z()};
     };
     boxes.push_back(fromAabb(s.floor));
     for (const auto& o : s.statics) boxes.push_back(fromAabb(o.box));
@@ -187,7 +193,8 @@ TEST(RgbdRenderer, AgreesWithAnIndependentRayCasterInSceneII) {
         ++total;
         const std::uint16_t got = cap.frame.depth_mm.at(u, v);
         std::uint16_t want = 0;
-        if (hit.z >= 0.2 && hit.z <= 6.0) want = static_cast<std::uint16_t>(std::lround(hit.z * 1000));
+        if (hit.z >= 0.2 && hit.z <= 6.0)
+          want = static_cast<std::uint16_t>(std::lround(hit.z * 1000));
         agree += std::abs(int(got) - int(want)) <= 1;
         id_agree += cap.object_id.at(u, v) == hit.id;
       }

@@ -15,7 +15,8 @@ std::string minimal(const std::string& extra_people = "",
   return R"({"format": "safeflight-scenario/1", "name": "t",
              "geofence": {"min": [0, -2, 0], "max": [10, 2, 3]},
              "static": [{"name": "w", "kind": "wall", "min": [0, 2, 0], "max": [10, 2.2, 3]}],
-             "people": [)" + extra_people + R"(], )" + uav + "}";
+             "people": [)" +
+         extra_people + R"(], )" + uav + "}";
 }
 
 ScenarioError errorOf(const std::string& text) {
@@ -133,16 +134,16 @@ TEST(Scenario, ErrorsNameFieldAndProblem) {
   const std::string walker = R"({"name": "a", "speed_mps": 1, "waypoints": [[1, 0], [5, 0]]})";
   const std::vector<Case> cases = {
       {R"({"name": "t"})", "/format", "missing"},
-      {minimal(R"({"name": "a", "speed_mps": "fast", "waypoints": [[1,0],[2,0]]})"), "/people/0/speed_mps",
-       "expected a number"},
-      {minimal(R"({"name": "a", "speed_mps": -1, "waypoints": [[1,0],[2,0]]})"), "/people/0/speed_mps",
-       "outside"},
+      {minimal(R"({"name": "a", "speed_mps": "fast", "waypoints": [[1,0],[2,0]]})"),
+       "/people/0/speed_mps", "expected a number"},
+      {minimal(R"({"name": "a", "speed_mps": -1, "waypoints": [[1,0],[2,0]]})"),
+       "/people/0/speed_mps", "outside"},
       {minimal(R"({"name": "a", "speed_mps": 1, "waypoints": [[1,0]]})"), "/people/0/waypoints",
        "at least 2"},
-      {minimal(R"({"name": "a", "speed_mps": 1, "waypoints": [[1,0],[1,0]]})"), "/people/0/waypoints/1",
-       "repeats"},
-      {minimal(R"({"name": "a", "speed_mps": 1, "waypoints": [[1,0,3],[2,0]]})"), "/people/0/waypoints/0",
-       "array of 2"},
+      {minimal(R"({"name": "a", "speed_mps": 1, "waypoints": [[1,0],[1,0]]})"),
+       "/people/0/waypoints/1", "repeats"},
+      {minimal(R"({"name": "a", "speed_mps": 1, "waypoints": [[1,0,3],[2,0]]})"),
+       "/people/0/waypoints/0", "array of 2"},
       {minimal(R"({"name": "a", "speed_mps": 1, "path": "zigzag", "waypoints": [[1,0],[2,0]]})"),
        "/people/0/path", "not a path mode"},
       {minimal(R"({"name": "a", "speeed_mps": 1, "speed_mps": 1, "waypoints": [[1,0],[2,0]]})"),
@@ -150,7 +151,8 @@ TEST(Scenario, ErrorsNameFieldAndProblem) {
       {minimal(walker + "," + walker), "/people/1/name", "duplicate"},
       {minimal("", R"("uav": {"start_m": [50, 0, 1]})"), "/uav/start_m", "outside the geofence"},
       {minimal("", R"("uav": {})"), "/uav/start_m", "missing"},
-      {minimal("", R"("uav": {"start_m": [1, 0, 1], "goal_m": [1, 0]})"), "/uav/goal_m", "array of 3"},
+      {minimal("", R"("uav": {"start_m": [1, 0, 1], "goal_m": [1, 0]})"), "/uav/goal_m",
+       "array of 3"},
   };
   for (const auto& c : cases) {
     const auto e = errorOf(c.text);
@@ -158,15 +160,16 @@ TEST(Scenario, ErrorsNameFieldAndProblem) {
     EXPECT_EQ(e.field(), c.field) << e.what();
     EXPECT_NE(e.problem().find(c.problem_part), std::string::npos) << e.what();
     // The message a user reads carries all three.
-    EXPECT_NE(std::string(e.what()).find("test.json: " + c.field + ": "), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("test.json: " + c.field + ": "), std::string::npos)
+        << e.what();
   }
 }
 
 TEST(Scenario, StaticBoxErrors) {
   auto with_static = [](const std::string& obj) {
     return R"({"format": "safeflight-scenario/1", "name": "t",
-               "geofence": {"min": [0, -2, 0], "max": [10, 2, 3]}, "static": [)" + obj +
-           R"(], "uav": {"start_m": [1, 0, 1]}})";
+               "geofence": {"min": [0, -2, 0], "max": [10, 2, 3]}, "static": [)" +
+           obj + R"(], "uav": {"start_m": [1, 0, 1]}})";
   };
   auto e = errorOf(with_static(R"({"name": "w", "kind": "door", "min": [0,0,0], "max": [1,1,1]})"));
   EXPECT_EQ(e.field(), "/static/0/kind");

@@ -7,7 +7,9 @@
 namespace sf::sim {
 namespace {
 
-Scenario corridor() { return loadScenario(std::string(SAFEFLIGHT_SOURCE_DIR) + "/scenarios/corridor.json"); }
+Scenario corridor() {
+  return loadScenario(std::string(SAFEFLIGHT_SOURCE_DIR) + "/scenarios/corridor.json");
+}
 
 QuadState at(double x, double y, double z, double yaw = 0.0) {
   return {Eigen::Vector3d(x, y, z), Eigen::Vector3d::Zero(), yaw};
@@ -15,7 +17,8 @@ QuadState at(double x, double y, double z, double yaw = 0.0) {
 
 TEST(World, ClearanceToPersonAndWalls) {
   World w(corridor(), 1);
-  w.setTime(0.0);  // the walker stands at x = 12, facing -x: body x in [11.85, 12.15], y in [-0.25, 0.25]
+  w.setTime(
+      0.0);  // the walker stands at x = 12, facing -x: body x in [11.85, 12.15], y in [-0.25, 0.25]
   w.setUav(at(10.0, 0.0, 1.0));
   Clearance c = w.clearance();
   EXPECT_NEAR(c.to_people_m, 11.85 - 10.0 - 0.2, 1e-9);
@@ -76,7 +79,8 @@ TEST(World, PoseNoiseHasTheConfiguredSigma) {
   CameraCapture cap;
   for (int k = 0; k < n; ++k) {
     w.captureFrame(cap);
-    const Eigen::Vector3d e = cap.frame.T_world_camera.translation() - cap.T_world_camera_true.translation();
+    const Eigen::Vector3d e =
+        cap.frame.T_world_camera.translation() - cap.T_world_camera_true.translation();
     sum2 += e.squaredNorm();
     EXPECT_TRUE(cap.frame.T_world_camera.linear().isApprox(cap.T_world_camera_true.linear()));
   }
