@@ -4,8 +4,7 @@ add_library(sf_sim
   pedestrian.cpp
   quadrotor.cpp
   rgbd_renderer.cpp
-  rng.cpp
   world.cpp)
 target_link_libraries(sf_sim
-  PUBLIC sf_geometry sf_sensor
+  PUBLIC sf_geometry sf_sensor sf_util
   PRIVATE nlohmann_json::nlohmann_json safeflight_warnings)

@@ -1,7 +1,7 @@
 #include "sim/rgbd_renderer.hpp"
 
 #include "planner_core/geometry/pose.hpp"
-#include "sim/rng.hpp"
+#include "planner_core/util/rng.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -152,7 +152,7 @@ void RgbdRenderer::resolve(std::span<const Face> faces, std::uint64_t noise_seed
     out.rgb = sensor::RgbImage(W, H, 3);
     out.object_id = sensor::Image<std::uint16_t>(W, H);
   }
-  const float* normal = normalQuantileTable();
+  const float* normal = util::normalQuantileTable();
   const float min_z = static_cast<float>(camera_.min_range_m);
   const float max_z = static_cast<float>(camera_.max_range_m);
   const float sigma_coeff = noise_.enabled ? static_cast<float>(noise_.sigma_coeff_per_m) : 0.0f;
@@ -160,7 +160,7 @@ void RgbdRenderer::resolve(std::span<const Face> faces, std::uint64_t noise_seed
   const auto invalid_below = static_cast<std::uint32_t>(
       noise_.enabled ? std::lround(noise_.invalid_fraction * 65536.0) : 0);
 
-  Rng rng(noise_seed);
+  util::Rng rng(noise_seed);
   std::uint64_t bits = 0;
   std::size_t valid = 0;
   const std::size_t n = static_cast<std::size_t>(W) * H;

@@ -1,7 +1,7 @@
 #include "sim/world.hpp"
 
 #include "planner_core/geometry/pose.hpp"
-#include "sim/rng.hpp"
+#include "planner_core/util/rng.hpp"
 
 #include <algorithm>
 
@@ -118,7 +118,7 @@ void World::captureFrame(CameraCapture& out) {
   const std::int64_t seq = sequence_++;
   const auto useq = static_cast<std::uint64_t>(seq);
   out.T_world_camera_true = cameraPose();
-  renderer_.render(faces_, out.T_world_camera_true, deriveSeed(seed_, useq, 1), render_buffer_);
+  renderer_.render(faces_, out.T_world_camera_true, util::deriveSeed(seed_, useq, 1), render_buffer_);
 
   sensor::RgbdFrame& f = out.frame;
   f.sequence = seq;
@@ -129,7 +129,7 @@ void World::captureFrame(CameraCapture& out) {
   std::swap(f.depth_mm, render_buffer_.depth_mm);
   std::swap(f.rgb, render_buffer_.rgb);
   std::swap(out.object_id, render_buffer_.object_id);
-  Rng pose_rng(deriveSeed(seed_, useq, 2));
+  util::Rng pose_rng(util::deriveSeed(seed_, useq, 2));
   const double sigma = scenario_.pose_noise.position_sigma_m;
   f.T_world_camera = out.T_world_camera_true;
   f.T_world_camera.translation() += Eigen::Vector3d(

@@ -1,7 +1,7 @@
 #include "sim/rgbd_renderer.hpp"
 
 #include "planner_core/geometry/pose.hpp"
-#include "sim/rng.hpp"
+#include "planner_core/util/rng.hpp"
 #include "sim/world.hpp"
 
 #include <gtest/gtest.h>
@@ -111,7 +111,7 @@ TEST(RgbdRenderer, SameSeedSameImageOtherSeedOtherNoise) {
 }
 
 TEST(RgbdRenderer, QuantileTableIsAStandardNormal) {
-  const float* t = normalQuantileTable();
+  const float* t = util::normalQuantileTable();
   double sum = 0, sum2 = 0;
   for (int k = 0; k < 65536; ++k) {
     sum += t[k];
@@ -158,7 +158,7 @@ TEST(RgbdRenderer, AgreesWithAnIndependentRayCasterInSceneII) {
   s.depth_noise.enabled = false;
   s.pose_noise.position_sigma_m = 0.0;
   World world(s, 1);
-  Rng rng(99);
+  util::Rng rng(99);
   const auto& K =
       sensor::PinholeIntrinsics::fromFov(640, 480, geometry::deg2rad(87), geometry::deg2rad(58));
   for (int trial = 0; trial < 6; ++trial) {

@@ -1,9 +1,9 @@
-#include "sim/rng.hpp"
+#include "planner_core/util/rng.hpp"
 
 #include <array>
 #include <cmath>
 
-namespace sf::sim {
+namespace sf::util {
 namespace {
 
 double normalCdf(double x) {
@@ -39,4 +39,4 @@ const float* normalQuantileTable() {
   return table.values.data();
 }
 
-}  // namespace sf::sim
+}  // namespace sf::util

@@ -1,12 +1,12 @@
 #pragma once
-// Deterministic random numbers for the simulator. The generators and the
+// Deterministic random numbers (simulator noise, SimDetector). The generators and the
 // Gaussian are written here (not taken from <random>'s distributions) so that a
 // seed gives the same stream on every standard library.
 
 #include <cmath>
 #include <cstdint>
 
-namespace sf::sim {
+namespace sf::util {
 
 /// SplitMix64 finalizer: a good 64-bit mix, used to derive independent seeds.
 constexpr std::uint64_t mix64(std::uint64_t z) {
@@ -60,4 +60,4 @@ class Rng {
 /// uses it; its variance is 0.9997 (tails beyond 4.2 sigma are cut).
 const float* normalQuantileTable();
 
-}  // namespace sf::sim
+}  // namespace sf::util

@@ -1,0 +1,47 @@
+#pragma once
+// 2D box + depth + camera pose -> 3D object in the world frame (paper §3.2,
+// Fig. 2 a-c). Inside the box, background depth is removed by keeping the
+// nearest dominant depth cluster; the visible points lie on the object's front
+// surface, so the centroid is pushed back along the viewing direction by an
+// estimate of half the object's depth.
+
+#include "planner_core/geometry/box.hpp"
+#include "planner_core/perception/detection.hpp"
+#include "planner_core/sensor/rgbd_frame.hpp"
+
+#include <Eigen/Core>
+
+#include <optional>
+#include <vector>
+
+namespace sf::perception {
+
+struct LiftParams {
+  int pixel_stride = 2;                ///< sample every n-th pixel in u and v of the box
+  double bin_m = 0.1;                  ///< depth histogram bin width
+  int cluster_gap_bins = 3;            ///< this many empty bins separate two depth clusters
+  double dominant_fraction = 0.3;      ///< a nearer cluster wins when it has this share of the largest
+  double floor_margin_m = 0.10;        ///< points lower than this above the floor are floor, dropped
+  int min_points = 20;                 ///< fewer points in the chosen cluster: no object
+  double footprint_long_m = 0.5;       ///< assumed body footprint (a person: shoulders ...
+  double footprint_short_m = 0.3;      ///< ... and chest depth), used to correct for the front surface
+};
+
+struct Object3D {
+  Eigen::Vector3d centroid_world = Eigen::Vector3d::Zero();  ///< centre of the body, z at mid-height
+  geometry::Aabb box_world;                                  ///< the body's extent
+  double visible_width_m = 0.0;  ///< extent across the viewing direction
+  int class_id = kClassUnknown;
+  float score = 0.0f;
+  int points = 0;
+  std::int64_t frame_sequence = 0;
+  double stamp_s = 0.0;
+  Box2D box2d;
+};
+
+/// Lifts one detection with the frame whose depth it describes; nullopt when the
+/// box holds too little valid depth.
+std::optional<Object3D> liftDetection(const Detection& det, const sensor::RgbdFrame& frame,
+                                      const LiftParams& params = {});
+
+}  // namespace sf::perception

@@ -1,0 +1,88 @@
+#include "planner_core/perception/pipeline.hpp"
+
+#include <algorithm>
+#include <chrono>
+
+namespace sf::perception {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+}  // namespace
+
+PerceptionPipeline::PerceptionPipeline(const PerceptionParams& params, std::unique_ptr<Detector> detector)
+    : params_(params),
+      detector_(std::move(detector)),
+      tracker_(params.tracker),
+      predictor_(params.prediction),
+      local_map_(params.local_map) {
+  if (params_.use_global_map) global_map_ = std::make_unique<GlobalMap>(params_.global_map);
+}
+
+std::vector<const Track*> PerceptionPipeline::movingTracks() const {
+  std::vector<const Track*> out;
+  for (const Track& t : tracker_.tracks())
+    if (t.isMoving() && t.status != TrackStatus::kTentative) out.push_back(&t);
+  return out;
+}
+
+void PerceptionPipeline::process(const sensor::RgbdFrame& frame) {
+  timings_ = {};
+  last_stamp_s_ = frame.stamp_s;
+
+  auto t0 = Clock::now();
+  std::vector<Detection> dets = detector_->detect(frame);
+  timings_.detect_ms = msSince(t0);
+
+  // Keep this frame's depth and pose for detections that arrive late.
+  sensor::RgbdFrame kept;
+  kept.sequence = frame.sequence;
+  kept.stamp_s = frame.stamp_s;
+  kept.intrinsics = frame.intrinsics;
+  kept.min_range_m = frame.min_range_m;
+  kept.max_range_m = frame.max_range_m;
+  kept.depth_mm = frame.depth_mm;
+  kept.T_world_camera = frame.T_world_camera;
+  history_.push_back(std::move(kept));
+  while (history_.size() > static_cast<std::size_t>(std::max(1, params_.history_frames))) history_.pop_front();
+
+  t0 = Clock::now();
+  objects_.clear();
+  auto frameOf = [&](std::int64_t seq) -> const sensor::RgbdFrame* {
+    for (const auto& f : history_)
+      if (f.sequence == seq) return &f;
+    return nullptr;  // older than the history
+  };
+  // One detector call describes one frame; tracks are updated at its time.
+  double measured_at = frame.stamp_s;
+  if (!dets.empty())
+    if (const sensor::RgbdFrame* f = frameOf(dets.front().frame_sequence)) measured_at = f->stamp_s;
+  for (const Detection& d : dets) {
+    if (d.score < params_.min_detection_score) continue;
+    const sensor::RgbdFrame* f = frameOf(d.frame_sequence);
+    if (!f) continue;
+    if (auto o = liftDetection(d, *f, params_.lift)) objects_.push_back(*o);
+  }
+  timings_.lift_ms = msSince(t0);
+
+  t0 = Clock::now();
+  tracker_.update(objects_, measured_at);
+  timings_.track_ms = msSince(t0);
+
+  // People, or anything not known to stand still, stay out of the static map:
+  // every track not classified static, at its position now.
+  t0 = Clock::now();
+  exclusions_.clear();
+  for (const Track& t : tracker_.tracks())
+    if (t.motion != MotionState::kStatic) exclusions_.push_back(t.boxAt(frame.stamp_s, params_.exclusion_margin_m));
+  local_map_.recenter(frame.T_world_camera.translation());
+  local_map_.integrate(frame, exclusions_);
+  local_map_.clear(exclusions_);
+  timings_.map_ms = msSince(t0);
+
+  if (global_map_ && frames_ % std::max(1, params_.global_map_every_n_frames) == 0)
+    global_map_->enqueue(local_map_.lastHits(), frame.T_world_camera.translation(), exclusions_);
+  ++frames_;
+}
+
+}  // namespace sf::perception

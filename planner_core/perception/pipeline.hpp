@@ -1,0 +1,76 @@
+#pragma once
+// The perception pipeline of one frame (paper Fig. 1, architecture.md steps
+// 2-6): detect -> lift each box with the frame it describes -> track -> update
+// the local map (people excluded and cleared) -> feed the global map now and
+// then. Predictions for the planner are asked for separately, for the time
+// intervals the planner needs.
+
+#include "planner_core/perception/detection.hpp"
+#include "planner_core/perception/global_map.hpp"
+#include "planner_core/perception/local_map.hpp"
+#include "planner_core/perception/object_lifter.hpp"
+#include "planner_core/perception/predictor.hpp"
+#include "planner_core/perception/tracker.hpp"
+
+#include <deque>
+#include <memory>
+#include <vector>
+
+namespace sf::perception {
+
+struct PerceptionParams {
+  LiftParams lift;
+  TrackerParams tracker;
+  PredictionParams prediction;
+  LocalMapParams local_map;
+  GlobalMapParams global_map;
+  bool use_global_map = true;
+  int global_map_every_n_frames = 10;  ///< feed OctoMap at 3 Hz from a 30 Hz camera
+  float min_detection_score = 0.3f;
+  double exclusion_margin_m = 0.2;     ///< people's boxes grow by this before excluding/clearing
+  int history_frames = 4;              ///< frames kept to lift late detections
+};
+
+struct PerceptionTimings {
+  double detect_ms = 0, lift_ms = 0, track_ms = 0, map_ms = 0;
+  double total() const { return detect_ms + lift_ms + track_ms + map_ms; }
+};
+
+class PerceptionPipeline {
+ public:
+  PerceptionPipeline(const PerceptionParams& params, std::unique_ptr<Detector> detector);
+
+  /// Processes one frame; results are available through the accessors.
+  void process(const sensor::RgbdFrame& frame);
+
+  Detector& detector() { return *detector_; }
+  const Tracker& tracker() const { return tracker_; }
+  const LocalMap& localMap() const { return local_map_; }
+  LocalMap& localMap() { return local_map_; }
+  GlobalMap* globalMap() { return global_map_.get(); }
+  const Predictor& predictor() const { return predictor_; }
+  const std::vector<Object3D>& lastObjects() const { return objects_; }
+  const PerceptionTimings& lastTimings() const { return timings_; }
+  /// Boxes excluded from / cleared in the map in the last frame.
+  const std::vector<geometry::Aabb>& lastExclusions() const { return exclusions_; }
+  double lastFrameTime() const { return last_stamp_s_; }
+
+  /// Tracks that the planner must treat as moving obstacles (moving and not too stale).
+  std::vector<const Track*> movingTracks() const;
+
+ private:
+  PerceptionParams params_;
+  std::unique_ptr<Detector> detector_;
+  Tracker tracker_;
+  Predictor predictor_;
+  LocalMap local_map_;
+  std::unique_ptr<GlobalMap> global_map_;
+  std::deque<sensor::RgbdFrame> history_;  ///< recent frames (depth and pose; RGB dropped)
+  std::vector<Object3D> objects_;
+  std::vector<geometry::Aabb> exclusions_;
+  PerceptionTimings timings_;
+  double last_stamp_s_ = 0.0;
+  std::int64_t frames_ = 0;
+};
+
+}  // namespace sf::perception

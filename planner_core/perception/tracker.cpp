@@ -1,0 +1,117 @@
+#include "planner_core/perception/tracker.hpp"
+
+#include "planner_core/perception/hungarian.hpp"
+
+#include <algorithm>
+
+namespace sf::perception {
+
+const char* to_string(TrackStatus s) {
+  switch (s) {
+    case TrackStatus::kTentative: return "tentative";
+    case TrackStatus::kConfirmed: return "confirmed";
+    case TrackStatus::kLost: return "lost";
+  }
+  return "?";
+}
+
+const char* to_string(MotionState s) {
+  switch (s) {
+    case MotionState::kUnknown: return "unknown";
+    case MotionState::kMoving: return "moving";
+    case MotionState::kStatic: return "static";
+  }
+  return "?";
+}
+
+geometry::Aabb Track::boxAt(double t_s, double margin_m) const {
+  const Eigen::Vector2d c = positionAt(t_s);
+  const double h = 0.5 * width_m + margin_m;
+  return {Eigen::Vector3d(c.x() - h, c.y() - h, 0.0), Eigen::Vector3d(c.x() + h, c.y() + h, height_m + margin_m)};
+}
+
+Tracker::Tracker(const TrackerParams& params) : params_(params) {}
+
+void Tracker::startTrack(const Object3D& o, double stamp_s) {
+  Track t;
+  t.id = next_id_++;
+  t.kf = ConstantVelocityKF(params_.kf, o.centroid_world.head<2>());
+  t.class_id = o.class_id;
+  t.created_s = t.last_update_s = stamp_s;
+  t.hits = 1;
+  t.width_m = std::max(o.box_world.size().x(), o.box_world.size().y());
+  t.height_m = o.box_world.max.z();
+  tracks_.push_back(t);
+}
+
+void Tracker::fuse(Track& t, const Object3D& o, double stamp_s) {
+  const Eigen::Vector2d z = o.centroid_world.head<2>();
+  t.kf.predict(stamp_s - t.last_update_s);
+  t.last_update_s = stamp_s;
+  if (t.kf.mahalanobis2(z) > params_.reset_mahalanobis2) {
+    // A tracking error (paper §3.2): forget the history and start again here.
+    t.kf = ConstantVelocityKF(params_.kf, z);
+    t.status = TrackStatus::kTentative;
+    t.motion = MotionState::kUnknown;
+    t.hits = 1;
+    t.above_vd = t.below_vd = 0;
+    ++t.resets;
+    return;
+  }
+  t.kf.update(z);
+  ++t.hits;
+  if (t.status == TrackStatus::kLost || (t.status == TrackStatus::kTentative && t.hits >= params_.confirm_hits))
+    t.status = TrackStatus::kConfirmed;
+  const double a = params_.size_smoothing;
+  t.width_m = (1 - a) * t.width_m + a * std::max(o.box_world.size().x(), o.box_world.size().y());
+  t.height_m = (1 - a) * t.height_m + a * o.box_world.max.z();
+  if (t.kf.velocity().norm() > params_.moving_speed_mps) {
+    ++t.above_vd;
+    t.below_vd = 0;
+  } else {
+    ++t.below_vd;
+    t.above_vd = 0;
+  }
+  if (t.above_vd >= params_.motion_frames) t.motion = MotionState::kMoving;
+  if (t.below_vd >= params_.motion_frames) t.motion = MotionState::kStatic;
+}
+
+void Tracker::update(std::span<const Object3D> objects, double stamp_s) {
+  last_assignment_.assign(objects.size(), -1);
+  // Cost: distance between each track's predicted position and each measurement.
+  Eigen::MatrixXd cost(static_cast<Eigen::Index>(tracks_.size()), static_cast<Eigen::Index>(objects.size()));
+  for (std::size_t i = 0; i < tracks_.size(); ++i) {
+    const Eigen::Vector2d p = tracks_[i].positionAt(stamp_s);
+    for (std::size_t j = 0; j < objects.size(); ++j)
+      cost(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) =
+          (objects[j].centroid_world.head<2>() - p).norm();
+  }
+  const std::vector<int> match = solveGatedAssignment(cost, params_.gate_m);
+
+  std::vector<bool> used(objects.size(), false);
+  for (std::size_t i = 0; i < tracks_.size(); ++i) {
+    if (match[i] < 0) continue;
+    fuse(tracks_[i], objects[static_cast<std::size_t>(match[i])], stamp_s);
+    used[static_cast<std::size_t>(match[i])] = true;
+    last_assignment_[static_cast<std::size_t>(match[i])] = tracks_[i].id;
+  }
+  // Age unmatched tracks.
+  for (std::size_t i = 0; i < tracks_.size(); ++i) {
+    if (match[i] >= 0) continue;
+    Track& t = tracks_[i];
+    const double unseen = stamp_s - t.last_update_s;
+    if (t.status == TrackStatus::kConfirmed && unseen > params_.lost_after_s) t.status = TrackStatus::kLost;
+  }
+  std::erase_if(tracks_, [&](const Track& t) {
+    const double unseen = stamp_s - t.last_update_s;
+    return (t.status == TrackStatus::kTentative && unseen > params_.tentative_timeout_s) ||
+           (t.status == TrackStatus::kLost && unseen > params_.delete_after_s);
+  });
+  for (std::size_t j = 0; j < objects.size(); ++j) {
+    if (used[j]) continue;
+    startTrack(objects[j], stamp_s);
+    last_assignment_[j] = tracks_.back().id;
+  }
+}
+
+}  // namespace sf::perception

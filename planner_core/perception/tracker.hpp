@@ -1,0 +1,78 @@
+#pragma once
+// Multi-object tracker (paper §3.2): Hungarian assignment on horizontal centroid
+// distances with a gate, one constant-velocity Kalman filter per track, a track
+// lifecycle, moving/static classification by the speed threshold v_d held over
+// several frames, and a reset when the innovation is too large.
+
+#include "planner_core/geometry/box.hpp"
+#include "planner_core/perception/kalman_filter.hpp"
+#include "planner_core/perception/object_lifter.hpp"
+
+#include <span>
+#include <vector>
+
+namespace sf::perception {
+
+enum class TrackStatus { kTentative, kConfirmed, kLost };
+enum class MotionState { kUnknown, kMoving, kStatic };
+const char* to_string(TrackStatus s);
+const char* to_string(MotionState s);
+
+struct TrackerParams {
+  KalmanParams kf;
+  double gate_m = 1.0;                ///< farther detections never associate with a track, m
+  double reset_mahalanobis2 = 30.0;   ///< squared innovation distance that counts as a tracking error
+  int confirm_hits = 3;               ///< hits that turn a tentative track into a confirmed one
+  double tentative_timeout_s = 0.25;  ///< a tentative track unmatched this long is dropped
+  double lost_after_s = 0.3;          ///< a confirmed track unmatched this long is lost
+  double delete_after_s = 3.0;        ///< a lost track is forgotten after this long
+  double moving_speed_mps = 0.3;      ///< v_d: above it a track is moving
+  int motion_frames = 5;              ///< consecutive updates above/below v_d to change the verdict
+  double size_smoothing = 0.2;        ///< weight of a new measurement in the smoothed body size, (0, 1]
+};
+
+struct Track {
+  int id = 0;
+  TrackStatus status = TrackStatus::kTentative;
+  MotionState motion = MotionState::kUnknown;
+  ConstantVelocityKF kf;
+  int class_id = kClassUnknown;
+  double created_s = 0.0;
+  double last_update_s = 0.0;  ///< time of the last fused measurement (the KF's time)
+  int hits = 0;
+  int resets = 0;
+  int above_vd = 0, below_vd = 0;
+  double width_m = 0.5;   ///< smoothed horizontal extent of the body, m
+  double height_m = 1.7;  ///< smoothed top of the body above the floor, m
+
+  /// Position and velocity extrapolated to time t (no state change).
+  Eigen::Vector2d positionAt(double t_s) const { return kf.position() + kf.velocity() * (t_s - last_update_s); }
+  /// The body's box at time t, grown by `margin_m`.
+  geometry::Aabb boxAt(double t_s, double margin_m) const;
+  bool isMoving() const { return motion == MotionState::kMoving; }
+};
+
+class Tracker {
+ public:
+  explicit Tracker(const TrackerParams& params = {});
+
+  /// Fuses the objects measured at `stamp_s` (all from one frame). Call with an
+  /// empty list for frames without detections so that tracks age.
+  void update(std::span<const Object3D> objects, double stamp_s);
+
+  const std::vector<Track>& tracks() const { return tracks_; }
+  const TrackerParams& params() const { return params_; }
+  /// For each object of the last update, the id of the track it fed (or created), -1 if none.
+  const std::vector<int>& lastAssignment() const { return last_assignment_; }
+
+ private:
+  void startTrack(const Object3D& o, double stamp_s);
+  void fuse(Track& t, const Object3D& o, double stamp_s);
+
+  TrackerParams params_;
+  std::vector<Track> tracks_;
+  std::vector<int> last_assignment_;
+  int next_id_ = 1;
+};
+
+}  // namespace sf::perception
