@@ -1,5 +1,9 @@
 # bench: the paper's tables and the simulator's speed, as `safeflight bench ...`.
-add_library(sf_bench render_bench.cpp)
+add_library(sf_bench
+  render_bench.cpp
+  tracking_bench.cpp
+  predictor_eval.cpp
+  eval_predictor_command.cpp)
 target_link_libraries(sf_bench
-  PUBLIC sf_sim
+  PUBLIC sf_sim sf_perception
   PRIVATE sf_cli nlohmann_json::nlohmann_json safeflight_warnings)

@@ -8,5 +8,9 @@ namespace sf::bench {
 
 /// `safeflight bench render`: camera frames per second. Returns the exit code.
 int renderBench(const std::vector<std::string>& args);
+/// `safeflight bench tracking`: paper Table 1.
+int trackingBench(const std::vector<std::string>& args);
+/// `safeflight eval-predictor`: prediction ADE/FDE on real pedestrian tracks.
+int evalPredictorCommand(const std::vector<std::string>& args);
 
 }  // namespace sf::bench

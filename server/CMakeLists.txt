@@ -19,6 +19,6 @@ target_link_libraries(sf_commands
           safeflight_warnings)
 
 add_executable(safeflight main.cpp)
-target_link_libraries(safeflight PRIVATE sf_commands sf_sim safeflight_warnings)
+target_link_libraries(safeflight PRIVATE sf_commands sf_bench sf_sim safeflight_warnings)
 # The binary sits at the top of the build folder: build/safeflight.
 set_target_properties(safeflight PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

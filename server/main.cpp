@@ -1,5 +1,6 @@
 // The `safeflight` executable: one binary, many subcommands.
 
+#include "bench/bench.hpp"
 #include "server/cli.hpp"
 #include "server/commands/commands.hpp"
 #include "sim/scenario.hpp"
@@ -20,6 +21,7 @@ constexpr Command kCommands[] = {
     {"serve", "start the HTTP server with a simulated world", sf::commands::serve},
     {"render", "write the UAV camera's depth, RGB and mask images at a time", sf::commands::render},
     {"bench", "run a benchmark (see 'safeflight bench --help')", sf::commands::bench},
+    {"eval-predictor", "prediction error on real pedestrian tracks (ADE/FDE)", sf::bench::evalPredictorCommand},
 };
 
 void printHelp(std::ostream& out) {
@@ -27,7 +29,7 @@ void printHelp(std::ostream& out) {
          "safeflight flies a quadrotor safely among moving people, commanded in plain\n"
          "language. The commands:\n\n";
   for (const auto& c : kCommands) {
-    out << "  " << c.name << std::string(10 - std::strlen(c.name), ' ') << c.summary << "\n";
+    out << "  " << c.name << std::string(16 - std::strlen(c.name), ' ') << c.summary << "\n";
   }
   out << "\nRun 'safeflight COMMAND --help' for a command's options.\n";
 }

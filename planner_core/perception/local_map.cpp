@@ -1,6 +1,9 @@
 #include "planner_core/perception/local_map.hpp"
 
 #include <algorithm>
+#include <bit>
+#include <stdexcept>
+#include <string>
 #include <cmath>
 #include <limits>
 
@@ -9,10 +12,6 @@ namespace sf::perception {
 namespace {
 
 int floorDiv(double x) { return static_cast<int>(std::floor(x)); }
-int positiveMod(int a, int m) {
-  const int r = a % m;
-  return r < 0 ? r + m : r;
-}
 
 // One-dimensional squared Euclidean distance transform (Felzenszwalb &
 // Huttenlocher 2012): f[q] <- min_p (q - p)^2 + f[p], over n samples with a
@@ -51,13 +50,24 @@ void edt1d(float* f, int n, std::size_t stride, std::vector<float>& d, std::vect
 }  // namespace
 
 LocalMap::LocalMap(const LocalMapParams& params) : params_(params) {
+  for (int a = 0; a < 3; ++a) {
+    const int n = params.size_voxels[a];
+    if (n < 8 || (n & (n - 1)) != 0)
+      throw std::invalid_argument("LocalMapParams::size_voxels must be powers of two >= 8, got " + std::to_string(n));
+  }
+  auto q = [](float v) { return static_cast<int>(std::lround(v / kLogOddsUnit)); };
+  hit_q_ = q(params.hit_logodds);
+  miss_q_ = q(params.miss_logodds);
+  min_q_ = std::max(-128, q(params.min_logodds));
+  max_q_ = std::min(127, q(params.max_logodds));
+  occupied_q_ = q(params.occupied_logodds);
+  blocks_y_ = params.size_voxels.y() / 8;
+  blocks_z_ = params.size_voxels.z() / 8;
   const std::size_t n = static_cast<std::size_t>(params.size_voxels.prod());
-  logodds_.assign(n, 0.0f);
-  distance_.assign(n, static_cast<float>(params.distance_max_m));
+  logodds_.assign(n, 0);
   stamp_.assign(n, 0);
   origin_ = Eigen::Vector3i(-params.size_voxels.x() / 2, -params.size_voxels.y() / 2,
                             floorDiv(params.window_z_min_m / params.resolution_m));
-  distance_origin_ = origin_;
 }
 
 Eigen::Vector3i LocalMap::toIndex(const Eigen::Vector3d& p) const {
@@ -72,10 +82,17 @@ bool LocalMap::inWindow(const Eigen::Vector3i& g) const {
 
 bool LocalMap::inWindow(const Eigen::Vector3d& p) const { return inWindow(toIndex(p)); }
 
+std::size_t LocalMap::ringIndex(int rx, int ry, int rz) const {
+  const std::size_t block = (static_cast<std::size_t>(rx >> 3) * blocks_y_ + static_cast<std::size_t>(ry >> 3)) * blocks_z_ +
+                            static_cast<std::size_t>(rz >> 3);
+  return block << 9 | static_cast<std::size_t>((rx & 7) << 6 | (ry & 7) << 3 | (rz & 7));
+}
+
 std::size_t LocalMap::storage(const Eigen::Vector3i& g) const {
+  // Sizes are powers of two: the ring coordinate is the low bits (two's
+  // complement makes this a positive modulo for negative indices too).
   const Eigen::Vector3i& S = params_.size_voxels;
-  return (static_cast<std::size_t>(positiveMod(g.x(), S.x())) * S.y() + positiveMod(g.y(), S.y())) * S.z() +
-         positiveMod(g.z(), S.z());
+  return ringIndex(g.x() & (S.x() - 1), g.y() & (S.y() - 1), g.z() & (S.z() - 1));
 }
 
 Eigen::Vector3d LocalMap::center(const Eigen::Vector3i& g) const {
@@ -85,19 +102,15 @@ Eigen::Vector3d LocalMap::center(const Eigen::Vector3i& g) const {
 void LocalMap::clearSlab(int axis, int from, int to) {
   const Eigen::Vector3i& S = params_.size_voxels;
   if (to - from >= S[axis]) {
-    std::fill(logodds_.begin(), logodds_.end(), 0.0f);
+    std::fill(logodds_.begin(), logodds_.end(), 0);
     return;
   }
   for (int g = from; g < to; ++g) {
-    const int s = positiveMod(g, S[axis]);
-    for (int a = 0; a < S[(axis + 1) % 3]; ++a)
-      for (int b = 0; b < S[(axis + 2) % 3]; ++b) {
-        Eigen::Vector3i idx;
-        idx[axis] = s;
-        idx[(axis + 1) % 3] = a;
-        idx[(axis + 2) % 3] = b;
-        logodds_[(static_cast<std::size_t>(idx.x()) * S.y() + idx.y()) * S.z() + idx.z()] = 0.0f;
-      }
+    int r[3];
+    r[axis] = g & (S[axis] - 1);
+    const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
+    for (r[a1] = 0; r[a1] < S[a1]; ++r[a1])
+      for (r[a2] = 0; r[a2] < S[a2]; ++r[a2]) logodds_[ringIndex(r[0], r[1], r[2])] = 0;
   }
 }
 
@@ -119,12 +132,14 @@ void LocalMap::recenter(const Eigen::Vector3d& p) {
 }
 
 void LocalMap::integrate(const sensor::RgbdFrame& frame, std::span<const geometry::Aabb> exclude) {
-  if (++frame_stamp_ == 0) {  // wrapped: forget old stamps
+  // Stamps (one byte per voxel, to keep the array small in cache): 2k + 1 = end
+  // voxel of a ray in frame k, 2k + 2 = already updated in frame k; k cycles 0..126.
+  if (++frame_stamp_ >= 127) {
     std::fill(stamp_.begin(), stamp_.end(), 0);
-    frame_stamp_ = 1;
+    frame_stamp_ = 0;
   }
-  // Stamps: 2k + 1 = end voxel of a ray this frame, 2k + 2 = already updated this frame.
-  const std::uint32_t end_mark = 2 * frame_stamp_ + 1, done_mark = 2 * frame_stamp_ + 2;
+  const auto end_mark = static_cast<std::uint8_t>(2 * frame_stamp_ + 1);
+  const auto done_mark = static_cast<std::uint8_t>(2 * frame_stamp_ + 2);
   const auto& K = frame.intrinsics;
   const Eigen::Matrix3d& R = frame.T_world_camera.linear();
   const Eigen::Vector3d origin_w = frame.T_world_camera.translation();
@@ -157,33 +172,44 @@ void LocalMap::integrate(const sensor::RgbdFrame& frame, std::span<const geometr
     }
   }
 
-  // Free space: every voxel a ray passes before its end voxel (Amanatides & Woo).
-  const double r = params_.resolution_m;
+  // Free space: the voxels a ray passes before its end voxel (Amanatides & Woo),
+  // walked from the end toward the camera. A ray stops at the first voxel that
+  // another ray of this frame already freed: from there on toward the common
+  // origin the two rays run within a voxel of each other. This cuts the steps
+  // several-fold, since rays converge at the camera.
+  const float r = static_cast<float>(params_.resolution_m);
+  const Eigen::Vector3i& S = params_.size_voxels;
   const Eigen::Vector3i g0 = toIndex(origin_w);
+  const Eigen::Vector3f o = origin_w.cast<float>();
+  const int masks[3] = {S.x() - 1, S.y() - 1, S.z() - 1};
   for (const RayEnd& e : ends) {
-    const Eigen::Vector3d d = e.p - origin_w;
-    Eigen::Vector3i g = g0, step;
-    Eigen::Vector3d t_max, t_delta;
+    const Eigen::Vector3f start = e.p.cast<float>();
+    const Eigen::Vector3f d = o - start;
+    int step[3];
+    float t_max[3], t_delta[3];
     for (int a = 0; a < 3; ++a) {
       step[a] = d[a] > 0 ? 1 : (d[a] < 0 ? -1 : 0);
-      const double boundary = (g[a] + (step[a] > 0 ? 1 : 0)) * r;
-      t_max[a] = step[a] != 0 ? (boundary - origin_w[a]) / d[a] : std::numeric_limits<double>::infinity();
-      t_delta[a] = step[a] != 0 ? r / std::abs(d[a]) : std::numeric_limits<double>::infinity();
+      const float boundary = static_cast<float>(e.g[a] + (step[a] > 0 ? 1 : 0)) * r;
+      t_max[a] = step[a] != 0 ? (boundary - start[a]) / d[a] : std::numeric_limits<float>::infinity();
+      t_delta[a] = step[a] != 0 ? r / std::abs(d[a]) : std::numeric_limits<float>::infinity();
     }
-    const int max_steps = (e.g - g0).cwiseAbs().sum() + 1;
-    for (int k = 0; k < max_steps && g != e.g; ++k) {
-      if (inWindow(g)) {
-        const std::size_t s = storage(g);
-        if (stamp_[s] != end_mark && stamp_[s] != done_mark) {
-          stamp_[s] = done_mark;
-          logodds_[s] = std::max(params_.min_logodds, logodds_[s] + params_.miss_logodds);
-        }
-      }
-      int a = 0;
-      if (t_max[1] < t_max[a]) a = 1;
-      if (t_max[2] < t_max[a]) a = 2;
-      g[a] += step[a];
+    int l[3] = {e.g.x() - origin_.x(), e.g.y() - origin_.y(), e.g.z() - origin_.z()};  // window-local
+    int ring[3] = {e.g.x() & masks[0], e.g.y() & masks[1], e.g.z() & masks[2]};
+    for (int remaining = (e.g - g0).cwiseAbs().sum(); remaining > 0; --remaining) {
+      const int a = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
+      l[a] += step[a];
+      ring[a] = (ring[a] + step[a]) & masks[a];
       t_max[a] += t_delta[a];
+      if (static_cast<unsigned>(l[0]) >= static_cast<unsigned>(S.x()) ||
+          static_cast<unsigned>(l[1]) >= static_cast<unsigned>(S.y()) ||
+          static_cast<unsigned>(l[2]) >= static_cast<unsigned>(S.z()))
+        continue;
+      const std::size_t s_idx = ringIndex(ring[0], ring[1], ring[2]);
+      std::uint8_t& st = stamp_[s_idx];
+      if (st == done_mark) break;    // joined an earlier ray
+      if (st == end_mark) continue;  // another ray's end: evidence of an obstacle, not freed
+      st = done_mark;
+      addLogOdds(s_idx, miss_q_);
     }
   }
   // Obstacles: the end voxels, unless they belong to a moving object.
@@ -191,10 +217,10 @@ void LocalMap::integrate(const sensor::RgbdFrame& frame, std::span<const geometr
     if (!inWindow(e.g)) continue;
     const std::size_t s = storage(e.g);
     if (e.hit) {
-      logodds_[s] = std::min(params_.max_logodds, logodds_[s] + params_.hit_logodds);
+      addLogOdds(s, hit_q_);
       last_hits_.push_back(center(e.g));
     } else {
-      logodds_[s] = std::max(params_.min_logodds, logodds_[s] + params_.miss_logodds);
+      addLogOdds(s, miss_q_);
     }
     stamp_[s] = done_mark;
   }
@@ -206,18 +232,18 @@ void LocalMap::clear(std::span<const geometry::Aabb> boxes) {
     const Eigen::Vector3i hi = toIndex(b.max).cwiseMin(origin_ + params_.size_voxels - Eigen::Vector3i::Ones());
     for (int x = lo.x(); x <= hi.x(); ++x)
       for (int y = lo.y(); y <= hi.y(); ++y)
-        for (int z = lo.z(); z <= hi.z(); ++z) logodds_[storage({x, y, z})] = params_.min_logodds;
+        for (int z = lo.z(); z <= hi.z(); ++z) logodds_[storage({x, y, z})] = static_cast<std::int8_t>(min_q_);
   }
 }
 
 bool LocalMap::isOccupied(const Eigen::Vector3d& p) const {
   const Eigen::Vector3i g = toIndex(p);
-  return inWindow(g) && logodds_[storage(g)] > params_.occupied_logodds;
+  return inWindow(g) && logodds_[storage(g)] > occupied_q_;
 }
 
 float LocalMap::logOdds(const Eigen::Vector3d& p) const {
   const Eigen::Vector3i g = toIndex(p);
-  return inWindow(g) ? logodds_[storage(g)] : 0.0f;
+  return inWindow(g) ? logodds_[storage(g)] * kLogOddsUnit : 0.0f;
 }
 
 std::vector<Eigen::Vector3d> LocalMap::occupiedVoxels() const {
@@ -227,50 +253,79 @@ std::vector<Eigen::Vector3d> LocalMap::occupiedVoxels() const {
     for (int y = 0; y < S.y(); ++y)
       for (int z = 0; z < S.z(); ++z) {
         const Eigen::Vector3i g = origin_ + Eigen::Vector3i(x, y, z);
-        if (logodds_[storage(g)] > params_.occupied_logodds) out.push_back(center(g));
+        if (logodds_[storage(g)] > occupied_q_) out.push_back(center(g));
       }
   return out;
 }
 
-void LocalMap::updateDistanceField() {
-  const Eigen::Vector3i& S = params_.size_voxels;
+void LocalMap::updateDistanceField() { updateDistanceField(geometry::Aabb{windowMin(), windowMax()}); }
+
+void LocalMap::updateDistanceField(const geometry::Aabb& region) {
+  const Eigen::Vector3i w_lo = origin_, w_hi = origin_ + params_.size_voxels - Eigen::Vector3i::Ones();
+  const int margin = static_cast<int>(std::ceil(params_.distance_max_m / params_.resolution_m));
+  valid_lo_ = toIndex(region.min).cwiseMax(w_lo);
+  valid_hi_ = toIndex(region.max).cwiseMin(w_hi);
+  // Computed over the region grown by the saturation distance, so that obstacles
+  // just outside it count.
+  distance_lo_ = (valid_lo_ - Eigen::Vector3i::Constant(margin)).cwiseMax(w_lo);
+  const Eigen::Vector3i hi = (valid_hi_ + Eigen::Vector3i::Constant(margin)).cwiseMin(w_hi);
+  distance_dims_ = (hi - distance_lo_ + Eigen::Vector3i::Ones()).cwiseMax(Eigen::Vector3i::Zero());
+  const Eigen::Vector3i& D = distance_dims_;
+  distance_.assign(static_cast<std::size_t>(D.prod()), 0.0f);
+  if (D.prod() == 0) return;
+
   const float cap = static_cast<float>(params_.distance_max_m / params_.resolution_m);
   const float cap2 = cap * cap;
-  // Window-local layout: ((x * Sy) + y) * Sz + z, filled from the ring buffer.
-  for (int x = 0; x < S.x(); ++x)
-    for (int y = 0; y < S.y(); ++y) {
-      float* row = distance_.data() + (static_cast<std::size_t>(x) * S.y() + y) * S.z();
-      for (int z = 0; z < S.z(); ++z)
-        row[z] = logodds_[storage(origin_ + Eigen::Vector3i(x, y, z))] > params_.occupied_logodds ? 0.0f : cap2;
+  // Layout ((x * Dy) + y) * Dz + z. "No obstacle" is the saturation value, which
+  // is exact for every distance below it (see edt1d).
+  const Eigen::Vector3i& S = params_.size_voxels;
+  const int floor_z = toIndex(Eigen::Vector3d(0, 0, params_.distance_floor_m)).z();
+  for (int x = 0; x < D.x(); ++x)
+    for (int y = 0; y < D.y(); ++y) {
+      float* row = distance_.data() + (static_cast<std::size_t>(x) * D.y() + y) * D.z();
+      const int rx = (distance_lo_.x() + x) & (S.x() - 1), ry = (distance_lo_.y() + y) & (S.y() - 1);
+      for (int z = 0; z < D.z(); ++z) {
+        const int gz = distance_lo_.z() + z;
+        row[z] = gz >= floor_z && logodds_[ringIndex(rx, ry, gz & (S.z() - 1))] > occupied_q_ ? 0.0f : cap2;
+      }
     }
-  const int n_max = S.maxCoeff();
-  std::vector<float> d(static_cast<std::size_t>(n_max)), zb(static_cast<std::size_t>(n_max) + 1);
-  // (z breakpoints need n + 1 entries.)
+  const int n_max = D.maxCoeff();
+  std::vector<float> line(static_cast<std::size_t>(n_max)), d(static_cast<std::size_t>(n_max)),
+      zb(static_cast<std::size_t>(n_max) + 1);
   std::vector<int> v(static_cast<std::size_t>(n_max));
-  const std::size_t sz = static_cast<std::size_t>(S.z()), syz = static_cast<std::size_t>(S.y()) * sz;
-  for (std::size_t xy = 0; xy < static_cast<std::size_t>(S.x()) * S.y(); ++xy)
-    edt1d(distance_.data() + xy * sz, S.z(), 1, d, v, zb);
-  for (int x = 0; x < S.x(); ++x)
-    for (int z = 0; z < S.z(); ++z) edt1d(distance_.data() + x * syz + z, S.y(), sz, d, v, zb);
-  for (int y = 0; y < S.y(); ++y)
-    for (int z = 0; z < S.z(); ++z) edt1d(distance_.data() + y * sz + z, S.x(), syz, d, v, zb);
+  const std::size_t dz = static_cast<std::size_t>(D.z()), dyz = static_cast<std::size_t>(D.y()) * dz;
+  // Each pass copies its line into a contiguous buffer (strided lines are slow).
+  // A line holding only the saturation value stays so: skip it (most lines of a
+  // sparse map).
+  auto pass = [&](float* first, int n, std::size_t stride) {
+    bool any = false;
+    for (int q = 0; q < n; ++q) {
+      line[static_cast<std::size_t>(q)] = first[q * stride];
+      any |= line[static_cast<std::size_t>(q)] < cap2;
+    }
+    if (!any) return;
+    edt1d(line.data(), n, 1, d, v, zb);
+    for (int q = 0; q < n; ++q) first[q * stride] = line[static_cast<std::size_t>(q)];
+  };
+  for (std::size_t xy = 0; xy < static_cast<std::size_t>(D.x()) * D.y(); ++xy) pass(distance_.data() + xy * dz, D.z(), 1);
+  for (int x = 0; x < D.x(); ++x)
+    for (int z = 0; z < D.z(); ++z) pass(distance_.data() + x * dyz + z, D.y(), dz);
+  for (int y = 0; y < D.y(); ++y)
+    for (int z = 0; z < D.z(); ++z) pass(distance_.data() + y * dz + z, D.x(), dyz);
   const float r = static_cast<float>(params_.resolution_m);
   for (float& e : distance_) e = std::sqrt(std::min(e, cap2)) * r;
-  distance_origin_ = origin_;
 }
 
 double LocalMap::distanceAtIndex(const Eigen::Vector3i& g) const {
-  const Eigen::Vector3i& S = params_.size_voxels;
-  const Eigen::Vector3i l = (g - distance_origin_).cwiseMax(Eigen::Vector3i::Zero()).cwiseMin(S - Eigen::Vector3i::Ones());
-  return distance_[(static_cast<std::size_t>(l.x()) * S.y() + l.y()) * S.z() + l.z()];
+  const Eigen::Vector3i l = (g - distance_lo_).cwiseMax(Eigen::Vector3i::Zero()).cwiseMin(distance_dims_ - Eigen::Vector3i::Ones());
+  return distance_[(static_cast<std::size_t>(l.x()) * distance_dims_.y() + l.y()) * distance_dims_.z() + l.z()];
 }
 
 double LocalMap::distance(const Eigen::Vector3d& p, Eigen::Vector3d* gradient) const {
   const double r = params_.resolution_m;
   const Eigen::Vector3d c = p / r - Eigen::Vector3d::Constant(0.5);  // voxel centres at integers
   const Eigen::Vector3i base(floorDiv(c.x()), floorDiv(c.y()), floorDiv(c.z()));
-  const Eigen::Vector3i l = base - distance_origin_;
-  if ((l.array() < 0).any() || (l.array() + 1 >= params_.size_voxels.array()).any()) {
+  if ((base.array() < valid_lo_.array()).any() || (base.array() + 1 > valid_hi_.array()).any()) {
     if (gradient) gradient->setZero();
     return params_.distance_max_m;
   }

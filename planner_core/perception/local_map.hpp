@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -19,7 +20,7 @@ namespace sf::perception {
 
 struct LocalMapParams {
   double resolution_m = 0.1;
-  Eigen::Vector3i size_voxels = Eigen::Vector3i(128, 128, 32);  ///< window extent (12.8 x 12.8 x 3.2 m)
+  Eigen::Vector3i size_voxels = Eigen::Vector3i(128, 128, 32);  ///< window (12.8 x 12.8 x 3.2 m); powers of two, >= 8
   double window_z_min_m = -0.2;   ///< the window's floor in the world (z is not recentred)
   double recenter_distance_m = 1.0;  ///< move the window when the UAV is this far from its centre
   int pixel_stride = 4;           ///< integrate every n-th depth pixel in u and v
@@ -28,7 +29,9 @@ struct LocalMapParams {
   float min_logodds = -2.0f;
   float max_logodds = 3.5f;
   float occupied_logodds = 0.7f;  ///< occupied when above this (p = 0.67)
-  double distance_max_m = 2.0;    ///< the distance field saturates here
+  double distance_max_m = 1.0;    ///< the distance field saturates here
+  double distance_floor_m = 0.15; ///< occupied voxels below this height are floor: left out of the
+                                  ///< distance field (altitude limits keep the UAV off the floor)
 };
 
 class LocalMap {
@@ -48,10 +51,15 @@ class LocalMap {
   float logOdds(const Eigen::Vector3d& p_world) const;
   bool inWindow(const Eigen::Vector3d& p_world) const;
 
-  /// Recomputes the distance field from the current occupancy (whole window).
+  /// Recomputes the distance field inside `region` (clamped to the window) from
+  /// the current occupancy; obstacles up to distance_max_m outside the region
+  /// are taken into account. Without a region: the whole window.
   void updateDistanceField();
-  /// Distance to the nearest occupied voxel centre (trilinear; saturates at
-  /// distance_max_m; outside the window: distance_max_m); gradient optional.
+  void updateDistanceField(const geometry::Aabb& region);
+  /// Distance from p to the nearest occupied voxel centre, trilinear between
+  /// voxel centres, saturating at distance_max_m; outside the last computed
+  /// region it is distance_max_m. The gradient, when asked for, is exact for
+  /// the interpolation.
   double distance(const Eigen::Vector3d& p_world, Eigen::Vector3d* gradient = nullptr) const;
 
   /// Centres of the occupied voxels (for drawing and the global map).
@@ -67,18 +75,31 @@ class LocalMap {
   Eigen::Vector3i toIndex(const Eigen::Vector3d& p) const;  // global voxel index
   bool inWindow(const Eigen::Vector3i& g) const;
   std::size_t storage(const Eigen::Vector3i& g) const;     // index into the ring buffer
+  std::size_t ringIndex(int rx, int ry, int rz) const;     // from ring coordinates (g & (size - 1))
   Eigen::Vector3d center(const Eigen::Vector3i& g) const;
   void clearSlab(int axis, int global_from, int global_to);
   double distanceAtIndex(const Eigen::Vector3i& g) const;
+  void addLogOdds(std::size_t i, int delta) {
+    logodds_[i] = static_cast<std::int8_t>(std::clamp(logodds_[i] + delta, min_q_, max_q_));
+  }
 
   LocalMapParams params_;
   Eigen::Vector3i origin_ = Eigen::Vector3i::Zero();  ///< global index of the window's min corner
-  Eigen::Vector3i distance_origin_ = Eigen::Vector3i::Zero();  ///< origin_ when the field was computed
   bool centered_ = false;
-  std::vector<float> logodds_;
-  std::vector<float> distance_;       ///< metres, window-local layout at distance_origin_
-  std::vector<std::uint32_t> stamp_;  ///< per-voxel frame stamp, to update each voxel once per frame
-  std::uint32_t frame_stamp_ = 0;
+
+  // Log-odds in units of 1/16 (int8): two bytes per voxel with the stamp keep the
+  // window (512 k voxels) cache-resident for the ray casting. Voxels are stored
+  // in 8 x 8 x 8 blocks so that a ray's consecutive voxels share cache lines.
+  static constexpr float kLogOddsUnit = 1.0f / 16.0f;
+  std::vector<std::int8_t> logodds_;
+  int hit_q_ = 0, miss_q_ = 0, min_q_ = 0, max_q_ = 0, occupied_q_ = 0;
+  int blocks_y_ = 0, blocks_z_ = 0;
+  std::vector<float> distance_;  ///< metres, dense over [distance_lo_, distance_lo_ + distance_dims_)
+  Eigen::Vector3i distance_lo_ = Eigen::Vector3i::Zero();
+  Eigen::Vector3i distance_dims_ = Eigen::Vector3i::Zero();
+  Eigen::Vector3i valid_lo_ = Eigen::Vector3i::Zero(), valid_hi_ = Eigen::Vector3i::Constant(-1);
+  std::vector<std::uint8_t> stamp_;  ///< per-voxel frame stamp, to update each voxel once per frame
+  int frame_stamp_ = 0;
   std::vector<Eigen::Vector3d> last_hits_;
 };
 

@@ -3,6 +3,7 @@
 #include "planner_core/perception/hungarian.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace sf::perception {
 
@@ -60,7 +61,10 @@ void Tracker::fuse(Track& t, const Object3D& o, double stamp_s) {
   }
   t.kf.update(z);
   ++t.hits;
-  if (t.status == TrackStatus::kLost || (t.status == TrackStatus::kTentative && t.hits >= params_.confirm_hits))
+  const double speed_sigma = std::sqrt(std::max(t.kf.covariance()(2, 2), t.kf.covariance()(3, 3)));
+  if (t.status == TrackStatus::kLost ||
+      (t.status == TrackStatus::kTentative && t.hits >= params_.confirm_hits &&
+       speed_sigma <= params_.confirm_speed_sigma_mps))
     t.status = TrackStatus::kConfirmed;
   const double a = params_.size_smoothing;
   t.width_m = (1 - a) * t.width_m + a * std::max(o.box_world.size().x(), o.box_world.size().y());

@@ -22,7 +22,8 @@ struct TrackerParams {
   KalmanParams kf;
   double gate_m = 1.0;                ///< farther detections never associate with a track, m
   double reset_mahalanobis2 = 30.0;   ///< squared innovation distance that counts as a tracking error
-  int confirm_hits = 3;               ///< hits that turn a tentative track into a confirmed one
+  int confirm_hits = 3;               ///< hits that turn a tentative track into a confirmed one ...
+  double confirm_speed_sigma_mps = 0.25;  ///< ... once its velocity is known this well (sigma per axis)
   double tentative_timeout_s = 0.25;  ///< a tentative track unmatched this long is dropped
   double lost_after_s = 0.3;          ///< a confirmed track unmatched this long is lost
   double delete_after_s = 3.0;        ///< a lost track is forgotten after this long

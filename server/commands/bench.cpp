@@ -14,7 +14,8 @@ int bench(const Args& args) {
       "Benchmarks of docs/benchmarks.md. Each prints a table and progress on stderr,\n"
       "and with --json one JSON object on stdout.\n\n"
       "benchmarks:\n"
-      "  render      frames per second of the simulated RGB-D camera\n\n"
+      "  render      frames per second of the simulated RGB-D camera\n"
+      "  tracking    paper Table 1: tracker RMSE, near-wall detection, perception time\n\n"
       "Run 'safeflight bench NAME --help' for a benchmark's options.\n";
   if (args.empty() || args[0] == "--help" || args[0] == "-h") {
     std::cout << kHelp;
@@ -22,6 +23,7 @@ int bench(const Args& args) {
   }
   const Args rest(args.begin() + 1, args.end());
   if (args[0] == "render") return sf::bench::renderBench(rest);
+  if (args[0] == "tracking") return sf::bench::trackingBench(rest);
   throw cli::UsageError("unknown benchmark '" + args[0] + "' (see 'safeflight bench --help')");
 }
 

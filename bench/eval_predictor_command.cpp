@@ -1,0 +1,66 @@
+// `safeflight eval-predictor`: the project's Kalman filter and predictor on real
+// pedestrian tracks, against the constant-velocity anchor.
+
+#include "bench/bench.hpp"
+#include "bench/predictor_eval.hpp"
+#include "server/cli.hpp"
+#include "server/paths.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <iostream>
+
+namespace sf::bench {
+
+int evalPredictorCommand(const std::vector<std::string>& args) {
+  cli::ArgParser p("safeflight eval-predictor --tracks FILE [--truth FILE] [options]",
+                   "Windows of OBS + PRED consecutive samples per pedestrian (t_s,id,x_m,y_m CSV);\n"
+                   "the Kalman filter sees the observed part, the predictor extrapolates, and the\n"
+                   "errors against the truth are averaged: ADE over the predicted steps, FDE at\n"
+                   "the last. The constant-velocity model (last two observations) is reported\n"
+                   "beside it. --noise adds Gaussian noise to the observations only.");
+  p.option("tracks", "FILE", "observed tracks CSV")
+      .option("truth", "FILE", "clean tracks to measure against (default: --tracks)", "")
+      .option("obs", "N", "observed samples per window", "8")
+      .option("pred", "N", "predicted samples per window", "12")
+      .option("dt", "SECONDS", "sample spacing", "0.4")
+      .option("noise", "SIGMA_M", "Gaussian noise added to observed positions", "0")
+      .option("seed", "N", "seed of the added noise", "1")
+      .option("meas-sigma", "M", "the filter's measurement sigma", "0.15")
+      .option("accel-sigma", "MPS2", "the filter's acceleration noise", "0.3")
+      .flag("json", "print one JSON object on stdout");
+  if (!p.parse(args, std::cout)) return 0;
+  PredictorEvalParams params;
+  params.obs = static_cast<int>(p.getInt("obs"));
+  params.pred = static_cast<int>(p.getInt("pred"));
+  params.sample_dt_s = p.getDouble("dt");
+  params.added_noise_sigma_m = p.getDouble("noise");
+  params.seed = static_cast<std::uint64_t>(p.getInt("seed"));
+  params.kf.meas_sigma_m = p.getDouble("meas-sigma");
+  params.kf.accel_noise_mps2 = p.getDouble("accel-sigma");
+  if (params.obs < 2 || params.obs > 100) throw cli::UsageError("--obs must be in [2, 100]");
+  if (params.pred < 1 || params.pred > 200) throw cli::UsageError("--pred must be in [1, 200]");
+  if (params.sample_dt_s <= 0) throw cli::UsageError("--dt must be > 0");
+  if (params.added_noise_sigma_m < 0) throw cli::UsageError("--noise must be >= 0");
+  if (params.kf.meas_sigma_m <= 0 || params.kf.accel_noise_mps2 <= 0)
+    throw cli::UsageError("--meas-sigma and --accel-sigma must be > 0");
+
+  const auto observed = readTracks(paths::resolve(p.get("tracks")));
+  const auto truth = p.get("truth").empty() ? observed : readTracks(paths::resolve(p.get("truth")));
+  const PredictorScores s = evaluatePredictor(observed, truth, params);
+  std::fprintf(stderr, "%zu windows (%d observed, %d predicted, %.2f s apart)\n", s.windows, params.obs, params.pred,
+               params.sample_dt_s);
+  std::fprintf(stderr, "%-22s %8s %8s\n", "predictor", "ADE m", "FDE m");
+  std::fprintf(stderr, "%-22s %8.3f %8.3f\n", "Kalman (project)", s.ade_m, s.fde_m);
+  std::fprintf(stderr, "%-22s %8.3f %8.3f\n", "constant velocity", s.cv_ade_m, s.cv_fde_m);
+  if (s.cv_ade_m > 0) std::fprintf(stderr, "ADE %+.1f %% vs constant velocity\n", 100 * (s.ade_m / s.cv_ade_m - 1));
+  if (p.has("json"))
+    std::cout << nlohmann::json{{"windows", s.windows}, {"ade_m", s.ade_m},       {"fde_m", s.fde_m},
+                                {"cv_ade_m", s.cv_ade_m}, {"cv_fde_m", s.cv_fde_m}}
+                     .dump(2)
+              << "\n";
+  return s.windows > 0 ? 0 : 1;
+}
+
+}  // namespace sf::bench
