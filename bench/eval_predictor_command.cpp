@@ -14,12 +14,13 @@
 namespace sf::bench {
 
 int evalPredictorCommand(const std::vector<std::string>& args) {
-  cli::ArgParser p("safeflight eval-predictor --tracks FILE [--truth FILE] [options]",
-                   "Windows of OBS + PRED consecutive samples per pedestrian (t_s,id,x_m,y_m CSV);\n"
-                   "the Kalman filter sees the observed part, the predictor extrapolates, and the\n"
-                   "errors against the truth are averaged: ADE over the predicted steps, FDE at\n"
-                   "the last. The constant-velocity model (last two observations) is reported\n"
-                   "beside it. --noise adds Gaussian noise to the observations only.");
+  cli::ArgParser p(
+      "safeflight eval-predictor --tracks FILE [--truth FILE] [options]",
+      "Windows of OBS + PRED consecutive samples per pedestrian (t_s,id,x_m,y_m CSV);\n"
+      "the Kalman filter sees the observed part, the predictor extrapolates, and the\n"
+      "errors against the truth are averaged: ADE over the predicted steps, FDE at\n"
+      "the last. The constant-velocity model (last two observations) is reported\n"
+      "beside it. --noise adds Gaussian noise to the observations only.");
   p.option("tracks", "FILE", "observed tracks CSV")
       .option("truth", "FILE", "clean tracks to measure against (default: --tracks)", "")
       .option("obs", "N", "observed samples per window", "8")
@@ -49,15 +50,19 @@ int evalPredictorCommand(const std::vector<std::string>& args) {
   const auto observed = readTracks(paths::resolve(p.get("tracks")));
   const auto truth = p.get("truth").empty() ? observed : readTracks(paths::resolve(p.get("truth")));
   const PredictorScores s = evaluatePredictor(observed, truth, params);
-  std::fprintf(stderr, "%zu windows (%d observed, %d predicted, %.2f s apart)\n", s.windows, params.obs, params.pred,
-               params.sample_dt_s);
+  std::fprintf(stderr, "%zu windows (%d observed, %d predicted, %.2f s apart)\n", s.windows,
+               params.obs, params.pred, params.sample_dt_s);
   std::fprintf(stderr, "%-22s %8s %8s\n", "predictor", "ADE m", "FDE m");
   std::fprintf(stderr, "%-22s %8.3f %8.3f\n", "Kalman (project)", s.ade_m, s.fde_m);
   std::fprintf(stderr, "%-22s %8.3f %8.3f\n", "constant velocity", s.cv_ade_m, s.cv_fde_m);
-  if (s.cv_ade_m > 0) std::fprintf(stderr, "ADE %+.1f %% vs constant velocity\n", 100 * (s.ade_m / s.cv_ade_m - 1));
+  if (s.cv_ade_m > 0)
+    std::fprintf(stderr, "ADE %+.1f %% vs constant velocity\n", 100 * (s.ade_m / s.cv_ade_m - 1));
   if (p.has("json"))
-    std::cout << nlohmann::json{{"windows", s.windows}, {"ade_m", s.ade_m},       {"fde_m", s.fde_m},
-                                {"cv_ade_m", s.cv_ade_m}, {"cv_fde_m", s.cv_fde_m}}
+    std::cout << nlohmann::json{{"windows", s.windows},
+                                {"ade_m", s.ade_m},
+                                {"fde_m", s.fde_m},
+                                {"cv_ade_m", s.cv_ade_m},
+                                {"cv_fde_m", s.cv_fde_m}}
                      .dump(2)
               << "\n";
   return s.windows > 0 ? 0 : 1;

@@ -23,8 +23,10 @@ std::vector<TrackSample> readTracks(const std::string& path) {
     std::stringstream ss(line);
     TrackSample s;
     char c1 = 0, c2 = 0, c3 = 0;
-    if (!(ss >> s.t_s >> c1 >> s.id >> c2 >> s.p.x() >> c3 >> s.p.y()) || c1 != ',' || c2 != ',' || c3 != ',')
-      throw std::runtime_error(path + ":" + std::to_string(line_no) + ": expected t_s,id,x_m,y_m, got '" + line + "'");
+    if (!(ss >> s.t_s >> c1 >> s.id >> c2 >> s.p.x() >> c3 >> s.p.y()) || c1 != ',' || c2 != ',' ||
+        c3 != ',')
+      throw std::runtime_error(path + ":" + std::to_string(line_no) +
+                               ": expected t_s,id,x_m,y_m, got '" + line + "'");
     out.push_back(s);
   }
   return out;
@@ -40,7 +42,8 @@ std::vector<Series> runsOf(const std::vector<TrackSample>& samples, double dt) {
   for (const auto& s : samples) by_id[s.id].push_back(s);
   std::vector<Series> runs;
   for (auto& [id, series] : by_id) {
-    std::sort(series.begin(), series.end(), [](const auto& a, const auto& b) { return a.t_s < b.t_s; });
+    std::sort(series.begin(), series.end(),
+              [](const auto& a, const auto& b) { return a.t_s < b.t_s; });
     Series run;
     for (const auto& s : series) {
       if (!run.empty() && std::abs(s.t_s - run.back().t_s - dt) > 0.25 * dt) {
@@ -56,13 +59,16 @@ std::vector<Series> runsOf(const std::vector<TrackSample>& samples, double dt) {
 
 }  // namespace
 
-PredictorScores evaluatePredictor(const std::vector<TrackSample>& observed, const std::vector<TrackSample>& truth,
+PredictorScores evaluatePredictor(const std::vector<TrackSample>& observed,
+                                  const std::vector<TrackSample>& truth,
                                   const PredictorEvalParams& P) {
   std::map<std::pair<long long, int>, Eigen::Vector2d> observed_at;
   util::Rng rng(P.seed);
   for (const auto& s : observed) {
     Eigen::Vector2d p = s.p;
-    if (P.added_noise_sigma_m > 0) p += Eigen::Vector2d(rng.normal(0, P.added_noise_sigma_m), rng.normal(0, P.added_noise_sigma_m));
+    if (P.added_noise_sigma_m > 0)
+      p += Eigen::Vector2d(rng.normal(0, P.added_noise_sigma_m),
+                           rng.normal(0, P.added_noise_sigma_m));
     observed_at[{std::llround(s.t_s * 1000), s.id}] = p;
   }
   PredictorScores r;

@@ -30,7 +30,8 @@ struct PredictorEvalParams {
   int obs = 8;
   int pred = 12;
   double sample_dt_s = 0.4;
-  double added_noise_sigma_m = 0.0;  ///< Gaussian noise added to observed positions (truth stays clean)
+  double added_noise_sigma_m =
+      0.0;  ///< Gaussian noise added to observed positions (truth stays clean)
   std::uint64_t seed = 1;
   perception::KalmanParams kf;
 };
@@ -43,7 +44,8 @@ struct PredictorScores {
 
 /// `observed` may carry noise; errors are measured against `truth` (same t and
 /// id). Pass the same vector twice for clean tracks.
-PredictorScores evaluatePredictor(const std::vector<TrackSample>& observed, const std::vector<TrackSample>& truth,
+PredictorScores evaluatePredictor(const std::vector<TrackSample>& observed,
+                                  const std::vector<TrackSample>& truth,
                                   const PredictorEvalParams& params);
 
 }  // namespace sf::bench

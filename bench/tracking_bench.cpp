@@ -30,20 +30,23 @@ namespace {
 // A constant-speed reference along a polyline.
 class LaneReference {
  public:
-  LaneReference(std::vector<Eigen::Vector3d> points, double speed) : points_(std::move(points)), speed_(speed) {}
+  LaneReference(std::vector<Eigen::Vector3d> points, double speed)
+      : points_(std::move(points)), speed_(speed) {}
   sim::Setpoint at(double t) const {
     double s = speed_ * t;
     for (std::size_t i = 0; i + 1 < points_.size(); ++i) {
       const Eigen::Vector3d d = points_[i + 1] - points_[i];
       const double len = d.norm();
-      if (s <= len) return {points_[i] + d * (s / len), d / len * speed_, Eigen::Vector3d::Zero(), 0.0};
+      if (s <= len)
+        return {points_[i] + d * (s / len), d / len * speed_, Eigen::Vector3d::Zero(), 0.0};
       s -= len;
     }
     return sim::Setpoint::hover(points_.back(), 0.0);
   }
   double duration() const {
     double len = 0;
-    for (std::size_t i = 0; i + 1 < points_.size(); ++i) len += (points_[i + 1] - points_[i]).norm();
+    for (std::size_t i = 0; i + 1 < points_.size(); ++i)
+      len += (points_[i + 1] - points_[i]).norm();
     return len / speed_;
   }
 
@@ -63,7 +66,8 @@ struct PathResult {
 
 enum class Path { kSim, kUDepth };
 
-std::unique_ptr<perception::Detector> makeDetector(Path path, const sim::Scenario& s, std::uint64_t seed) {
+std::unique_ptr<perception::Detector> makeDetector(Path path, const sim::Scenario& s,
+                                                   std::uint64_t seed) {
   if (path == Path::kUDepth) return std::make_unique<perception::UDepthDetector>();
   perception::SimDetectorParams p;
   p.edge_jitter_px = s.detector_noise.edge_jitter_px;
@@ -76,8 +80,8 @@ std::unique_ptr<perception::Detector> makeDetector(Path path, const sim::Scenari
 
 // Flies one trial; calls `per_frame(world, pipeline, capture)` after each frame.
 template <typename F>
-double flyTrial(const sim::Scenario& scenario, Path path, std::uint64_t seed, perception::PerceptionParams params,
-                F&& per_frame) {
+double flyTrial(const sim::Scenario& scenario, Path path, std::uint64_t seed,
+                perception::PerceptionParams params, F&& per_frame) {
   sim::World world(scenario, seed);
   params.use_global_map = false;  // the global map runs off the flight loop; not timed here
   perception::PerceptionPipeline pipeline(params, makeDetector(path, scenario, seed));
@@ -87,8 +91,9 @@ double flyTrial(const sim::Scenario& scenario, Path path, std::uint64_t seed, pe
 
   const Eigen::Vector3d start = scenario.start.position_m;
   const Eigen::Vector3d goal = scenario.goal_m.value_or(start + Eigen::Vector3d(10, 0, 0));
-  const LaneReference lane({start, start + Eigen::Vector3d(2.5, -1.2, 0), goal + Eigen::Vector3d(-2.5, -1.2, 0), goal},
-                           1.0);
+  const LaneReference lane(
+      {start, start + Eigen::Vector3d(2.5, -1.2, 0), goal + Eigen::Vector3d(-2.5, -1.2, 0), goal},
+      1.0);
   const double dt = 1.0 / scenario.camera.rate_hz;
   const int frames = static_cast<int>(lane.duration() / dt) + 30;
   sim::CameraCapture cap;
@@ -110,53 +115,58 @@ bool inView(const sim::World& world, const sim::CameraCapture& cap, std::size_t 
   return std::count(cap.object_id.data.begin(), cap.object_id.data.end(), id) >= 300;
 }
 
-PathResult runPath(Path path, const sim::Scenario& corridor, const sim::Scenario& near_wall, int trials,
-                   std::uint64_t seed0, const perception::PerceptionParams& params, ProgressBar& bar, long& done) {
+PathResult runPath(Path path, const sim::Scenario& corridor, const sim::Scenario& near_wall,
+                   int trials, std::uint64_t seed0, const perception::PerceptionParams& params,
+                   ProgressBar& bar, long& done) {
   PathResult r;
   r.detector = path == Path::kSim ? "sim" : "udepth";
   for (int trial = 0; trial < trials; ++trial) {
     const std::uint64_t seed = seed0 + static_cast<std::uint64_t>(trial);
-    r.sim_s += flyTrial(corridor, path, seed, params, [&](const sim::World& w, const perception::PerceptionPipeline& p,
-                                                  const sim::CameraCapture& cap) {
-      const auto& tm = p.lastTimings();
-      r.perception_ms.push_back(tm.total());
-      r.detect_ms.push_back(tm.detect_ms);
-      r.lift_ms.push_back(tm.lift_ms);
-      r.track_ms.push_back(tm.track_ms);
-      r.map_ms.push_back(tm.map_ms);
-      if (!inView(w, cap, 0, corridor.camera.max_range_m)) return;
-      const sim::PersonState& truth = w.people()[0];
-      const perception::Track* best = nullptr;
-      double best_d = 1.0;  // a track farther than 1 m is not this person's
-      for (const auto& t : p.tracker().tracks()) {
-        if (t.status != perception::TrackStatus::kConfirmed) continue;
-        const double d = (t.positionAt(w.time()) - truth.position_m).norm();
-        if (d < best_d) {
-          best_d = d;
-          best = &t;
-        }
-      }
-      if (!best) return;
-      r.pos_sq += (best->positionAt(w.time()) - truth.position_m).squaredNorm();
-      r.vel_sq += (best->kf.velocity() - truth.velocity_mps).squaredNorm();
-      ++r.frames;
-    });
+    r.sim_s += flyTrial(corridor, path, seed, params,
+                        [&](const sim::World& w, const perception::PerceptionPipeline& p,
+                            const sim::CameraCapture& cap) {
+                          const auto& tm = p.lastTimings();
+                          r.perception_ms.push_back(tm.total());
+                          r.detect_ms.push_back(tm.detect_ms);
+                          r.lift_ms.push_back(tm.lift_ms);
+                          r.track_ms.push_back(tm.track_ms);
+                          r.map_ms.push_back(tm.map_ms);
+                          if (!inView(w, cap, 0, corridor.camera.max_range_m)) return;
+                          const sim::PersonState& truth = w.people()[0];
+                          const perception::Track* best = nullptr;
+                          double best_d = 1.0;  // a track farther than 1 m is not this person's
+                          for (const auto& t : p.tracker().tracks()) {
+                            if (t.status != perception::TrackStatus::kConfirmed) continue;
+                            const double d = (t.positionAt(w.time()) - truth.position_m).norm();
+                            if (d < best_d) {
+                              best_d = d;
+                              best = &t;
+                            }
+                          }
+                          if (!best) return;
+                          r.pos_sq += (best->positionAt(w.time()) - truth.position_m).squaredNorm();
+                          r.vel_sq += (best->kf.velocity() - truth.velocity_mps).squaredNorm();
+                          ++r.frames;
+                        });
     bar.update(++done);
     // Near-wall detection rate: a lifted detection within 0.5 m of the person.
-    r.sim_s += flyTrial(near_wall, path, seed, params, [&](const sim::World& w, const perception::PerceptionPipeline& p,
-                                                   const sim::CameraCapture& cap) {
-      if (!inView(w, cap, 0, near_wall.camera.max_range_m)) return;
-      ++r.near_wall_in_view;
-      // Detections may describe the previous frame: compare with the truth then.
-      for (const auto& o : p.lastObjects()) {
-        const double t_obs = o.stamp_s;
-        const Eigen::Vector2d truth = sim::PedestrianPath(near_wall.people[0], near_wall.body).at(t_obs).position_m;
-        if ((o.centroid_world.head<2>() - truth).norm() < 0.5) {
-          ++r.near_wall_detected;
-          break;
-        }
-      }
-    });
+    r.sim_s += flyTrial(
+        near_wall, path, seed, params,
+        [&](const sim::World& w, const perception::PerceptionPipeline& p,
+            const sim::CameraCapture& cap) {
+          if (!inView(w, cap, 0, near_wall.camera.max_range_m)) return;
+          ++r.near_wall_in_view;
+          // Detections may describe the previous frame: compare with the truth then.
+          for (const auto& o : p.lastObjects()) {
+            const double t_obs = o.stamp_s;
+            const Eigen::Vector2d truth =
+                sim::PedestrianPath(near_wall.people[0], near_wall.body).at(t_obs).position_m;
+            if ((o.centroid_world.head<2>() - truth).norm() < 0.5) {
+              ++r.near_wall_detected;
+              break;
+            }
+          }
+        });
     bar.update(++done);
   }
   return r;
@@ -165,11 +175,12 @@ PathResult runPath(Path path, const sim::Scenario& corridor, const sim::Scenario
 }  // namespace
 
 int trackingBench(const std::vector<std::string>& args) {
-  cli::ArgParser p("safeflight bench tracking [options]",
-                   "Paper Table 1: RMSE of the tracked pedestrian's position and velocity in the\n"
-                   "corridor (frames with the pedestrian in range and its track confirmed), for the\n"
-                   "RGB path (SimDetector) and the depth-only path (UDepthDetector); detection rate\n"
-                   "with the pedestrian 0.5 m from the wall; perception time per frame.");
+  cli::ArgParser p(
+      "safeflight bench tracking [options]",
+      "Paper Table 1: RMSE of the tracked pedestrian's position and velocity in the\n"
+      "corridor (frames with the pedestrian in range and its track confirmed), for the\n"
+      "RGB path (SimDetector) and the depth-only path (UDepthDetector); detection rate\n"
+      "with the pedestrian 0.5 m from the wall; perception time per frame.");
   p.option("scenario", "FILE", "corridor scenario", "scenarios/corridor.json")
       .option("near-wall", "FILE", "near-wall scenario", "scenarios/corridor_near_wall.json")
       .option("trials", "N", "trials per path (seeds seed .. seed+N-1)", "3")
@@ -186,9 +197,11 @@ int trackingBench(const std::vector<std::string>& args) {
   const sim::Scenario near_wall = sim::loadScenario(paths::resolve(p.get("near-wall")));
 
   perception::PerceptionParams params;
-  if (!p.get("accel-sigma").empty()) params.tracker.kf.accel_noise_mps2 = p.getDouble("accel-sigma");
+  if (!p.get("accel-sigma").empty())
+    params.tracker.kf.accel_noise_mps2 = p.getDouble("accel-sigma");
   if (!p.get("meas-sigma").empty()) params.tracker.kf.meas_sigma_m = p.getDouble("meas-sigma");
-  if (!p.get("confirm-sigma").empty()) params.tracker.confirm_speed_sigma_mps = p.getDouble("confirm-sigma");
+  if (!p.get("confirm-sigma").empty())
+    params.tracker.confirm_speed_sigma_mps = p.getDouble("confirm-sigma");
 
   const auto wall0 = std::chrono::steady_clock::now();
   ProgressBar bar("tracking", 4L * trials);
@@ -197,19 +210,21 @@ int trackingBench(const std::vector<std::string>& args) {
   for (Path path : {Path::kSim, Path::kUDepth})
     results.push_back(runPath(path, corridor, near_wall, trials, seed, params, bar, done));
   bar.finish();
-  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
 
   double sim_s = 0;
   nlohmann::json methods = nlohmann::json::array();
-  std::fprintf(stderr, "\n%-8s %14s %16s %8s %18s %12s %10s\n", "detector", "position RMSE", "velocity RMSE", "frames",
-               "near-wall det.", "perc. med", "perc. p99");
+  std::fprintf(stderr, "\n%-8s %14s %16s %8s %18s %12s %10s\n", "detector", "position RMSE",
+               "velocity RMSE", "frames", "near-wall det.", "perc. med", "perc. p99");
   for (const auto& r : results) {
     sim_s += r.sim_s;
     const double pos = rms(r.pos_sq, r.frames), vel = rms(r.vel_sq, r.frames);
-    const double rate = r.near_wall_in_view ? double(r.near_wall_detected) / double(r.near_wall_in_view) : 0.0;
+    const double rate =
+        r.near_wall_in_view ? double(r.near_wall_detected) / double(r.near_wall_in_view) : 0.0;
     const double med = quantile(r.perception_ms, 0.5), p99 = quantile(r.perception_ms, 0.99);
-    std::fprintf(stderr, "%-8s %12.3f m %12.3f m/s %8zu %17.1f%% %9.2f ms %7.2f ms\n", r.detector.c_str(), pos, vel,
-                 r.frames, 100 * rate, med, p99);
+    std::fprintf(stderr, "%-8s %12.3f m %12.3f m/s %8zu %17.1f%% %9.2f ms %7.2f ms\n",
+                 r.detector.c_str(), pos, vel, r.frames, 100 * rate, med, p99);
     methods.push_back({{"detector", r.detector},
                        {"position_rmse_m", pos},
                        {"velocity_rmse_mps", vel},
@@ -222,12 +237,14 @@ int trackingBench(const std::vector<std::string>& args) {
                          {"lift", quantile(r.lift_ms, 0.5)},
                          {"track", quantile(r.track_ms, 0.5)},
                          {"map", quantile(r.map_ms, 0.5)}}}});
-    std::fprintf(stderr, "         stages (median ms): detect %.2f, lift %.2f, track %.3f, map %.2f\n",
+    std::fprintf(stderr,
+                 "         stages (median ms): detect %.2f, lift %.2f, track %.3f, map %.2f\n",
                  quantile(r.detect_ms, 0.5), quantile(r.lift_ms, 0.5), quantile(r.track_ms, 0.5),
                  quantile(r.map_ms, 0.5));
   }
   std::fprintf(stderr,
-               "paper: NanoDet+KF 0.14 m / 0.16 m/s, Method III (U-depth) 0.11 / 0.08; goal <= 0.10 m / 0.07 m/s\n"
+               "paper: NanoDet+KF 0.14 m / 0.16 m/s, Method III (U-depth) 0.11 / 0.08; goal <= "
+               "0.10 m / 0.07 m/s\n"
                "sim_time / wall_time = %.1f\n",
                sim_s / wall_s);
   if (p.has("json")) {

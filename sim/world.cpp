@@ -118,7 +118,8 @@ void World::captureFrame(CameraCapture& out) {
   const std::int64_t seq = sequence_++;
   const auto useq = static_cast<std::uint64_t>(seq);
   out.T_world_camera_true = cameraPose();
-  renderer_.render(faces_, out.T_world_camera_true, util::deriveSeed(seed_, useq, 1), render_buffer_);
+  renderer_.render(faces_, out.T_world_camera_true, util::deriveSeed(seed_, useq, 1),
+                   render_buffer_);
 
   sensor::RgbdFrame& f = out.frame;
   f.sequence = seq;

@@ -22,3 +22,18 @@ safeflight_test(server_tests
   server/commands_test.cpp)
 target_link_libraries(server_tests PRIVATE sf_commands sf_io nlohmann_json::nlohmann_json PkgConfig::HTTPLIB
                                            Threads::Threads)
+
+safeflight_test(perception_tests
+  perception/hungarian_test.cpp
+  perception/kalman_filter_test.cpp
+  perception/tracker_test.cpp
+  perception/predictor_test.cpp
+  perception/local_map_test.cpp
+  perception/rendered_frames_test.cpp)
+target_link_libraries(perception_tests PRIVATE sf_perception sf_sim)
+
+safeflight_test(perception_io_tests
+  perception/nanodet_decoder_test.cpp
+  perception/global_map_test.cpp
+  perception/predictor_real_data_test.cpp)
+target_link_libraries(perception_io_tests PRIVATE sf_onnx_detector sf_perception sf_bench)

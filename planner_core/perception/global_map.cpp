@@ -53,8 +53,10 @@ void GlobalMap::run() {
     octomap::Pointcloud cloud;
     cloud.reserve(job.points.size());
     for (const auto& p : job.points)
-      cloud.push_back(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()));
-    const octomap::point3d origin(static_cast<float>(job.origin.x()), static_cast<float>(job.origin.y()),
+      cloud.push_back(static_cast<float>(p.x()), static_cast<float>(p.y()),
+                      static_cast<float>(p.z()));
+    const octomap::point3d origin(static_cast<float>(job.origin.x()),
+                                  static_cast<float>(job.origin.y()),
                                   static_cast<float>(job.origin.z()));
     lock.lock();
     tree_->insertPointCloud(cloud, origin, params_.max_range_m, false, true);

@@ -76,9 +76,9 @@ std::vector<int> solveGatedAssignment(const Eigen::MatrixXd& cost, double gate) 
   Eigen::MatrixXd padded = Eigen::MatrixXd::Constant(n + m, m + n, big);
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < m; ++j) padded(i, j) = cost(i, j) <= gate ? cost(i, j) : big;
-  for (int i = 0; i < n; ++i) padded(i, m + i) = gate;   // row i unassigned
-  for (int j = 0; j < m; ++j) padded(n + j, j) = gate;   // column j unassigned
-  padded.bottomRightCorner(m, n).setZero();              // dummy to dummy: free
+  for (int i = 0; i < n; ++i) padded(i, m + i) = gate;  // row i unassigned
+  for (int j = 0; j < m; ++j) padded(n + j, j) = gate;  // column j unassigned
+  padded.bottomRightCorner(m, n).setZero();             // dummy to dummy: free
   const std::vector<int> full = solveAssignment(padded);
   std::vector<int> out(n, -1);
   for (int i = 0; i < n; ++i)

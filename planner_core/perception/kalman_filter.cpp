@@ -4,7 +4,8 @@
 
 namespace sf::perception {
 
-ConstantVelocityKF::ConstantVelocityKF(const KalmanParams& params, const Eigen::Vector2d& first_position)
+ConstantVelocityKF::ConstantVelocityKF(const KalmanParams& params,
+                                       const Eigen::Vector2d& first_position)
     : params_(params) {
   x_ << first_position, 0.0, 0.0;
   P_.setZero();
@@ -40,15 +41,17 @@ void ConstantVelocityKF::predict(double dt) {
 
 double ConstantVelocityKF::mahalanobis2(const Eigen::Vector2d& z) const {
   const Eigen::Vector2d y = z - x_.head<2>();
-  const Eigen::Matrix2d S =
-      P_.topLeftCorner<2, 2>() + Eigen::Matrix2d::Identity() * params_.meas_sigma_m * params_.meas_sigma_m;
+  const Eigen::Matrix2d S = P_.topLeftCorner<2, 2>() + Eigen::Matrix2d::Identity() *
+                                                           params_.meas_sigma_m *
+                                                           params_.meas_sigma_m;
   return y.dot(S.ldlt().solve(y));
 }
 
 double ConstantVelocityKF::update(const Eigen::Vector2d& z) {
   const Eigen::Vector2d y = z - x_.head<2>();
-  const Eigen::Matrix2d S =
-      P_.topLeftCorner<2, 2>() + Eigen::Matrix2d::Identity() * params_.meas_sigma_m * params_.meas_sigma_m;
+  const Eigen::Matrix2d S = P_.topLeftCorner<2, 2>() + Eigen::Matrix2d::Identity() *
+                                                           params_.meas_sigma_m *
+                                                           params_.meas_sigma_m;
   const Eigen::LDLT<Eigen::Matrix2d> S_ldlt(S);
   const double d2 = y.dot(S_ldlt.solve(y));
   // K = P H^T S^-1, with H = [I 0]

@@ -9,8 +9,8 @@
 namespace sf::perception {
 
 struct KalmanParams {
-  double accel_noise_mps2 = 0.3;   ///< sigma of the unmodelled acceleration (sqrt of q), m/s^2
-  double meas_sigma_m = 0.05;      ///< sigma of a centroid measurement per axis, m
+  double accel_noise_mps2 = 0.3;      ///< sigma of the unmodelled acceleration (sqrt of q), m/s^2
+  double meas_sigma_m = 0.05;         ///< sigma of a centroid measurement per axis, m
   double init_speed_sigma_mps = 1.5;  ///< prior sigma of a new track's velocity per axis
 };
 

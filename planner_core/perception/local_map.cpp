@@ -2,23 +2,26 @@
 
 #include <algorithm>
 #include <bit>
-#include <stdexcept>
-#include <string>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+#include <string>
 
 namespace sf::perception {
 
 namespace {
 
-int floorDiv(double x) { return static_cast<int>(std::floor(x)); }
+int floorDiv(double x) {
+  return static_cast<int>(std::floor(x));
+}
 
 // One-dimensional squared Euclidean distance transform (Felzenszwalb &
 // Huttenlocher 2012): f[q] <- min_p (q - p)^2 + f[p], over n samples with a
 // stride, through the lower envelope of parabolas. All f must be finite: the
 // caller uses the saturation value for "no obstacle", which is exact for every
 // result below it.
-void edt1d(float* f, int n, std::size_t stride, std::vector<float>& d, std::vector<int>& v, std::vector<float>& z) {
+void edt1d(float* f, int n, std::size_t stride, std::vector<float>& d, std::vector<int>& v,
+           std::vector<float>& z) {
   constexpr float kInf = std::numeric_limits<float>::infinity();
   int k = 0;
   v[0] = 0;
@@ -53,7 +56,8 @@ LocalMap::LocalMap(const LocalMapParams& params) : params_(params) {
   for (int a = 0; a < 3; ++a) {
     const int n = params.size_voxels[a];
     if (n < 8 || (n & (n - 1)) != 0)
-      throw std::invalid_argument("LocalMapParams::size_voxels must be powers of two >= 8, got " + std::to_string(n));
+      throw std::invalid_argument("LocalMapParams::size_voxels must be powers of two >= 8, got " +
+                                  std::to_string(n));
   }
   auto q = [](float v) { return static_cast<int>(std::lround(v / kLogOddsUnit)); };
   hit_q_ = q(params.hit_logodds);
@@ -80,11 +84,15 @@ bool LocalMap::inWindow(const Eigen::Vector3i& g) const {
   return (l.array() >= 0).all() && (l.array() < params_.size_voxels.array()).all();
 }
 
-bool LocalMap::inWindow(const Eigen::Vector3d& p) const { return inWindow(toIndex(p)); }
+bool LocalMap::inWindow(const Eigen::Vector3d& p) const {
+  return inWindow(toIndex(p));
+}
 
 std::size_t LocalMap::ringIndex(int rx, int ry, int rz) const {
-  const std::size_t block = (static_cast<std::size_t>(rx >> 3) * blocks_y_ + static_cast<std::size_t>(ry >> 3)) * blocks_z_ +
-                            static_cast<std::size_t>(rz >> 3);
+  const std::size_t block =
+      (static_cast<std::size_t>(rx >> 3) * blocks_y_ + static_cast<std::size_t>(ry >> 3)) *
+          blocks_z_ +
+      static_cast<std::size_t>(rz >> 3);
   return block << 9 | static_cast<std::size_t>((rx & 7) << 6 | (ry & 7) << 3 | (rz & 7));
 }
 
@@ -158,7 +166,8 @@ void LocalMap::integrate(const sensor::RgbdFrame& frame, std::span<const geometr
       const std::uint16_t mm = frame.depth_mm.at(u, v);
       if (mm == 0) continue;  // no return: no information
       const double z = mm * 1e-3;
-      const Eigen::Vector3d p = R * Eigen::Vector3d((u - K.cx) / K.fx * z, (v - K.cy) / K.fy * z, z) + origin_w;
+      const Eigen::Vector3d p =
+          R * Eigen::Vector3d((u - K.cx) / K.fx * z, (v - K.cy) / K.fy * z, z) + origin_w;
       const Eigen::Vector3i g = toIndex(p);
       bool hit = true;
       for (const auto& box : exclude)
@@ -190,13 +199,16 @@ void LocalMap::integrate(const sensor::RgbdFrame& frame, std::span<const geometr
     for (int a = 0; a < 3; ++a) {
       step[a] = d[a] > 0 ? 1 : (d[a] < 0 ? -1 : 0);
       const float boundary = static_cast<float>(e.g[a] + (step[a] > 0 ? 1 : 0)) * r;
-      t_max[a] = step[a] != 0 ? (boundary - start[a]) / d[a] : std::numeric_limits<float>::infinity();
+      t_max[a] =
+          step[a] != 0 ? (boundary - start[a]) / d[a] : std::numeric_limits<float>::infinity();
       t_delta[a] = step[a] != 0 ? r / std::abs(d[a]) : std::numeric_limits<float>::infinity();
     }
-    int l[3] = {e.g.x() - origin_.x(), e.g.y() - origin_.y(), e.g.z() - origin_.z()};  // window-local
+    int l[3] = {e.g.x() - origin_.x(), e.g.y() - origin_.y(),
+                e.g.z() - origin_.z()};  // window-local
     int ring[3] = {e.g.x() & masks[0], e.g.y() & masks[1], e.g.z() & masks[2]};
     for (int remaining = (e.g - g0).cwiseAbs().sum(); remaining > 0; --remaining) {
-      const int a = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
+      const int a =
+          t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
       l[a] += step[a];
       ring[a] = (ring[a] + step[a]) & masks[a];
       t_max[a] += t_delta[a];
@@ -229,10 +241,12 @@ void LocalMap::integrate(const sensor::RgbdFrame& frame, std::span<const geometr
 void LocalMap::clear(std::span<const geometry::Aabb> boxes) {
   for (const auto& b : boxes) {
     const Eigen::Vector3i lo = toIndex(b.min).cwiseMax(origin_);
-    const Eigen::Vector3i hi = toIndex(b.max).cwiseMin(origin_ + params_.size_voxels - Eigen::Vector3i::Ones());
+    const Eigen::Vector3i hi =
+        toIndex(b.max).cwiseMin(origin_ + params_.size_voxels - Eigen::Vector3i::Ones());
     for (int x = lo.x(); x <= hi.x(); ++x)
       for (int y = lo.y(); y <= hi.y(); ++y)
-        for (int z = lo.z(); z <= hi.z(); ++z) logodds_[storage({x, y, z})] = static_cast<std::int8_t>(min_q_);
+        for (int z = lo.z(); z <= hi.z(); ++z)
+          logodds_[storage({x, y, z})] = static_cast<std::int8_t>(min_q_);
   }
 }
 
@@ -258,10 +272,13 @@ std::vector<Eigen::Vector3d> LocalMap::occupiedVoxels() const {
   return out;
 }
 
-void LocalMap::updateDistanceField() { updateDistanceField(geometry::Aabb{windowMin(), windowMax()}); }
+void LocalMap::updateDistanceField() {
+  updateDistanceField(geometry::Aabb{windowMin(), windowMax()});
+}
 
 void LocalMap::updateDistanceField(const geometry::Aabb& region) {
-  const Eigen::Vector3i w_lo = origin_, w_hi = origin_ + params_.size_voxels - Eigen::Vector3i::Ones();
+  const Eigen::Vector3i w_lo = origin_,
+                        w_hi = origin_ + params_.size_voxels - Eigen::Vector3i::Ones();
   const int margin = static_cast<int>(std::ceil(params_.distance_max_m / params_.resolution_m));
   valid_lo_ = toIndex(region.min).cwiseMax(w_lo);
   valid_hi_ = toIndex(region.max).cwiseMin(w_hi);
@@ -283,17 +300,21 @@ void LocalMap::updateDistanceField(const geometry::Aabb& region) {
   for (int x = 0; x < D.x(); ++x)
     for (int y = 0; y < D.y(); ++y) {
       float* row = distance_.data() + (static_cast<std::size_t>(x) * D.y() + y) * D.z();
-      const int rx = (distance_lo_.x() + x) & (S.x() - 1), ry = (distance_lo_.y() + y) & (S.y() - 1);
+      const int rx = (distance_lo_.x() + x) & (S.x() - 1),
+                ry = (distance_lo_.y() + y) & (S.y() - 1);
       for (int z = 0; z < D.z(); ++z) {
         const int gz = distance_lo_.z() + z;
-        row[z] = gz >= floor_z && logodds_[ringIndex(rx, ry, gz & (S.z() - 1))] > occupied_q_ ? 0.0f : cap2;
+        row[z] = gz >= floor_z && logodds_[ringIndex(rx, ry, gz & (S.z() - 1))] > occupied_q_
+                     ? 0.0f
+                     : cap2;
       }
     }
   const int n_max = D.maxCoeff();
   std::vector<float> line(static_cast<std::size_t>(n_max)), d(static_cast<std::size_t>(n_max)),
       zb(static_cast<std::size_t>(n_max) + 1);
   std::vector<int> v(static_cast<std::size_t>(n_max));
-  const std::size_t dz = static_cast<std::size_t>(D.z()), dyz = static_cast<std::size_t>(D.y()) * dz;
+  const std::size_t dz = static_cast<std::size_t>(D.z()),
+                    dyz = static_cast<std::size_t>(D.y()) * dz;
   // Each pass copies its line into a contiguous buffer (strided lines are slow).
   // A line holding only the saturation value stays so: skip it (most lines of a
   // sparse map).
@@ -307,7 +328,8 @@ void LocalMap::updateDistanceField(const geometry::Aabb& region) {
     edt1d(line.data(), n, 1, d, v, zb);
     for (int q = 0; q < n; ++q) first[q * stride] = line[static_cast<std::size_t>(q)];
   };
-  for (std::size_t xy = 0; xy < static_cast<std::size_t>(D.x()) * D.y(); ++xy) pass(distance_.data() + xy * dz, D.z(), 1);
+  for (std::size_t xy = 0; xy < static_cast<std::size_t>(D.x()) * D.y(); ++xy)
+    pass(distance_.data() + xy * dz, D.z(), 1);
   for (int x = 0; x < D.x(); ++x)
     for (int z = 0; z < D.z(); ++z) pass(distance_.data() + x * dyz + z, D.y(), dz);
   for (int y = 0; y < D.y(); ++y)
@@ -317,8 +339,12 @@ void LocalMap::updateDistanceField(const geometry::Aabb& region) {
 }
 
 double LocalMap::distanceAtIndex(const Eigen::Vector3i& g) const {
-  const Eigen::Vector3i l = (g - distance_lo_).cwiseMax(Eigen::Vector3i::Zero()).cwiseMin(distance_dims_ - Eigen::Vector3i::Ones());
-  return distance_[(static_cast<std::size_t>(l.x()) * distance_dims_.y() + l.y()) * distance_dims_.z() + l.z()];
+  const Eigen::Vector3i l = (g - distance_lo_)
+                                .cwiseMax(Eigen::Vector3i::Zero())
+                                .cwiseMin(distance_dims_ - Eigen::Vector3i::Ones());
+  return distance_[(static_cast<std::size_t>(l.x()) * distance_dims_.y() + l.y()) *
+                       distance_dims_.z() +
+                   l.z()];
 }
 
 double LocalMap::distance(const Eigen::Vector3d& p, Eigen::Vector3d* gradient) const {
@@ -344,10 +370,11 @@ double LocalMap::distance(const Eigen::Vector3d& p, Eigen::Vector3d* gradient) c
   const double value = v0 * (1 - f.z()) + v1 * f.z();
   if (gradient) {
     auto lerp2 = [&](double a00, double a10, double a01, double a11) {  // over (y, z)
-      return (a00 * (1 - f.y()) + a10 * f.y()) * (1 - f.z()) + (a01 * (1 - f.y()) + a11 * f.y()) * f.z();
+      return (a00 * (1 - f.y()) + a10 * f.y()) * (1 - f.z()) +
+             (a01 * (1 - f.y()) + a11 * f.y()) * f.z();
     };
-    const double dx = lerp2(v[1][0][0] - v[0][0][0], v[1][1][0] - v[0][1][0], v[1][0][1] - v[0][0][1],
-                            v[1][1][1] - v[0][1][1]);
+    const double dx = lerp2(v[1][0][0] - v[0][0][0], v[1][1][0] - v[0][1][0],
+                            v[1][0][1] - v[0][0][1], v[1][1][1] - v[0][1][1]);
     const double dy = (v10 - v00) * (1 - f.z()) + (v11 - v01) * f.z();
     const double dz = v1 - v0;
     *gradient = Eigen::Vector3d(dx, dy, dz) / r;

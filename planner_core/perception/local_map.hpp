@@ -20,18 +20,19 @@ namespace sf::perception {
 
 struct LocalMapParams {
   double resolution_m = 0.1;
-  Eigen::Vector3i size_voxels = Eigen::Vector3i(128, 128, 32);  ///< window (12.8 x 12.8 x 3.2 m); powers of two, >= 8
-  double window_z_min_m = -0.2;   ///< the window's floor in the world (z is not recentred)
-  double recenter_distance_m = 1.0;  ///< move the window when the UAV is this far from its centre
-  int pixel_stride = 4;           ///< integrate every n-th depth pixel in u and v
-  float hit_logodds = 0.85f;      ///< log-odds added to an end voxel
-  float miss_logodds = -0.4f;     ///< log-odds added to a voxel a ray passes through
+  Eigen::Vector3i size_voxels =
+      Eigen::Vector3i(128, 128, 32);  ///< window (12.8 x 12.8 x 3.2 m); powers of two, >= 8
+  double window_z_min_m = -0.2;       ///< the window's floor in the world (z is not recentred)
+  double recenter_distance_m = 1.0;   ///< move the window when the UAV is this far from its centre
+  int pixel_stride = 4;               ///< integrate every n-th depth pixel in u and v
+  float hit_logodds = 0.85f;          ///< log-odds added to an end voxel
+  float miss_logodds = -0.4f;         ///< log-odds added to a voxel a ray passes through
   float min_logodds = -2.0f;
   float max_logodds = 3.5f;
-  float occupied_logodds = 0.7f;  ///< occupied when above this (p = 0.67)
-  double distance_max_m = 1.0;    ///< the distance field saturates here
-  double distance_floor_m = 0.15; ///< occupied voxels below this height are floor: left out of the
-                                  ///< distance field (altitude limits keep the UAV off the floor)
+  float occupied_logodds = 0.7f;   ///< occupied when above this (p = 0.67)
+  double distance_max_m = 1.0;     ///< the distance field saturates here
+  double distance_floor_m = 0.15;  ///< occupied voxels below this height are floor: left out of the
+                                   ///< distance field (altitude limits keep the UAV off the floor)
 };
 
 class LocalMap {
@@ -69,13 +70,15 @@ class LocalMap {
 
   const LocalMapParams& params() const { return params_; }
   Eigen::Vector3d windowMin() const { return origin_.cast<double>() * params_.resolution_m; }
-  Eigen::Vector3d windowMax() const { return (origin_ + params_.size_voxels).cast<double>() * params_.resolution_m; }
+  Eigen::Vector3d windowMax() const {
+    return (origin_ + params_.size_voxels).cast<double>() * params_.resolution_m;
+  }
 
  private:
   Eigen::Vector3i toIndex(const Eigen::Vector3d& p) const;  // global voxel index
   bool inWindow(const Eigen::Vector3i& g) const;
-  std::size_t storage(const Eigen::Vector3i& g) const;     // index into the ring buffer
-  std::size_t ringIndex(int rx, int ry, int rz) const;     // from ring coordinates (g & (size - 1))
+  std::size_t storage(const Eigen::Vector3i& g) const;  // index into the ring buffer
+  std::size_t ringIndex(int rx, int ry, int rz) const;  // from ring coordinates (g & (size - 1))
   Eigen::Vector3d center(const Eigen::Vector3i& g) const;
   void clearSlab(int axis, int global_from, int global_to);
   double distanceAtIndex(const Eigen::Vector3i& g) const;
@@ -94,7 +97,8 @@ class LocalMap {
   std::vector<std::int8_t> logodds_;
   int hit_q_ = 0, miss_q_ = 0, min_q_ = 0, max_q_ = 0, occupied_q_ = 0;
   int blocks_y_ = 0, blocks_z_ = 0;
-  std::vector<float> distance_;  ///< metres, dense over [distance_lo_, distance_lo_ + distance_dims_)
+  std::vector<float>
+      distance_;  ///< metres, dense over [distance_lo_, distance_lo_ + distance_dims_)
   Eigen::Vector3i distance_lo_ = Eigen::Vector3i::Zero();
   Eigen::Vector3i distance_dims_ = Eigen::Vector3i::Zero();
   Eigen::Vector3i valid_lo_ = Eigen::Vector3i::Zero(), valid_hi_ = Eigen::Vector3i::Constant(-1);

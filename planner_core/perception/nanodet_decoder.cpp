@@ -9,30 +9,32 @@ namespace sf::perception {
 
 int NanoDetParams::priors() const {
   int n = 0;
-  for (int s : strides)
-    n += ((input_width + s - 1) / s) * ((input_height + s - 1) / s);
+  for (int s : strides) n += ((input_width + s - 1) / s) * ((input_height + s - 1) / s);
   return n;
 }
 
-std::vector<Detection> decodeNanoDet(const float* output, int rows, int cols, const NanoDetParams& p) {
+std::vector<Detection> decodeNanoDet(const float* output, int rows, int cols,
+                                     const NanoDetParams& p) {
   if (rows != p.priors() || cols != p.rowLength())
-    throw std::invalid_argument("NanoDet output is " + std::to_string(rows) + "x" + std::to_string(cols) +
-                                ", expected " + std::to_string(p.priors()) + "x" + std::to_string(p.rowLength()) +
-                                " for a " + std::to_string(p.input_width) + "x" + std::to_string(p.input_height) +
-                                " input");
+    throw std::invalid_argument(
+        "NanoDet output is " + std::to_string(rows) + "x" + std::to_string(cols) + ", expected " +
+        std::to_string(p.priors()) + "x" + std::to_string(p.rowLength()) + " for a " +
+        std::to_string(p.input_width) + "x" + std::to_string(p.input_height) + " input");
   std::vector<Detection> out;
   const int bins = p.reg_max + 1;
   std::vector<float> prob(static_cast<std::size_t>(bins));
   int row = 0;
   for (int stride : p.strides) {
-    const int fw = (p.input_width + stride - 1) / stride, fh = (p.input_height + stride - 1) / stride;
+    const int fw = (p.input_width + stride - 1) / stride,
+              fh = (p.input_height + stride - 1) / stride;
     for (int y = 0; y < fh; ++y) {
       for (int x = 0; x < fw; ++x, ++row) {
         const float* r = output + static_cast<std::size_t>(row) * cols;
         int best = -1;
         float best_score = p.score_threshold;
         for (int c = 0; c < p.num_classes; ++c) {
-          if (!p.keep_classes.empty() && std::find(p.keep_classes.begin(), p.keep_classes.end(), c) == p.keep_classes.end())
+          if (!p.keep_classes.empty() &&
+              std::find(p.keep_classes.begin(), p.keep_classes.end(), c) == p.keep_classes.end())
             continue;
           const float s = p.scores_are_logits ? 1.0f / (1.0f + std::exp(-r[c])) : r[c];
           if (s > best_score) {
@@ -69,7 +71,8 @@ std::vector<Detection> decodeNanoDet(const float* output, int rows, int cols, co
 }
 
 std::vector<Detection> nonMaximumSuppression(std::vector<Detection> dets, float iou_threshold) {
-  std::stable_sort(dets.begin(), dets.end(), [](const Detection& a, const Detection& b) { return a.score > b.score; });
+  std::stable_sort(dets.begin(), dets.end(),
+                   [](const Detection& a, const Detection& b) { return a.score > b.score; });
   std::vector<Detection> kept;
   for (const Detection& d : dets) {
     bool suppressed = false;

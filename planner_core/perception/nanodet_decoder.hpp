@@ -13,11 +13,11 @@
 namespace sf::perception {
 
 struct NanoDetParams {
-  int input_width = 416;   ///< network input, pixels
+  int input_width = 416;  ///< network input, pixels
   int input_height = 416;
   std::vector<int> strides = {8, 16, 32, 64};
-  int reg_max = 7;         ///< distribution bins per side: reg_max + 1
-  int num_classes = 80;    ///< COCO
+  int reg_max = 7;                 ///< distribution bins per side: reg_max + 1
+  int num_classes = 80;            ///< COCO
   bool scores_are_logits = false;  ///< the official ONNX export already applies the sigmoid
   float score_threshold = 0.35f;
   float nms_iou = 0.6f;
@@ -31,7 +31,8 @@ struct NanoDetParams {
 };
 
 /// Boxes in network-input pixels, before NMS, for rows x rowLength() scores.
-std::vector<Detection> decodeNanoDet(const float* output, int rows, int cols, const NanoDetParams& params);
+std::vector<Detection> decodeNanoDet(const float* output, int rows, int cols,
+                                     const NanoDetParams& params);
 
 /// Greedy non-maximum suppression per class: keeps the best box and drops
 /// others of its class that overlap it by more than `iou_threshold`.

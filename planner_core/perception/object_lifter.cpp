@@ -111,7 +111,7 @@ std::optional<Object3D> liftDetection(const Detection& det, const sensor::RgbdFr
   const Eigen::Vector2d c = surface + along * behind;
   const double lat_mid = 0.5 * (lat_lo + lat_hi);
   const Eigen::Vector2d c_lat = c + across * (lat_mid - across.dot(c));  // centre across, too
-  if (zmin < 0.3) zmin = 0.0;  // standing on the floor
+  if (zmin < 0.3) zmin = 0.0;                                            // standing on the floor
   o.centroid_world = Eigen::Vector3d(c_lat.x(), c_lat.y(), 0.5 * (zmin + zmax));
   const double half_w = 0.5 * std::max(width, lo_dim);
   Eigen::Vector3d lo(1e9, 1e9, zmin), hi(-1e9, -1e9, zmax);

@@ -17,19 +17,20 @@
 namespace sf::perception {
 
 struct LiftParams {
-  int pixel_stride = 2;                ///< sample every n-th pixel in u and v of the box
-  double bin_m = 0.1;                  ///< depth histogram bin width
-  int cluster_gap_bins = 3;            ///< this many empty bins separate two depth clusters
-  double dominant_fraction = 0.3;      ///< a nearer cluster wins when it has this share of the largest
-  double floor_margin_m = 0.10;        ///< points lower than this above the floor are floor, dropped
-  int min_points = 20;                 ///< fewer points in the chosen cluster: no object
-  double footprint_long_m = 0.5;       ///< assumed body footprint (a person: shoulders ...
-  double footprint_short_m = 0.3;      ///< ... and chest depth), used to correct for the front surface
+  int pixel_stride = 2;            ///< sample every n-th pixel in u and v of the box
+  double bin_m = 0.1;              ///< depth histogram bin width
+  int cluster_gap_bins = 3;        ///< this many empty bins separate two depth clusters
+  double dominant_fraction = 0.3;  ///< a nearer cluster wins when it has this share of the largest
+  double floor_margin_m = 0.10;    ///< points lower than this above the floor are floor, dropped
+  int min_points = 20;             ///< fewer points in the chosen cluster: no object
+  double footprint_long_m = 0.5;   ///< assumed body footprint (a person: shoulders ...
+  double footprint_short_m = 0.3;  ///< ... and chest depth), used to correct for the front surface
 };
 
 struct Object3D {
-  Eigen::Vector3d centroid_world = Eigen::Vector3d::Zero();  ///< centre of the body, z at mid-height
-  geometry::Aabb box_world;                                  ///< the body's extent
+  Eigen::Vector3d centroid_world =
+      Eigen::Vector3d::Zero();   ///< centre of the body, z at mid-height
+  geometry::Aabb box_world;      ///< the body's extent
   double visible_width_m = 0.0;  ///< extent across the viewing direction
   int class_id = kClassUnknown;
   float score = 0.0f;

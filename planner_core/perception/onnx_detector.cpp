@@ -22,7 +22,8 @@ OnnxDetector::OnnxDetector(const std::string& model_path, const NanoDetParams& p
   } catch (const cv::Exception& e) {
     throw std::runtime_error("ONNX model " + model_path + " cannot be loaded: " + e.what());
   }
-  if (impl_->net.empty()) throw std::runtime_error("ONNX model " + model_path + " holds no network");
+  if (impl_->net.empty())
+    throw std::runtime_error("ONNX model " + model_path + " holds no network");
 }
 
 OnnxDetector::~OnnxDetector() = default;
@@ -35,7 +36,8 @@ std::vector<Detection> OnnxDetector::detect(const sensor::RgbdFrame& frame) {
   cv::resize(bgr, resized, cv::Size(params_.input_width, params_.input_height));
   resized.convertTo(normalized, CV_32FC3);
   const cv::Scalar mean(params_.mean_bgr[0], params_.mean_bgr[1], params_.mean_bgr[2]);
-  const cv::Scalar inv_std(1.0 / params_.std_bgr[0], 1.0 / params_.std_bgr[1], 1.0 / params_.std_bgr[2]);
+  const cv::Scalar inv_std(1.0 / params_.std_bgr[0], 1.0 / params_.std_bgr[1],
+                           1.0 / params_.std_bgr[2]);
   cv::subtract(normalized, mean, normalized);
   cv::multiply(normalized, inv_std, normalized);
   const cv::Mat blob = cv::dnn::blobFromImage(normalized);  // NCHW, no further scaling

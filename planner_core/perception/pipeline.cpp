@@ -7,10 +7,13 @@ namespace sf::perception {
 
 namespace {
 using Clock = std::chrono::steady_clock;
-double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+double msSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
 }  // namespace
 
-PerceptionPipeline::PerceptionPipeline(const PerceptionParams& params, std::unique_ptr<Detector> detector)
+PerceptionPipeline::PerceptionPipeline(const PerceptionParams& params,
+                                       std::unique_ptr<Detector> detector)
     : params_(params),
       detector_(std::move(detector)),
       tracker_(params.tracker),
@@ -44,7 +47,8 @@ void PerceptionPipeline::process(const sensor::RgbdFrame& frame) {
   kept.depth_mm = frame.depth_mm;
   kept.T_world_camera = frame.T_world_camera;
   history_.push_back(std::move(kept));
-  while (history_.size() > static_cast<std::size_t>(std::max(1, params_.history_frames))) history_.pop_front();
+  while (history_.size() > static_cast<std::size_t>(std::max(1, params_.history_frames)))
+    history_.pop_front();
 
   t0 = Clock::now();
   objects_.clear();
@@ -74,7 +78,8 @@ void PerceptionPipeline::process(const sensor::RgbdFrame& frame) {
   t0 = Clock::now();
   exclusions_.clear();
   for (const Track& t : tracker_.tracks())
-    if (t.motion != MotionState::kStatic) exclusions_.push_back(t.boxAt(frame.stamp_s, params_.exclusion_margin_m));
+    if (t.motion != MotionState::kStatic)
+      exclusions_.push_back(t.boxAt(frame.stamp_s, params_.exclusion_margin_m));
   local_map_.recenter(frame.T_world_camera.translation());
   local_map_.integrate(frame, exclusions_);
   local_map_.clear(exclusions_);

@@ -27,8 +27,8 @@ struct PerceptionParams {
   bool use_global_map = true;
   int global_map_every_n_frames = 10;  ///< feed OctoMap at 3 Hz from a 30 Hz camera
   float min_detection_score = 0.3f;
-  double exclusion_margin_m = 0.2;     ///< people's boxes grow by this before excluding/clearing
-  int history_frames = 4;              ///< frames kept to lift late detections
+  double exclusion_margin_m = 0.2;  ///< people's boxes grow by this before excluding/clearing
+  int history_frames = 4;           ///< frames kept to lift late detections
 };
 
 struct PerceptionTimings {

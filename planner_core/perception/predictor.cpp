@@ -27,12 +27,14 @@ PredictedPosition Predictor::at(const Track& track, double t_s) const {
   out.t_s = t_s;
   out.position_m = (A * track.kf.state()).head<2>();
   const Eigen::Matrix2d S = P.topLeftCorner<2, 2>();
-  const double lmax = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(S, Eigen::EigenvaluesOnly).eigenvalues()(1);
+  const double lmax =
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(S, Eigen::EigenvaluesOnly).eigenvalues()(1);
   out.sigma_m = std::sqrt(std::max(0.0, lmax));
   return out;
 }
 
-std::vector<PredictedPosition> Predictor::path(const Track& track, double t_now_s, double step_s, int steps) const {
+std::vector<PredictedPosition> Predictor::path(const Track& track, double t_now_s, double step_s,
+                                               int steps) const {
   std::vector<PredictedPosition> out;
   out.reserve(static_cast<std::size_t>(std::max(0, steps)));
   for (int k = 1; k <= steps; ++k) out.push_back(at(track, t_now_s + k * step_s));

@@ -18,10 +18,10 @@ namespace sf::perception {
 
 struct PredictionParams {
   double walker_accel_sigma_mps2 = 0.25;  ///< unmodelled acceleration of a walker over the horizon
-  double sigma_scale = 2.0;       ///< hull radius covers this many standard deviations
-  double max_sigma_m = 1.0;       ///< cap on the uncertainty part of the radius
-  double extra_margin_m = 0.05;   ///< added to the body's half-width
-  int disc_vertices = 8;          ///< polygon approximating each disc (circumscribed)
+  double sigma_scale = 2.0;               ///< hull radius covers this many standard deviations
+  double max_sigma_m = 1.0;               ///< cap on the uncertainty part of the radius
+  double extra_margin_m = 0.05;           ///< added to the body's half-width
+  int disc_vertices = 8;                  ///< polygon approximating each disc (circumscribed)
 };
 
 /// Space a person may occupy during [t0_s, t1_s].
@@ -47,7 +47,8 @@ class Predictor {
   /// Mean and uncertainty of the track's position at time t (t >= its last update).
   PredictedPosition at(const Track& track, double t_s) const;
   /// Positions at t_now + k * step for k = 1..steps.
-  std::vector<PredictedPosition> path(const Track& track, double t_now_s, double step_s, int steps) const;
+  std::vector<PredictedPosition> path(const Track& track, double t_now_s, double step_s,
+                                      int steps) const;
   /// The prism the person may occupy during [t0, t1].
   PredictedHull hull(const Track& track, double t0_s, double t1_s) const;
   /// Radius of the disc at time t: body half-width, margin, and scaled sigma.

@@ -13,7 +13,8 @@ std::vector<Box2D> SimDetector::trueBoxes(const sensor::Image<std::uint16_t>& id
                                           const std::vector<bool>& id_is_person, int min_pixels,
                                           int min_height_px) {
   struct Extent {
-    int u0 = std::numeric_limits<int>::max(), v0 = std::numeric_limits<int>::max(), u1 = -1, v1 = -1;
+    int u0 = std::numeric_limits<int>::max(), v0 = std::numeric_limits<int>::max(), u1 = -1,
+        v1 = -1;
     int count = 0;
   };
   std::vector<Extent> ext(id_is_person.size());
@@ -43,7 +44,8 @@ void SimDetector::setGroundTruth(std::int64_t sequence, const sensor::Image<std:
                                  const std::vector<bool>& id_is_person) {
   history_.push_back({sequence, trueBoxes(ids, id_is_person, params_.min_visible_pixels,
                                           params_.min_box_height_px)});
-  while (history_.size() > static_cast<std::size_t>(params_.latency_frames) + 1) history_.pop_front();
+  while (history_.size() > static_cast<std::size_t>(params_.latency_frames) + 1)
+    history_.pop_front();
 }
 
 std::vector<Detection> SimDetector::detect(const sensor::RgbdFrame& frame) {
@@ -75,9 +77,10 @@ std::vector<Detection> SimDetector::detect(const sensor::RgbdFrame& frame) {
   for (int k = 0; k < false_boxes; ++k) {
     const float h = static_cast<float>(rng.uniform(30, 0.8 * H));
     const float w = h / static_cast<float>(rng.uniform(1.5, 3.5));
-    const float u = static_cast<float>(rng.uniform(0, W - w)), v = static_cast<float>(rng.uniform(0, H - h));
-    out.push_back({clampBox({u, v, u + w, v + h}), kClassPerson, static_cast<float>(rng.uniform(0.3, 0.6)),
-                   wanted});
+    const float u = static_cast<float>(rng.uniform(0, W - w)),
+                v = static_cast<float>(rng.uniform(0, H - h));
+    out.push_back({clampBox({u, v, u + w, v + h}), kClassPerson,
+                   static_cast<float>(rng.uniform(0.3, 0.6)), wanted});
   }
   return out;
 }

@@ -15,13 +15,13 @@
 namespace sf::perception {
 
 struct SimDetectorParams {
-  double edge_jitter_px = 3.0;              ///< sigma of each box edge, pixels
-  double miss_rate = 0.05;                  ///< probability a visible person is not reported, [0, 1]
+  double edge_jitter_px = 3.0;  ///< sigma of each box edge, pixels
+  double miss_rate = 0.05;      ///< probability a visible person is not reported, [0, 1]
   double false_positives_per_frame = 0.02;  ///< Poisson mean of spurious person boxes
   int latency_frames = 1;                   ///< boxes describe the frame this many frames back
-  int min_visible_pixels = 150;             ///< fewer visible pixels: too small or occluded to detect
-  int min_box_height_px = 16;               ///< shorter boxes are not detected
-  std::uint64_t seed = 1;                   ///< fixes every random choice with the frame sequence
+  int min_visible_pixels = 150;  ///< fewer visible pixels: too small or occluded to detect
+  int min_box_height_px = 16;    ///< shorter boxes are not detected
+  std::uint64_t seed = 1;        ///< fixes every random choice with the frame sequence
 };
 
 class SimDetector final : public Detector {

@@ -9,18 +9,24 @@ namespace sf::perception {
 
 const char* to_string(TrackStatus s) {
   switch (s) {
-    case TrackStatus::kTentative: return "tentative";
-    case TrackStatus::kConfirmed: return "confirmed";
-    case TrackStatus::kLost: return "lost";
+    case TrackStatus::kTentative:
+      return "tentative";
+    case TrackStatus::kConfirmed:
+      return "confirmed";
+    case TrackStatus::kLost:
+      return "lost";
   }
   return "?";
 }
 
 const char* to_string(MotionState s) {
   switch (s) {
-    case MotionState::kUnknown: return "unknown";
-    case MotionState::kMoving: return "moving";
-    case MotionState::kStatic: return "static";
+    case MotionState::kUnknown:
+      return "unknown";
+    case MotionState::kMoving:
+      return "moving";
+    case MotionState::kStatic:
+      return "static";
   }
   return "?";
 }
@@ -28,7 +34,8 @@ const char* to_string(MotionState s) {
 geometry::Aabb Track::boxAt(double t_s, double margin_m) const {
   const Eigen::Vector2d c = positionAt(t_s);
   const double h = 0.5 * width_m + margin_m;
-  return {Eigen::Vector3d(c.x() - h, c.y() - h, 0.0), Eigen::Vector3d(c.x() + h, c.y() + h, height_m + margin_m)};
+  return {Eigen::Vector3d(c.x() - h, c.y() - h, 0.0),
+          Eigen::Vector3d(c.x() + h, c.y() + h, height_m + margin_m)};
 }
 
 Tracker::Tracker(const TrackerParams& params) : params_(params) {}
@@ -83,7 +90,8 @@ void Tracker::fuse(Track& t, const Object3D& o, double stamp_s) {
 void Tracker::update(std::span<const Object3D> objects, double stamp_s) {
   last_assignment_.assign(objects.size(), -1);
   // Cost: distance between each track's predicted position and each measurement.
-  Eigen::MatrixXd cost(static_cast<Eigen::Index>(tracks_.size()), static_cast<Eigen::Index>(objects.size()));
+  Eigen::MatrixXd cost(static_cast<Eigen::Index>(tracks_.size()),
+                       static_cast<Eigen::Index>(objects.size()));
   for (std::size_t i = 0; i < tracks_.size(); ++i) {
     const Eigen::Vector2d p = tracks_[i].positionAt(stamp_s);
     for (std::size_t j = 0; j < objects.size(); ++j)
@@ -104,7 +112,8 @@ void Tracker::update(std::span<const Object3D> objects, double stamp_s) {
     if (match[i] >= 0) continue;
     Track& t = tracks_[i];
     const double unseen = stamp_s - t.last_update_s;
-    if (t.status == TrackStatus::kConfirmed && unseen > params_.lost_after_s) t.status = TrackStatus::kLost;
+    if (t.status == TrackStatus::kConfirmed && unseen > params_.lost_after_s)
+      t.status = TrackStatus::kLost;
   }
   std::erase_if(tracks_, [&](const Track& t) {
     const double unseen = stamp_s - t.last_update_s;

@@ -20,16 +20,18 @@ const char* to_string(MotionState s);
 
 struct TrackerParams {
   KalmanParams kf;
-  double gate_m = 1.0;                ///< farther detections never associate with a track, m
-  double reset_mahalanobis2 = 30.0;   ///< squared innovation distance that counts as a tracking error
-  int confirm_hits = 3;               ///< hits that turn a tentative track into a confirmed one ...
-  double confirm_speed_sigma_mps = 0.25;  ///< ... once its velocity is known this well (sigma per axis)
+  double gate_m = 1.0;  ///< farther detections never associate with a track, m
+  double reset_mahalanobis2 =
+      30.0;              ///< squared innovation distance that counts as a tracking error
+  int confirm_hits = 3;  ///< hits that turn a tentative track into a confirmed one ...
+  double confirm_speed_sigma_mps =
+      0.25;                           ///< ... once its velocity is known this well (sigma per axis)
   double tentative_timeout_s = 0.25;  ///< a tentative track unmatched this long is dropped
   double lost_after_s = 0.3;          ///< a confirmed track unmatched this long is lost
   double delete_after_s = 3.0;        ///< a lost track is forgotten after this long
   double moving_speed_mps = 0.3;      ///< v_d: above it a track is moving
   int motion_frames = 5;              ///< consecutive updates above/below v_d to change the verdict
-  double size_smoothing = 0.2;        ///< weight of a new measurement in the smoothed body size, (0, 1]
+  double size_smoothing = 0.2;  ///< weight of a new measurement in the smoothed body size, (0, 1]
 };
 
 struct Track {
@@ -47,7 +49,9 @@ struct Track {
   double height_m = 1.7;  ///< smoothed top of the body above the floor, m
 
   /// Position and velocity extrapolated to time t (no state change).
-  Eigen::Vector2d positionAt(double t_s) const { return kf.position() + kf.velocity() * (t_s - last_update_s); }
+  Eigen::Vector2d positionAt(double t_s) const {
+    return kf.position() + kf.velocity() * (t_s - last_update_s);
+  }
   /// The body's box at time t, grown by `margin_m`.
   geometry::Aabb boxAt(double t_s, double margin_m) const;
   bool isMoving() const { return motion == MotionState::kMoving; }

@@ -35,7 +35,8 @@ std::vector<Detection> UDepthDetector::detect(const sensor::RgbdFrame& frame) {
   // A cell is an obstacle when its points span min_column_height_m at that depth.
   std::vector<char> on(umap_.size(), 0);
   for (int b = 0; b < bins; ++b) {
-    const double rows_needed = P.min_column_height_m * K.fy / binDepth(b) / P.row_stride_px * P.column_group_px;
+    const double rows_needed =
+        P.min_column_height_m * K.fy / binDepth(b) / P.row_stride_px * P.column_group_px;
     for (int c = 0; c < cols; ++c) {
       const std::size_t i = static_cast<std::size_t>(b) * cols + c;
       on[i] = umap_[i] >= rows_needed;
@@ -85,7 +86,8 @@ std::vector<Detection> UDepthDetector::detect(const sensor::RgbdFrame& frame) {
     const int u0 = k.c0 * P.column_group_px;
     const int u1 = std::min(K.width - 1, (k.c1 + 1) * P.column_group_px - 1);
     const double width = (u1 - u0 + 1) * z_near / K.fx;
-    if (width < P.min_width_m || width > P.max_width_m || z_far - z_near > P.max_depth_extent_m) continue;
+    if (width < P.min_width_m || width > P.max_width_m || z_far - z_near > P.max_depth_extent_m)
+      continue;
     // Rows of the component: pixels in its columns whose depth falls in its bins.
     int v0 = K.height, v1 = -1;
     double h_lo = 1e9, h_hi = -1e9;
@@ -109,7 +111,8 @@ std::vector<Detection> UDepthDetector::detect(const sensor::RgbdFrame& frame) {
     const double height = h_hi;  // standing on the floor
     if (height < P.min_height_m || height > P.max_height_m || h_lo > 0.6) continue;
     Detection d;
-    d.box = {static_cast<float>(u0), static_cast<float>(v0), static_cast<float>(u1), static_cast<float>(v1)};
+    d.box = {static_cast<float>(u0), static_cast<float>(v0), static_cast<float>(u1),
+             static_cast<float>(v1)};
     d.class_id = kClassUnknown;
     d.score = 0.5f;
     d.frame_sequence = frame.sequence;

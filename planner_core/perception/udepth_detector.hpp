@@ -15,14 +15,15 @@
 namespace sf::perception {
 
 struct UDepthParams {
-  int column_group_px = 2;            ///< image columns per U-map column
-  int row_stride_px = 2;              ///< rows sampled per column
-  double inv_depth_bin_per_m = 0.008; ///< U-map bin width in 1/z (about 2 sigma of D435i noise)
-  double floor_margin_m = 0.15;       ///< ignore points this close to the floor ...
-  double top_m = 2.3;                 ///< ... and above this height
-  double min_column_height_m = 0.8;   ///< a U-map cell is an obstacle when its pixels span this height
+  int column_group_px = 2;             ///< image columns per U-map column
+  int row_stride_px = 2;               ///< rows sampled per column
+  double inv_depth_bin_per_m = 0.008;  ///< U-map bin width in 1/z (about 2 sigma of D435i noise)
+  double floor_margin_m = 0.15;        ///< ignore points this close to the floor ...
+  double top_m = 2.3;                  ///< ... and above this height
+  double min_column_height_m =
+      0.8;  ///< a U-map cell is an obstacle when its pixels span this height
   double min_width_m = 0.2, max_width_m = 1.2;  ///< accepted obstacle width
-  double max_depth_extent_m = 1.0;    ///< deeper components are walls seen at a slant
+  double max_depth_extent_m = 1.0;              ///< deeper components are walls seen at a slant
   double min_height_m = 1.0, max_height_m = 2.5;
 };
 

@@ -1,0 +1,157 @@
+#include "planner_core/perception/local_map.hpp"
+
+#include "planner_core/geometry/pose.hpp"
+#include "planner_core/util/rng.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace sf::perception {
+namespace {
+
+// A frame whose every pixel sees a wall at distance d straight ahead (+x).
+sensor::RgbdFrame wallFrame(double d, const Eigen::Vector3d& cam = Eigen::Vector3d(0, 0, 1.2)) {
+  sensor::RgbdFrame f;
+  f.intrinsics =
+      sensor::PinholeIntrinsics::fromFov(160, 120, geometry::deg2rad(87), geometry::deg2rad(58));
+  f.depth_mm = sensor::DepthImageMm(160, 120, 1, static_cast<std::uint16_t>(std::lround(d * 1000)));
+  f.T_world_camera = geometry::forwardCameraPose(cam, 0.0);
+  return f;
+}
+
+LocalMapParams smallMap() {
+  LocalMapParams p;
+  p.size_voxels = Eigen::Vector3i(64, 64, 32);
+  p.pixel_stride = 1;
+  return p;
+}
+
+TEST(LocalMap, WallIsOccupiedAndTheSpaceBeforeItFree) {
+  LocalMap map(smallMap());
+  map.recenter({0, 0, 1.2});
+  for (int k = 0; k < 3; ++k) map.integrate(wallFrame(2.0), {});
+  EXPECT_TRUE(map.isOccupied({2.05, 0.0, 1.2}));
+  EXPECT_TRUE(map.isOccupied({2.05, 0.5, 1.0}));
+  EXPECT_LT(map.logOdds({1.0, 0.0, 1.2}), 0.0f);  // seen through: free
+  EXPECT_FALSE(map.isOccupied({1.0, 0.0, 1.2}));
+  EXPECT_EQ(map.logOdds({2.6, 0.0, 1.2}), 0.0f);  // behind the wall: unknown
+}
+
+TEST(LocalMap, FreeSpaceEvidenceRemovesAnObstacleThatLeft) {
+  LocalMap map(smallMap());
+  map.recenter({0, 0, 1.2});
+  for (int k = 0; k < 3; ++k) map.integrate(wallFrame(1.5), {});  // something at 1.5 m ...
+  ASSERT_TRUE(map.isOccupied({1.55, 0.0, 1.2}));
+  for (int k = 0; k < 6; ++k)
+    map.integrate(wallFrame(3.0), {});  // ... is gone; the wall at 3 m shows
+  EXPECT_FALSE(map.isOccupied({1.55, 0.0, 1.2}));
+  EXPECT_TRUE(map.isOccupied({3.05, 0.0, 1.2}));
+}
+
+TEST(LocalMap, ExcludedBoxesAreNeverObstaclesAndClearingEmpties) {
+  LocalMap map(smallMap());
+  map.recenter({0, 0, 1.2});
+  const geometry::Aabb person{Eigen::Vector3d(1.8, -0.4, 0), Eigen::Vector3d(2.3, 0.4, 1.9)};
+  for (int k = 0; k < 5; ++k) map.integrate(wallFrame(2.0), std::span(&person, 1));
+  EXPECT_FALSE(map.isOccupied({2.05, 0.0, 1.2}));  // inside the box: left out
+  EXPECT_TRUE(map.isOccupied({2.05, 1.0, 1.2}));   // the rest of the wall is in
+  map.clear(std::span(&person, 1));
+  EXPECT_LT(map.logOdds({2.05, 0.0, 1.2}), 0.0f);
+}
+
+TEST(LocalMap, RingBufferKeepsWhatStaysAndForgetsWhatLeaves) {
+  LocalMapParams p = smallMap();
+  LocalMap map(p);
+  map.recenter({0, 0, 1.2});
+  for (int k = 0; k < 3; ++k) map.integrate(wallFrame(2.0), {});
+  ASSERT_TRUE(map.isOccupied({2.05, 0.0, 1.2}));
+  map.recenter({1.5, 0, 1.2});  // window (6.4 m wide) still holds x = 2
+  EXPECT_TRUE(map.isOccupied({2.05, 0.0, 1.2}));
+  map.recenter({8.0, 0, 1.2});  // now x = 2 is outside: gone, and its storage reused clean
+  EXPECT_FALSE(map.inWindow(Eigen::Vector3d(2.05, 0.0, 1.2)));
+  EXPECT_FALSE(map.isOccupied({2.05, 0.0, 1.2}));
+  for (double x = map.windowMin().x() + 0.05; x < map.windowMax().x(); x += 0.1)
+    EXPECT_EQ(map.logOdds({x, 0.0, 1.2}), 0.0f) << "stale voxel at x=" << x;
+}
+
+TEST(LocalMap, DistanceFieldMatchesBruteForce) {
+  LocalMapParams p = smallMap();
+  p.size_voxels = Eigen::Vector3i(32, 32, 16);
+  p.distance_max_m = 1.0;
+  p.distance_floor_m = -10;  // count every voxel
+  LocalMap map(p);
+  map.recenter({0, 0, 0.8});
+  util::Rng rng(8);
+  // Random obstacles: excluded-free integrate cannot place them, so use walls at random depths.
+  std::vector<Eigen::Vector3d> occupied;
+  for (int k = 0; k < 4; ++k) {
+    const double d = rng.uniform(0.6, 1.4);
+    const double yaw = rng.uniform(-3.1, 3.1);
+    sensor::RgbdFrame f = wallFrame(d, Eigen::Vector3d(0, 0, 0.8));
+    f.T_world_camera = geometry::forwardCameraPose(Eigen::Vector3d(0, 0, 0.8), yaw);
+    f.depth_mm = sensor::DepthImageMm(160, 120, 1, 0);
+    // A small patch only, so the field has structure.
+    for (int v = 50; v < 70; ++v)
+      for (int u = 70; u < 90; ++u)
+        f.depth_mm.at(u, v) = static_cast<std::uint16_t>(std::lround(d * 1000));
+    for (int j = 0; j < 3; ++j) map.integrate(f, {});
+  }
+  occupied = map.occupiedVoxels();
+  ASSERT_GT(occupied.size(), 20u);
+  map.updateDistanceField();
+  for (int i = 0; i < 300; ++i) {
+    // Voxel centres, where the interpolated field equals the voxel's value.
+    const Eigen::Vector3d lo = map.windowMin(), hi = map.windowMax();
+    Eigen::Vector3d q(rng.uniform(lo.x() + 0.2, hi.x() - 0.2),
+                      rng.uniform(lo.y() + 0.2, hi.y() - 0.2),
+                      rng.uniform(lo.z() + 0.2, hi.z() - 0.2));
+    q = ((q / 0.1).array().floor() + 0.5).matrix() * 0.1;
+    double best = 1e9;
+    for (const auto& o : occupied) best = std::min(best, (o - q).norm());
+    EXPECT_NEAR(map.distance(q), std::min(best, p.distance_max_m), 1e-4) << q.transpose();
+  }
+}
+
+TEST(LocalMap, DistanceGradientMatchesFiniteDifferences) {
+  LocalMap map(smallMap());
+  map.recenter({0, 0, 1.2});
+  for (int k = 0; k < 3; ++k) map.integrate(wallFrame(1.5), {});
+  map.updateDistanceField();
+  util::Rng rng(2);
+  for (int i = 0; i < 200; ++i) {
+    const Eigen::Vector3d p(rng.uniform(0.6, 1.3), rng.uniform(-0.5, 0.5), rng.uniform(0.9, 1.5));
+    Eigen::Vector3d g;
+    map.distance(p, &g);
+    const double h = 1e-6;
+    for (int a = 0; a < 3; ++a) {
+      Eigen::Vector3d e = Eigen::Vector3d::Zero();
+      e[a] = h;
+      const double fd = (map.distance(p + e) - map.distance(p - e)) / (2 * h);
+      EXPECT_NEAR(g[a], fd, 1e-5) << "axis " << a << " at " << p.transpose();
+    }
+  }
+  // Toward the wall at x = 1.5 the distance falls.
+  Eigen::Vector3d g;
+  map.distance({1.0, 0, 1.2}, &g);
+  EXPECT_LT(g.x(), -0.5);
+}
+
+TEST(LocalMap, RegionDistanceFieldAgreesWithTheFullOne) {
+  LocalMap full(smallMap()), part(smallMap());
+  for (LocalMap* m : {&full, &part}) {
+    m->recenter({0, 0, 1.2});
+    for (int k = 0; k < 3; ++k) m->integrate(wallFrame(1.7), {});
+  }
+  full.updateDistanceField();
+  const geometry::Aabb region{Eigen::Vector3d(0.5, -1, 0.5), Eigen::Vector3d(1.4, 1, 2)};
+  part.updateDistanceField(region);
+  for (double x = 0.6; x < 1.35; x += 0.07)
+    for (double y = -0.9; y < 0.9; y += 0.13)
+      EXPECT_NEAR(part.distance({x, y, 1.2}), full.distance({x, y, 1.2}), 1e-5);
+  EXPECT_DOUBLE_EQ(part.distance({-2.0, 0, 1.2}),
+                   part.params().distance_max_m);  // outside the region
+}
+
+}  // namespace
+}  // namespace sf::perception

@@ -1,0 +1,202 @@
+// Perception on frames rendered by the simulator: the detectors, 3D lifting
+// against ground truth, and the map keeping people out.
+
+#include "planner_core/perception/object_lifter.hpp"
+#include "planner_core/perception/pipeline.hpp"
+#include "planner_core/perception/sim_detector.hpp"
+#include "planner_core/perception/udepth_detector.hpp"
+#include "sim/world.hpp"
+
+#include <gtest/gtest.h>
+
+namespace sf::perception {
+namespace {
+
+sim::Scenario load(const std::string& name) {
+  return sim::loadScenario(std::string(SAFEFLIGHT_SOURCE_DIR) + "/scenarios/" + name);
+}
+
+std::vector<bool> personIds(const sim::World& w) {
+  std::vector<bool> out(w.objects().size(), false);
+  for (const auto& o : w.objects()) out[o.id] = o.cls == sim::ObjectClass::kPerson;
+  return out;
+}
+
+TEST(SimDetector, BoxesFollowTheNoiseModel) {
+  sim::World w(load("corridor.json"), 1);
+  w.setTime(6.0);  // walker at x = 6, 5.5 m ahead
+  const sim::CameraCapture truth_frame = w.captureFrame();
+  const auto truth = SimDetector::trueBoxes(truth_frame.object_id, personIds(w), 150, 16);
+  ASSERT_EQ(truth.size(), 1u);
+
+  SimDetectorParams p;
+  p.seed = 4;
+  SimDetector det(p);
+  int reported = 0, false_boxes = 0, frames = 0;
+  double jitter_sq = 0;
+  int jitter_n = 0;
+  sensor::RgbdFrame f = truth_frame.frame;
+  for (int k = 0; k < 4000; ++k) {
+    f.sequence = k;
+    det.setGroundTruth(k, truth_frame.object_id, personIds(w));
+    const auto dets = det.detect(f);
+    if (k == 0) {
+      EXPECT_TRUE(dets.empty()) << "one frame of latency: nothing for the first frame";
+      continue;
+    }
+    ++frames;
+    for (const auto& d : dets) {
+      EXPECT_EQ(d.frame_sequence, k - 1);
+      EXPECT_EQ(d.class_id, kClassPerson);
+      if (iou(d.box, truth[0]) > 0.5) {
+        ++reported;
+        for (float e : {d.box.u0 - truth[0].u0, d.box.v0 - truth[0].v0, d.box.u1 - truth[0].u1,
+                        d.box.v1 - truth[0].v1}) {
+          jitter_sq += e * e;
+          ++jitter_n;
+        }
+      } else {
+        ++false_boxes;
+      }
+    }
+  }
+  EXPECT_NEAR(1.0 - double(reported) / frames, p.miss_rate, 0.012);  // se 0.0035
+  EXPECT_NEAR(std::sqrt(jitter_sq / jitter_n), p.edge_jitter_px, 0.1);
+  EXPECT_NEAR(double(false_boxes) / frames, p.false_positives_per_frame, 0.012);
+}
+
+TEST(ObjectLifter, CentroidMatchesGroundTruth) {
+  sim::World w(load("corridor.json"), 2);
+  for (double t : {4.0, 6.0, 7.5, 8.5}) {  // person 7.5 .. 3 m ahead... and closer
+    w.setTime(t);
+    const sim::CameraCapture cap = w.captureFrame();
+    const auto boxes = SimDetector::trueBoxes(cap.object_id, personIds(w), 150, 16);
+    if ((w.people()[0].position_m - w.uav().position_m.head<2>()).norm() > 6.0) {
+      continue;  // beyond the depth range; lifting has nothing to work with
+    }
+    ASSERT_EQ(boxes.size(), 1u) << t;
+    Detection d{boxes[0], kClassPerson, 0.9f, cap.frame.sequence};
+    const auto o = liftDetection(d, cap.frame);
+    ASSERT_TRUE(o.has_value()) << t;
+    EXPECT_NEAR((o->centroid_world.head<2>() - w.people()[0].position_m).norm(), 0.0, 0.08)
+        << "t=" << t;
+    EXPECT_NEAR(o->box_world.max.z(), 1.75, 0.1) << t;
+    EXPECT_NEAR(o->box_world.min.z(), 0.0, 1e-9) << t;
+  }
+}
+
+TEST(ObjectLifter, IgnoresTheBackgroundInsideTheBox) {
+  // A box twice as wide as the person: wall and floor behind must not pull the centroid.
+  sim::World w(load("corridor.json"), 3);
+  w.setTime(7.0);
+  const sim::CameraCapture cap = w.captureFrame();
+  auto box = SimDetector::trueBoxes(cap.object_id, personIds(w), 150, 16).at(0);
+  const float grow = 0.5f * box.width();
+  box.u0 -= grow;
+  box.u1 += grow;
+  const auto o = liftDetection({box, kClassPerson, 0.9f, cap.frame.sequence}, cap.frame);
+  ASSERT_TRUE(o.has_value());
+  EXPECT_NEAR((o->centroid_world.head<2>() - w.people()[0].position_m).norm(), 0.0, 0.1);
+}
+
+TEST(UDepthDetector, FindsThePersonInTheMiddleOfTheCorridor) {
+  sim::World w(load("corridor.json"), 1);
+  UDepthDetector det;
+  int found = 0, frames = 0, spurious = 0;
+  for (double t = 5.5; t < 8.5; t += 0.25) {
+    w.setTime(t);
+    const sim::CameraCapture cap = w.captureFrame();
+    const auto truth = SimDetector::trueBoxes(cap.object_id, personIds(w), 150, 16);
+    if (truth.empty()) continue;
+    ++frames;
+    for (const auto& d : det.detect(cap.frame)) {
+      EXPECT_EQ(d.class_id, kClassUnknown);
+      if (iou(d.box, truth[0]) > 0.5) {
+        ++found;
+      } else {
+        ++spurious;
+      }
+    }
+  }
+  ASSERT_GT(frames, 5);
+  EXPECT_GE(found, frames - 1);
+  EXPECT_EQ(spurious, 0) << "walls and floor are not obstacles of person size";
+}
+
+TEST(UDepthDetector, StrugglesNextToAWallWhereTheRgbPathDoesNot) {
+  // Paper Fig. 5-6: 0.5 m from the wall, depth alone merges person and wall.
+  sim::World w(load("corridor_near_wall.json"), 1);
+  UDepthDetector udepth;
+  SimDetectorParams p;
+  p.latency_frames = 0;
+  SimDetector rgb(p);
+  int frames = 0, udepth_found = 0, rgb_found = 0;
+  for (double t = 5.0; t < 8.5; t += 0.1) {
+    w.setTime(t);
+    w.setFrameSequence(static_cast<std::int64_t>(t * 30));
+    const sim::CameraCapture cap = w.captureFrame();
+    const auto truth = SimDetector::trueBoxes(cap.object_id, personIds(w), 300, 16);
+    if (truth.empty()) continue;
+    ++frames;
+    for (const auto& d : udepth.detect(cap.frame))
+      if (iou(d.box, truth[0]) > 0.5) {
+        ++udepth_found;
+        break;
+      }
+    rgb.setGroundTruth(cap.frame.sequence, cap.object_id, personIds(w));
+    for (const auto& d : rgb.detect(cap.frame))
+      if (iou(d.box, truth[0]) > 0.5) {
+        ++rgb_found;
+        break;
+      }
+  }
+  ASSERT_GT(frames, 20);
+  EXPECT_GT(rgb_found, 0.85 * frames);
+  EXPECT_LT(udepth_found, 0.8 * frames);
+  EXPECT_GT(rgb_found - udepth_found, 0.15 * frames);
+}
+
+TEST(PerceptionPipeline, WalkingPersonLeavesNoTrailAndWallsStay) {
+  auto run = [](bool keep_people_out) {
+    const sim::Scenario s = load("corridor.json");
+    sim::World w(s, 5);
+    PerceptionParams params;
+    params.use_global_map = false;
+    if (!keep_people_out)
+      params.exclusion_margin_m = -10.0;  // boxes turned inside out: nothing excluded
+    SimDetectorParams dp;
+    dp.seed = 5;
+    auto det = std::make_unique<SimDetector>(dp);
+    SimDetector* sim_det = det.get();
+    PerceptionPipeline pipeline(params, std::move(det));
+    const auto ids = personIds(w);
+    sim::CameraCapture cap;
+    // The UAV hovers at the start looking down the corridor while the walker
+    // comes from x = 12 to x = 3.5 (t = 0 .. 8.5 s).
+    for (int k = 0; k < 255; ++k) {
+      w.step(sim::Setpoint::hover(s.start.position_m, 0.0), 1.0 / 30);
+      w.captureFrame(cap);
+      sim_det->setGroundTruth(cap.frame.sequence, cap.object_id, ids);
+      pipeline.process(cap.frame);
+    }
+    const LocalMap& map = pipeline.localMap();
+    int trail = 0, wall = 0;
+    // Where the walker has been (x 4.5 .. 6, in range and now empty), at body height.
+    for (double x = 4.5; x <= 6.0; x += 0.1)
+      for (double y = -0.3; y <= 0.3; y += 0.1)
+        for (double z = 0.3; z <= 1.6; z += 0.1) trail += map.isOccupied({x, y, z});
+    // The north wall's face over the same stretch.
+    for (double x = 4.5; x <= 6.0; x += 0.1)
+      for (double z = 0.3; z <= 1.6; z += 0.1) wall += map.isOccupied({x, 2.05, z});
+    return std::make_pair(trail, wall);
+  };
+  const auto [trail, wall] = run(true);
+  EXPECT_EQ(trail, 0) << "people leave no occupied voxels behind";
+  EXPECT_GT(wall, 100) << "the wall stays in the map";
+  const auto [trail_without, wall_without] = run(false);
+  EXPECT_GT(trail_without, 20) << "control: without exclusion the person does leave voxels";
+  (void)wall_without;
+}
+
+}  // namespace
+}  // namespace sf::perception

@@ -1,0 +1,111 @@
+#include "planner_core/perception/tracker.hpp"
+
+#include <gtest/gtest.h>
+
+namespace sf::perception {
+namespace {
+
+Object3D at(double x, double y) {
+  Object3D o;
+  o.centroid_world = Eigen::Vector3d(x, y, 0.9);
+  o.box_world = {Eigen::Vector3d(x - 0.25, y - 0.25, 0), Eigen::Vector3d(x + 0.25, y + 0.25, 1.75)};
+  o.class_id = kClassPerson;
+  return o;
+}
+
+const Track* find(const Tracker& t, int id) {
+  for (const auto& tr : t.tracks())
+    if (tr.id == id) return &tr;
+  return nullptr;
+}
+
+constexpr double kDt = 1.0 / 30;
+
+TEST(Tracker, TwoCrossingPeopleKeepTheirIds) {
+  Tracker tracker;
+  // A walks +x along y = 0, B walks -x along y = 0.6: they pass each other.
+  int id_a = -1, id_b = -1;
+  for (int k = 0; k < 150; ++k) {
+    const double t = k * kDt;
+    const Object3D objs[] = {at(0 + 1.2 * t, 0), at(5 - 1.2 * t, 0.6)};
+    tracker.update(objs, t);
+    if (k == 0) {
+      id_a = tracker.lastAssignment()[0];
+      id_b = tracker.lastAssignment()[1];
+    }
+    ASSERT_EQ(tracker.lastAssignment()[0], id_a) << "frame " << k;
+    ASSERT_EQ(tracker.lastAssignment()[1], id_b) << "frame " << k;
+  }
+  EXPECT_EQ(tracker.tracks().size(), 2u);
+  EXPECT_NEAR(find(tracker, id_a)->kf.velocity().x(), 1.2, 1e-3);
+  EXPECT_NEAR(find(tracker, id_b)->kf.velocity().x(), -1.2, 1e-3);
+  EXPECT_TRUE(find(tracker, id_a)->isMoving());
+}
+
+TEST(Tracker, LifecycleTentativeConfirmedLostDeleted) {
+  TrackerParams p;
+  Tracker tracker(p);
+  tracker.update(std::vector<Object3D>{at(1, 1)}, 0.0);
+  ASSERT_EQ(tracker.tracks().size(), 1u);
+  const int id = tracker.tracks()[0].id;
+  EXPECT_EQ(tracker.tracks()[0].status, TrackStatus::kTentative);
+  int k = 1;
+  for (; k < 60 && find(tracker, id)->status == TrackStatus::kTentative; ++k)
+    tracker.update(std::vector<Object3D>{at(1, 1)}, k * kDt);
+  EXPECT_EQ(find(tracker, id)->status, TrackStatus::kConfirmed);
+  EXPECT_GE(find(tracker, id)->hits, p.confirm_hits);
+  // Standing still: static, after motion_frames updates below v_d.
+  for (int j = 0; j < 30; ++j, ++k) tracker.update(std::vector<Object3D>{at(1, 1)}, k * kDt);
+  EXPECT_EQ(find(tracker, id)->motion, MotionState::kStatic);
+  // Unseen: lost after lost_after_s, forgotten after delete_after_s.
+  const double last = (k - 1) * kDt;
+  tracker.update({}, last + p.lost_after_s + 0.01);
+  ASSERT_NE(find(tracker, id), nullptr);
+  EXPECT_EQ(find(tracker, id)->status, TrackStatus::kLost);
+  tracker.update({}, last + p.delete_after_s + 0.01);
+  EXPECT_EQ(find(tracker, id), nullptr);
+}
+
+TEST(Tracker, SeenAgainALostTrackIsConfirmedWithItsId) {
+  Tracker tracker;
+  int k = 0;
+  for (; k < 30; ++k) tracker.update(std::vector<Object3D>{at(0.5 * k * kDt, 0)}, k * kDt);
+  const int id = tracker.tracks()[0].id;
+  const double t_back = k * kDt + 0.5;  // half a second unseen, walking on
+  tracker.update({}, t_back - 0.1);
+  EXPECT_EQ(find(tracker, id)->status, TrackStatus::kLost);
+  tracker.update(std::vector<Object3D>{at(0.5 * t_back, 0)}, t_back);
+  EXPECT_EQ(tracker.lastAssignment()[0], id);
+  EXPECT_EQ(find(tracker, id)->status, TrackStatus::kConfirmed);
+}
+
+TEST(Tracker, TentativeFalseDetectionIsDropped) {
+  Tracker tracker;
+  tracker.update(std::vector<Object3D>{at(3, 3)}, 0.0);
+  for (int k = 1; k < 20; ++k) tracker.update({}, k * kDt);
+  EXPECT_TRUE(tracker.tracks().empty());
+}
+
+TEST(Tracker, LargeInnovationResetsTheTrack) {
+  Tracker tracker;
+  int k = 0;
+  for (; k < 60; ++k) tracker.update(std::vector<Object3D>{at(2, 0)}, k * kDt);
+  const int id = tracker.tracks()[0].id;
+  // 0.8 m away: inside the association gate, far outside the filter's belief.
+  tracker.update(std::vector<Object3D>{at(2.8, 0)}, k * kDt);
+  const Track* t = find(tracker, id);
+  ASSERT_NE(t, nullptr);
+  EXPECT_EQ(t->resets, 1);
+  EXPECT_EQ(t->status, TrackStatus::kTentative);
+  EXPECT_NEAR(t->kf.position().x(), 2.8, 1e-9);  // restarted at the measurement
+}
+
+TEST(Tracker, BeyondTheGateStartsANewTrack) {
+  Tracker tracker;
+  tracker.update(std::vector<Object3D>{at(0, 0)}, 0.0);
+  tracker.update(std::vector<Object3D>{at(3, 0)}, kDt);
+  EXPECT_EQ(tracker.tracks().size(), 2u);
+}
+
+}  // namespace
+}  // namespace sf::perception
