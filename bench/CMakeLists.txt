@@ -3,7 +3,8 @@ add_library(sf_bench
   render_bench.cpp
   tracking_bench.cpp
   predictor_eval.cpp
-  eval_predictor_command.cpp)
+  eval_predictor_command.cpp
+  map_command.cpp)
 target_link_libraries(sf_bench
   PUBLIC sf_sim sf_perception
-  PRIVATE sf_cli nlohmann_json::nlohmann_json safeflight_warnings)
+  PRIVATE sf_cli sf_io nlohmann_json::nlohmann_json safeflight_warnings)

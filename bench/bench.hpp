@@ -12,5 +12,7 @@ int renderBench(const std::vector<std::string>& args);
 int trackingBench(const std::vector<std::string>& args);
 /// `safeflight eval-predictor`: prediction ADE/FDE on real pedestrian tracks.
 int evalPredictorCommand(const std::vector<std::string>& args);
+/// `safeflight map`: fly a scenario and write the global OctoMap (.bt).
+int mapCommand(const std::vector<std::string>& args);
 
 }  // namespace sf::bench

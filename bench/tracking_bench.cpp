@@ -8,6 +8,7 @@
 // side of the centreline -> goal) at 1 m/s, facing along the corridor.
 
 #include "bench/bench.hpp"
+#include "bench/lane_reference.hpp"
 #include "bench/progress.hpp"
 #include "bench/stats.hpp"
 #include "planner_core/perception/pipeline.hpp"
@@ -26,34 +27,6 @@
 namespace sf::bench {
 
 namespace {
-
-// A constant-speed reference along a polyline.
-class LaneReference {
- public:
-  LaneReference(std::vector<Eigen::Vector3d> points, double speed)
-      : points_(std::move(points)), speed_(speed) {}
-  sim::Setpoint at(double t) const {
-    double s = speed_ * t;
-    for (std::size_t i = 0; i + 1 < points_.size(); ++i) {
-      const Eigen::Vector3d d = points_[i + 1] - points_[i];
-      const double len = d.norm();
-      if (s <= len)
-        return {points_[i] + d * (s / len), d / len * speed_, Eigen::Vector3d::Zero(), 0.0};
-      s -= len;
-    }
-    return sim::Setpoint::hover(points_.back(), 0.0);
-  }
-  double duration() const {
-    double len = 0;
-    for (std::size_t i = 0; i + 1 < points_.size(); ++i)
-      len += (points_[i + 1] - points_[i]).norm();
-    return len / speed_;
-  }
-
- private:
-  std::vector<Eigen::Vector3d> points_;
-  double speed_;
-};
 
 struct PathResult {
   std::string detector;

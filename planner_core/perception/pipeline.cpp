@@ -85,8 +85,14 @@ void PerceptionPipeline::process(const sensor::RgbdFrame& frame) {
   local_map_.clear(exclusions_);
   timings_.map_ms = msSince(t0);
 
-  if (global_map_ && frames_ % std::max(1, params_.global_map_every_n_frames) == 0)
-    global_map_->enqueue(local_map_.lastHits(), frame.T_world_camera.translation(), exclusions_);
+  if (global_map_ && frames_ % std::max(1, params_.global_map_every_n_frames) == 0) {
+    // Fed from the local grid: this frame's obstacle voxels that it is sure of.
+    std::vector<Eigen::Vector3d> cloud;
+    cloud.reserve(local_map_.lastHits().size());
+    for (const auto& p : local_map_.lastHits())
+      if (local_map_.logOdds(p) >= params_.global_map_min_logodds) cloud.push_back(p);
+    global_map_->enqueue(std::move(cloud), frame.T_world_camera.translation(), exclusions_);
+  }
   ++frames_;
 }
 
