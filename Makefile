@@ -28,6 +28,10 @@ run: build
 
 bench: build
 	@$(BUILD_DIR)/safeflight bench render
+	@$(BUILD_DIR)/safeflight bench tracking --trials 5
+	@for f in eth_hotel eth_univ; do for n in 0 0.1; do \
+	  echo "eval-predictor $$f noise $$n"; \
+	  $(BUILD_DIR)/safeflight eval-predictor --tracks tests/data/pedestrians/$$f.csv --noise $$n; done; done
 
 format:
 	@clang-format -i $$(git ls-files '*.cpp' '*.hpp')
