@@ -5,9 +5,9 @@ add_library(sf_util util/rng.cpp)
 target_include_directories(sf_util PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sf_util PRIVATE safeflight_warnings)
 
-add_library(sf_geometry INTERFACE)
-target_include_directories(sf_geometry INTERFACE ${PROJECT_SOURCE_DIR})
-target_link_libraries(sf_geometry INTERFACE Eigen3::Eigen)
+add_library(sf_geometry geometry/bspline.cpp)
+target_include_directories(sf_geometry PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(sf_geometry PUBLIC Eigen3::Eigen PRIVATE safeflight_warnings)
 
 # Sensor data types shared by the simulator and, later, a real drone driver.
 add_library(sf_sensor INTERFACE)
@@ -39,3 +39,14 @@ add_library(sf_onnx_detector perception/onnx_detector.cpp)
 target_link_libraries(sf_onnx_detector
   PUBLIC sf_perception
   PRIVATE opencv_core opencv_imgproc opencv_dnn safeflight_warnings)
+
+# Planning (paper §3.3): control-point search, NLopt optimization.
+find_package(NLopt REQUIRED)
+add_library(sf_planning
+  planning/segment_checks.cpp
+  planning/control_point_search.cpp
+  planning/trajectory_optimizer.cpp
+  planning/planner.cpp)
+target_link_libraries(sf_planning
+  PUBLIC sf_perception sf_geometry
+  PRIVATE NLopt::nlopt safeflight_warnings)

@@ -7,6 +7,7 @@
 // cleared, so people leave no trails (paper Fig. 2 e-f).
 
 #include "planner_core/geometry/box.hpp"
+#include "planner_core/geometry/distance_map.hpp"
 #include "planner_core/sensor/rgbd_frame.hpp"
 
 #include <Eigen/Core>
@@ -35,7 +36,7 @@ struct LocalMapParams {
                                    ///< distance field (altitude limits keep the UAV off the floor)
 };
 
-class LocalMap {
+class LocalMap final : public geometry::DistanceMap {
  public:
   explicit LocalMap(const LocalMapParams& params = {});
 
@@ -48,7 +49,7 @@ class LocalMap {
   void clear(std::span<const geometry::Aabb> boxes);
 
   /// Inside the window and occupied. Unknown and outside count as free.
-  bool isOccupied(const Eigen::Vector3d& p_world) const;
+  bool isOccupied(const Eigen::Vector3d& p_world) const override;
   float logOdds(const Eigen::Vector3d& p_world) const;
   bool inWindow(const Eigen::Vector3d& p_world) const;
 
@@ -61,7 +62,7 @@ class LocalMap {
   /// voxel centres, saturating at distance_max_m; outside the last computed
   /// region it is distance_max_m. The gradient, when asked for, is exact for
   /// the interpolation.
-  double distance(const Eigen::Vector3d& p_world, Eigen::Vector3d* gradient = nullptr) const;
+  double distance(const Eigen::Vector3d& p_world, Eigen::Vector3d* gradient = nullptr) const override;
 
   /// Centres of the occupied voxels (for drawing and the global map).
   std::vector<Eigen::Vector3d> occupiedVoxels() const;

@@ -1,0 +1,166 @@
+#include "planner_core/planning/control_point_search.hpp"
+
+#include "planner_core/planning/segment_checks.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <queue>
+#include <unordered_set>
+
+namespace sf::planning {
+
+const char* to_string(SearchStatus s) {
+  switch (s) {
+    case SearchStatus::kReachedGoal: return "reached goal";
+    case SearchStatus::kNoPath: return "no path";
+    case SearchStatus::kBudgetExhausted: return "budget exhausted";
+    case SearchStatus::kStartBlocked: return "start blocked";
+  }
+  return "?";
+}
+
+bool segmentIsSafe(const std::vector<Eigen::Vector3d>& q, int j, const PlanningProblem& problem,
+                   const VehicleLimits& limits) {
+  const Eigen::Vector3d* seg = q.data() + j;
+  if (!segmentClearOfMap(seg, *problem.map, limits.radius_m + limits.static_margin_m)) return false;
+  for (const auto& o : problem.obstacles) {
+    if (j >= static_cast<int>(o.segment_hulls.size())) continue;
+    if (!separateFromObstacle(seg, o.segment_hulls[static_cast<std::size_t>(j)])) return false;
+  }
+  return true;
+}
+
+namespace {
+
+struct Node {
+  Eigen::Vector3d q;  ///< this node's control point
+  Eigen::Vector3d v;  ///< velocity control point into it: (q - q_parent) / dt
+  int parent = -1;
+  int depth = 0;  ///< index of q in the control-point list
+  double g = 0.0;
+};
+
+struct Open {
+  double f;
+  int node;
+  bool operator<(const Open& o) const { return f > o.f; }  // min-heap
+};
+
+// The control points of the chain ending at node i.
+std::vector<Eigen::Vector3d> chain(const std::vector<Node>& nodes, int i) {
+  std::vector<Eigen::Vector3d> out;
+  for (; i >= 0; i = nodes[static_cast<std::size_t>(i)].parent) out.push_back(nodes[static_cast<std::size_t>(i)].q);
+  return {out.rbegin(), out.rend()};
+}
+
+bool inBounds(const Eigen::Vector3d& p, const PlanningProblem& pr, const VehicleLimits& lim) {
+  return p.z() >= lim.min_altitude_m && p.z() <= lim.max_altitude_m && p.x() >= pr.bounds.min.x() + lim.radius_m &&
+         p.x() <= pr.bounds.max.x() - lim.radius_m && p.y() >= pr.bounds.min.y() + lim.radius_m &&
+         p.y() <= pr.bounds.max.y() - lim.radius_m;
+}
+
+}  // namespace
+
+SearchResult searchControlPoints(const PlanningProblem& pr, const VehicleLimits& lim, const SearchParams& P) {
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  SearchResult result;
+  const double dt = P.knot_interval_s;
+  const double vmax = lim.max_speed_mps, amax = lim.max_accel_mps2;
+
+  std::vector<Node> nodes;
+  nodes.reserve(static_cast<std::size_t>(P.max_expansions) * 8 + 8);
+  for (int i = 0; i < 3; ++i) {
+    Node n;
+    n.q = pr.start_control_points[static_cast<std::size_t>(i)];
+    n.v = i == 0 ? Eigen::Vector3d::Zero() : Eigen::Vector3d((n.q - nodes.back().q) / dt);
+    n.parent = i - 1;
+    n.depth = i;
+    nodes.push_back(n);
+  }
+  // Accelerations to try.
+  std::vector<Eigen::Vector3d> accels;
+  for (int ix = -P.accel_levels; ix <= P.accel_levels; ++ix)
+    for (int iy = -P.accel_levels; iy <= P.accel_levels; ++iy)
+      for (int iz = -P.vertical_levels; iz <= P.vertical_levels; ++iz)
+        accels.emplace_back(amax * ix / P.accel_levels, amax * iy / P.accel_levels,
+                            P.vertical_levels ? 0.5 * amax * iz / P.vertical_levels : 0.0);
+
+  auto h = [&](const Eigen::Vector3d& q) { return (pr.goal_m - q).norm() / vmax; };
+  auto key = [&](const Node& n) {
+    const auto cell = [](double x, double res) { return static_cast<long long>(std::floor(x / res)) & 0x3FF; };
+    long long k = 0;
+    for (int a = 0; a < 3; ++a) k = (k << 10) | cell(n.q[a], P.position_resolution_m);
+    for (int a = 0; a < 3; ++a) k = (k << 6) | (cell(n.v[a], P.velocity_resolution_mps) & 0x3F);
+    return k;
+  };
+  std::priority_queue<Open> open;
+  std::unordered_set<long long> closed;
+  open.push({P.heuristic_weight * h(nodes[2].q), 2});
+
+  // Ends the curve at the goal from node i: three control points at the goal,
+  // if velocity, acceleration and the last segments allow it.
+  auto tryFinish = [&](int i) -> bool {
+    const Node& n = nodes[static_cast<std::size_t>(i)];
+    const Eigen::Vector3d v_last = (pr.goal_m - n.q) / dt;
+    if (v_last.cwiseAbs().maxCoeff() > vmax) return false;
+    if (((v_last - n.v) / dt).cwiseAbs().maxCoeff() > amax) return false;
+    if ((v_last / dt).cwiseAbs().maxCoeff() > amax) return false;  // then to rest
+    std::vector<Eigen::Vector3d> q = chain(nodes, i);
+    for (int k = 0; k < 3; ++k) q.push_back(pr.goal_m);
+    const int first = static_cast<int>(q.size()) - 6;  // segments that involve a goal point
+    for (int j = std::max(0, first); j + 3 < static_cast<int>(q.size()); ++j)
+      if (!segmentIsSafe(q, j, pr, lim)) return false;
+    result.control_points = std::move(q);
+    return true;
+  };
+
+  while (!open.empty()) {
+    if (result.expansions >= P.max_expansions ||
+        std::chrono::duration<double>(Clock::now() - t0).count() > P.max_time_s) {
+      result.status = SearchStatus::kBudgetExhausted;
+      break;
+    }
+    const int cur = open.top().node;
+    open.pop();
+    if (!closed.insert(key(nodes[static_cast<std::size_t>(cur)])).second) continue;
+    ++result.expansions;
+    if ((pr.goal_m - nodes[static_cast<std::size_t>(cur)].q).norm() <= vmax * dt && tryFinish(cur)) {
+      result.status = SearchStatus::kReachedGoal;
+      break;
+    }
+    if (nodes[static_cast<std::size_t>(cur)].depth + 1 - 3 >= P.max_segments) continue;
+    for (const Eigen::Vector3d& a : accels) {
+      const Node& n = nodes[static_cast<std::size_t>(cur)];
+      Node next;
+      next.v = n.v + a * dt;
+      if (next.v.cwiseAbs().maxCoeff() > vmax + 1e-9) continue;
+      next.q = n.q + next.v * dt;
+      if (!inBounds(next.q, pr, lim)) continue;
+      next.parent = cur;
+      next.depth = n.depth + 1;
+      // The new segment: the last four control points of the chain.
+      const Node& p1 = nodes[static_cast<std::size_t>(n.parent)];
+      const Node& p2 = nodes[static_cast<std::size_t>(p1.parent)];
+      const std::vector<Eigen::Vector3d> seg = {p2.q, p1.q, n.q, next.q};
+      const int j = next.depth - 3;
+      bool safe = segmentClearOfMap(seg.data(), *pr.map, lim.radius_m + lim.static_margin_m);
+      for (std::size_t o = 0; safe && o < pr.obstacles.size(); ++o) {
+        const auto& hulls = pr.obstacles[o].segment_hulls;
+        if (j < static_cast<int>(hulls.size()) && !separateFromObstacle(seg.data(), hulls[static_cast<std::size_t>(j)]))
+          safe = false;
+      }
+      if (!safe) continue;
+      next.g = n.g + dt + P.accel_weight * a.squaredNorm() * dt;
+      if (closed.count(key(next))) continue;
+      nodes.push_back(next);
+      open.push({next.g + P.heuristic_weight * h(next.q), static_cast<int>(nodes.size()) - 1});
+    }
+  }
+  if (result.status != SearchStatus::kReachedGoal && result.status != SearchStatus::kBudgetExhausted)
+    result.status = SearchStatus::kNoPath;
+  result.time_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  return result;
+}
+
+}  // namespace sf::planning

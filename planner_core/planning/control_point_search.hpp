@@ -1,0 +1,51 @@
+#pragma once
+// Control-point A* search (paper §3.3, eq. 3, after Tang et al.'s BNUK search):
+// nodes are B-spline control points. From the last one, a new control point is
+// placed by choosing an acceleration control point from a small set, which
+// keeps velocity and acceleration feasible on the control points by
+// construction; each new segment's convex hull is checked against the static
+// map and against the moving obstacles' prisms over the segment's interval.
+// F = g + lambda h, g the time and smoothness (squared acceleration) so far, h
+// the time to the goal at full speed. The curve starts on the three given
+// control points and ends with three control points at the goal.
+
+#include "planner_core/planning/planning_problem.hpp"
+
+#include <string>
+#include <vector>
+
+namespace sf::planning {
+
+struct SearchParams {
+  double knot_interval_s = 0.25;    ///< dt of the uniform B-spline
+  int accel_levels = 2;             ///< per horizontal axis: {-n..n}/n * a_max (2 -> 5 values)
+  int vertical_levels = 1;          ///< per the vertical axis: {-n..n}/n * a_max / 2
+  double heuristic_weight = 1.5;    ///< lambda
+  double accel_weight = 0.02;       ///< s^2/m^2 per (m/s^2)^2 of acceleration, per second
+  double position_resolution_m = 0.15;  ///< closed-set cells
+  double velocity_resolution_mps = 0.3;
+  int max_expansions = 4000;
+  double max_time_s = 0.02;
+  int max_segments = 60;
+};
+
+enum class SearchStatus { kReachedGoal, kNoPath, kBudgetExhausted, kStartBlocked };
+const char* to_string(SearchStatus s);
+
+struct SearchResult {
+  SearchStatus status = SearchStatus::kNoPath;
+  std::vector<Eigen::Vector3d> control_points;  ///< the whole curve, start and goal points included
+  int expansions = 0;
+  double time_ms = 0.0;
+  explicit operator bool() const { return status == SearchStatus::kReachedGoal; }
+};
+
+SearchResult searchControlPoints(const PlanningProblem& problem, const VehicleLimits& limits,
+                                 const SearchParams& params = {});
+
+/// Whether segment j (control points q[j..j+3]) is clear of the map and of every
+/// obstacle's prism for that segment (shared by search, optimizer and replanner).
+bool segmentIsSafe(const std::vector<Eigen::Vector3d>& q, int j, const PlanningProblem& problem,
+                   const VehicleLimits& limits);
+
+}  // namespace sf::planning
