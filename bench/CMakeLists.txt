@@ -4,7 +4,8 @@ add_library(sf_bench
   tracking_bench.cpp
   predictor_eval.cpp
   eval_predictor_command.cpp
-  map_command.cpp)
+  map_command.cpp
+  flight.cpp)
 target_link_libraries(sf_bench
-  PUBLIC sf_sim sf_perception
+  PUBLIC sf_sim sf_perception sf_autopilot
   PRIVATE sf_cli sf_io nlohmann_json::nlohmann_json safeflight_warnings)

@@ -17,15 +17,17 @@
 namespace sf::bench {
 
 int mapCommand(const std::vector<std::string>& args) {
-  cli::ArgParser p("safeflight map --scenario FILE --out FILE.bt [options]",
-                   "Flies the scenario (for now a scripted lane beside the start-goal line, at\n"
-                   "1 m/s) with the full perception pipeline and SimDetector, and writes the global\n"
-                   "OctoMap as a .bt file. People are kept out of it. Prints map statistics.");
+  cli::ArgParser p(
+      "safeflight map --scenario FILE --out FILE.bt [options]",
+      "Flies the scenario (for now a scripted lane beside the start-goal line, at\n"
+      "1 m/s) with the full perception pipeline and SimDetector, and writes the global\n"
+      "OctoMap as a .bt file. People are kept out of it. Prints map statistics.");
   p.option("scenario", "FILE", "scenario JSON file")
       .option("out", "FILE", "OctoMap binary file to write (.bt)")
       .option("seed", "N", "seed", "1")
       .option("offset", "M", "lane offset to the right of the start-goal line", "1.2")
-      .option("topdown", "FILE.png", "also write a top-down picture: map black, true walls grey, people red", "");
+      .option("topdown", "FILE.png",
+              "also write a top-down picture: map black, true walls grey, people red", "");
   if (!p.parse(args, std::cout)) return 0;
   const sim::Scenario scenario = sim::loadScenario(paths::resolve(p.get("scenario")));
   const auto seed = static_cast<std::uint64_t>(p.getInt("seed"));
@@ -58,33 +60,39 @@ int mapCommand(const std::vector<std::string>& args) {
   bar.finish();
   perception::GlobalMap& global = *pipeline.globalMap();
   global.flush();
-  if (!global.writeBinary(out)) throw std::runtime_error("cannot write the OctoMap to " + p.get("out"));
+  if (!global.writeBinary(out))
+    throw std::runtime_error("cannot write the OctoMap to " + p.get("out"));
   if (!p.get("topdown").empty()) {
     // 0.05 m per pixel over the floor; a cell is black when the map has an
     // occupied voxel between 0.3 and 1.8 m above it.
     const double px = 0.05;
     const geometry::Aabb& f = scenario.floor;
-    const int W = static_cast<int>((f.max.x() - f.min.x()) / px), H = static_cast<int>((f.max.y() - f.min.y()) / px);
+    const int W = static_cast<int>((f.max.x() - f.min.x()) / px),
+              H = static_cast<int>((f.max.y() - f.min.y()) / px);
     sensor::RgbImage img(W, H, 3, 255);
     for (int v = 0; v < H; ++v)
       for (int u = 0; u < W; ++u) {
         const Eigen::Vector3d c(f.min.x() + (u + 0.5) * px, f.max.y() - (v + 0.5) * px, 0);
         std::array<std::uint8_t, 3> rgb = {255, 255, 255};
         for (const auto& o : scenario.statics)
-          if (c.x() >= o.box.min.x() && c.x() <= o.box.max.x() && c.y() >= o.box.min.y() && c.y() <= o.box.max.y())
+          if (c.x() >= o.box.min.x() && c.x() <= o.box.max.x() && c.y() >= o.box.min.y() &&
+              c.y() <= o.box.max.y())
             rgb = {200, 200, 200};
         for (double z = 0.35; z < 1.8; z += 0.1)
           if (global.isOccupied({c.x(), c.y(), z})) rgb = {0, 0, 0};
         for (const auto& person : world.people())
-          if (geometry::distance(person.body, Eigen::Vector3d(c.x(), c.y(), 1.0)) == 0.0) rgb = {220, 30, 30};
+          if (geometry::distance(person.body, Eigen::Vector3d(c.x(), c.y(), 1.0)) == 0.0)
+            rgb = {220, 30, 30};
         for (int ch = 0; ch < 3; ++ch) img.at(u, v, ch) = rgb[ch];
       }
     io::writePng(p.get("topdown"), img);
   }
   const auto stats = global.stats();
   std::cerr << "wrote " << p.get("out") << ": " << stats.occupied_leaves << " occupied leaves from "
-            << stats.clouds_inserted << " clouds (" << stats.clouds_dropped << " dropped while the worker was busy); "
-            << pipeline.localMap().occupiedVoxels().size() << " occupied voxels in the local window\n";
+            << stats.clouds_inserted << " clouds (" << stats.clouds_dropped
+            << " dropped while the worker was busy); "
+            << pipeline.localMap().occupiedVoxels().size()
+            << " occupied voxels in the local window\n";
   return 0;
 }
 

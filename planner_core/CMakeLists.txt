@@ -50,3 +50,7 @@ add_library(sf_planning
 target_link_libraries(sf_planning
   PUBLIC sf_perception sf_geometry
   PRIVATE NLopt::nlopt safeflight_warnings)
+
+# Autopilot: one step per frame, perception + replanning + braking.
+add_library(sf_autopilot autopilot/autopilot.cpp)
+target_link_libraries(sf_autopilot PUBLIC sf_planning sf_perception PRIVATE safeflight_warnings)

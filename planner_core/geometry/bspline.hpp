@@ -21,7 +21,8 @@ class UniformBspline {
  public:
   UniformBspline() = default;
   /// At least 4 control points; dt > 0.
-  UniformBspline(std::vector<Eigen::Vector3d> control_points, double knot_interval_s, double start_time_s);
+  UniformBspline(std::vector<Eigen::Vector3d> control_points, double knot_interval_s,
+                 double start_time_s);
 
   bool empty() const { return q_.size() < 4; }
   double startTime() const { return t0_; }
@@ -51,7 +52,8 @@ class UniformBspline {
 
   /// The three control points that make a curve start at position p with
   /// velocity v and acceleration a (at the start of its first segment).
-  static std::array<Eigen::Vector3d, 3> startControlPoints(const Eigen::Vector3d& p, const Eigen::Vector3d& v,
+  static std::array<Eigen::Vector3d, 3> startControlPoints(const Eigen::Vector3d& p,
+                                                           const Eigen::Vector3d& v,
                                                            const Eigen::Vector3d& a, double dt);
 
  private:

@@ -84,7 +84,8 @@ inline Separation separatingAxis(const Polygon2& a, const Polygon2& b) {
   Eigen::Vector2d ca = Eigen::Vector2d::Zero(), cb = Eigen::Vector2d::Zero();
   for (const auto& p : a) ca += p;
   for (const auto& p : b) cb += p;
-  if (!a.empty() && !b.empty()) consider(cb / static_cast<double>(b.size()) - ca / static_cast<double>(a.size()));
+  if (!a.empty() && !b.empty())
+    consider(cb / static_cast<double>(b.size()) - ca / static_cast<double>(a.size()));
   return best;
 }
 

@@ -62,7 +62,8 @@ class LocalMap final : public geometry::DistanceMap {
   /// voxel centres, saturating at distance_max_m; outside the last computed
   /// region it is distance_max_m. The gradient, when asked for, is exact for
   /// the interpolation.
-  double distance(const Eigen::Vector3d& p_world, Eigen::Vector3d* gradient = nullptr) const override;
+  double distance(const Eigen::Vector3d& p_world,
+                  Eigen::Vector3d* gradient = nullptr) const override;
 
   /// Centres of the occupied voxels (for drawing and the global map).
   std::vector<Eigen::Vector3d> occupiedVoxels() const;

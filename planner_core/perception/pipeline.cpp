@@ -77,9 +77,10 @@ void PerceptionPipeline::process(const sensor::RgbdFrame& frame) {
   // every track not classified static, at its position now.
   t0 = Clock::now();
   exclusions_.clear();
-  for (const Track& t : tracker_.tracks())
-    if (t.motion != MotionState::kStatic)
-      exclusions_.push_back(t.boxAt(frame.stamp_s, params_.exclusion_margin_m));
+  if (params_.keep_people_out_of_map)
+    for (const Track& t : tracker_.tracks())
+      if (t.motion != MotionState::kStatic)
+        exclusions_.push_back(t.boxAt(frame.stamp_s, params_.exclusion_margin_m));
   local_map_.recenter(frame.T_world_camera.translation());
   local_map_.integrate(frame, exclusions_);
   local_map_.clear(exclusions_);

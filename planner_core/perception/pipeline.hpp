@@ -26,11 +26,14 @@ struct PerceptionParams {
   GlobalMapParams global_map;
   bool use_global_map = true;
   int global_map_every_n_frames = 10;  ///< feed OctoMap at 3 Hz from a 30 Hz camera
-  float global_map_min_logodds = 2.5f; ///< only voxels this sure in the local map go global (walls, not
-                                       ///< a person glimpsed at the image border for a frame or two)
+  float global_map_min_logodds =
+      2.5f;  ///< only voxels this sure in the local map go global (walls, not
+             ///< a person glimpsed at the image border for a frame or two)
   float min_detection_score = 0.3f;
   double exclusion_margin_m = 0.2;  ///< people's boxes grow by this before excluding/clearing
-  int history_frames = 4;           ///< frames kept to lift late detections
+  bool keep_people_out_of_map =
+      true;                ///< false: people go into the map like walls (the static baseline)
+  int history_frames = 4;  ///< frames kept to lift late detections
 };
 
 struct PerceptionTimings {

@@ -17,11 +17,11 @@
 namespace sf::perception {
 
 struct PredictionParams {
-  double walker_accel_sigma_mps2 = 0.25;  ///< unmodelled acceleration of a walker over the horizon
-  double sigma_scale = 2.0;               ///< hull radius covers this many standard deviations
-  double max_sigma_m = 1.0;               ///< cap on the uncertainty part of the radius
-  double extra_margin_m = 0.05;           ///< added to the body's half-width
-  int disc_vertices = 8;                  ///< polygon approximating each disc (circumscribed)
+  double walker_accel_sigma_mps2 = 0.1;  ///< unmodelled acceleration of a walker over the horizon
+  double sigma_scale = 1.5;              ///< hull radius covers this many standard deviations
+  double max_sigma_m = 0.5;              ///< cap on the uncertainty part of the radius
+  double extra_margin_m = 0.05;          ///< added to the body's half-width
+  int disc_vertices = 8;                 ///< polygon approximating each disc (circumscribed)
 };
 
 /// Space a person may occupy during [t0_s, t1_s].

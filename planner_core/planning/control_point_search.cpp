@@ -2,6 +2,7 @@
 
 #include "planner_core/planning/segment_checks.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <queue>
@@ -11,10 +12,14 @@ namespace sf::planning {
 
 const char* to_string(SearchStatus s) {
   switch (s) {
-    case SearchStatus::kReachedGoal: return "reached goal";
-    case SearchStatus::kNoPath: return "no path";
-    case SearchStatus::kBudgetExhausted: return "budget exhausted";
-    case SearchStatus::kStartBlocked: return "start blocked";
+    case SearchStatus::kReachedGoal:
+      return "reached goal";
+    case SearchStatus::kNoPath:
+      return "no path";
+    case SearchStatus::kBudgetExhausted:
+      return "budget exhausted";
+    case SearchStatus::kStartBlocked:
+      return "start blocked";
   }
   return "?";
 }
@@ -49,19 +54,21 @@ struct Open {
 // The control points of the chain ending at node i.
 std::vector<Eigen::Vector3d> chain(const std::vector<Node>& nodes, int i) {
   std::vector<Eigen::Vector3d> out;
-  for (; i >= 0; i = nodes[static_cast<std::size_t>(i)].parent) out.push_back(nodes[static_cast<std::size_t>(i)].q);
+  for (; i >= 0; i = nodes[static_cast<std::size_t>(i)].parent)
+    out.push_back(nodes[static_cast<std::size_t>(i)].q);
   return {out.rbegin(), out.rend()};
 }
 
 bool inBounds(const Eigen::Vector3d& p, const PlanningProblem& pr, const VehicleLimits& lim) {
-  return p.z() >= lim.min_altitude_m && p.z() <= lim.max_altitude_m && p.x() >= pr.bounds.min.x() + lim.radius_m &&
-         p.x() <= pr.bounds.max.x() - lim.radius_m && p.y() >= pr.bounds.min.y() + lim.radius_m &&
-         p.y() <= pr.bounds.max.y() - lim.radius_m;
+  return p.z() >= lim.min_altitude_m && p.z() <= lim.max_altitude_m &&
+         p.x() >= pr.bounds.min.x() + lim.radius_m && p.x() <= pr.bounds.max.x() - lim.radius_m &&
+         p.y() >= pr.bounds.min.y() + lim.radius_m && p.y() <= pr.bounds.max.y() - lim.radius_m;
 }
 
 }  // namespace
 
-SearchResult searchControlPoints(const PlanningProblem& pr, const VehicleLimits& lim, const SearchParams& P) {
+SearchResult searchControlPoints(const PlanningProblem& pr, const VehicleLimits& lim,
+                                 const SearchParams& P) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
   SearchResult result;
@@ -80,15 +87,21 @@ SearchResult searchControlPoints(const PlanningProblem& pr, const VehicleLimits&
   }
   // Accelerations to try.
   std::vector<Eigen::Vector3d> accels;
-  for (int ix = -P.accel_levels; ix <= P.accel_levels; ++ix)
-    for (int iy = -P.accel_levels; iy <= P.accel_levels; ++iy)
-      for (int iz = -P.vertical_levels; iz <= P.vertical_levels; ++iz)
-        accels.emplace_back(amax * ix / P.accel_levels, amax * iy / P.accel_levels,
-                            P.vertical_levels ? 0.5 * amax * iz / P.vertical_levels : 0.0);
+  for (int iz = -P.vertical_levels; iz <= P.vertical_levels; ++iz) {
+    const double az = P.vertical_levels ? 0.5 * amax * iz / P.vertical_levels : 0.0;
+    accels.emplace_back(0.0, 0.0, az);
+    for (int m = 1; m <= P.accel_magnitudes; ++m)
+      for (int k = 0; k < P.accel_directions; ++k) {
+        const double mag = amax * m / P.accel_magnitudes, ang = 2.0 * M_PI * k / P.accel_directions;
+        accels.emplace_back(mag * std::cos(ang), mag * std::sin(ang), az);
+      }
+  }
 
   auto h = [&](const Eigen::Vector3d& q) { return (pr.goal_m - q).norm() / vmax; };
   auto key = [&](const Node& n) {
-    const auto cell = [](double x, double res) { return static_cast<long long>(std::floor(x / res)) & 0x3FF; };
+    const auto cell = [](double x, double res) {
+      return static_cast<long long>(std::floor(x / res)) & 0x3FF;
+    };
     long long k = 0;
     for (int a = 0; a < 3; ++a) k = (k << 10) | cell(n.q[a], P.position_resolution_m);
     for (int a = 0; a < 3; ++a) k = (k << 6) | (cell(n.v[a], P.velocity_resolution_mps) & 0x3F);
@@ -98,21 +111,39 @@ SearchResult searchControlPoints(const PlanningProblem& pr, const VehicleLimits&
   std::unordered_set<long long> closed;
   open.push({P.heuristic_weight * h(nodes[2].q), 2});
 
-  // Ends the curve at the goal from node i: three control points at the goal,
-  // if velocity, acceleration and the last segments allow it.
+  // Ends the curve at the goal from node i ("one shot"): K control points on a
+  // cubic Hermite curve from the node's position and velocity to rest at the
+  // goal, then three at the goal; the first K that keeps velocity, acceleration
+  // and every new segment feasible wins.
   auto tryFinish = [&](int i) -> bool {
     const Node& n = nodes[static_cast<std::size_t>(i)];
-    const Eigen::Vector3d v_last = (pr.goal_m - n.q) / dt;
-    if (v_last.cwiseAbs().maxCoeff() > vmax) return false;
-    if (((v_last - n.v) / dt).cwiseAbs().maxCoeff() > amax) return false;
-    if ((v_last / dt).cwiseAbs().maxCoeff() > amax) return false;  // then to rest
-    std::vector<Eigen::Vector3d> q = chain(nodes, i);
-    for (int k = 0; k < 3; ++k) q.push_back(pr.goal_m);
-    const int first = static_cast<int>(q.size()) - 6;  // segments that involve a goal point
-    for (int j = std::max(0, first); j + 3 < static_cast<int>(q.size()); ++j)
-      if (!segmentIsSafe(q, j, pr, lim)) return false;
-    result.control_points = std::move(q);
-    return true;
+    const std::vector<Eigen::Vector3d> base = chain(nodes, i);
+    for (int K = 0; K <= P.max_finish_points; ++K) {
+      const double T = (K + 1) * dt;
+      std::vector<Eigen::Vector3d> q = base;
+      for (int k = 1; k <= K; ++k) {
+        const double s = static_cast<double>(k) / (K + 1), s2 = s * s, s3 = s2 * s;
+        q.push_back((2 * s3 - 3 * s2 + 1) * n.q + (s3 - 2 * s2 + s) * T * n.v +
+                    (-2 * s3 + 3 * s2) * pr.goal_m);
+      }
+      for (int k = 0; k < 3; ++k) q.push_back(pr.goal_m);
+      const int first = static_cast<int>(base.size()) - 1;  // n's own point
+      bool ok = true;
+      for (int j = first; ok && j + 1 < static_cast<int>(q.size()); ++j) {
+        const Eigen::Vector3d v =
+            (q[static_cast<std::size_t>(j + 1)] - q[static_cast<std::size_t>(j)]) / dt;
+        const Eigen::Vector3d v_prev =
+            (q[static_cast<std::size_t>(j)] - q[static_cast<std::size_t>(j - 1)]) / dt;
+        ok = v.norm() <= vmax + 1e-9 && (v - v_prev).norm() / dt <= amax + 1e-9;
+      }
+      for (int j = std::max(0, first - 2); ok && j + 3 < static_cast<int>(q.size()); ++j)
+        ok = segmentIsSafe(q, j, pr, lim);
+      if (ok) {
+        result.control_points = std::move(q);
+        return true;
+      }
+    }
+    return false;
   };
 
   while (!open.empty()) {
@@ -125,7 +156,8 @@ SearchResult searchControlPoints(const PlanningProblem& pr, const VehicleLimits&
     open.pop();
     if (!closed.insert(key(nodes[static_cast<std::size_t>(cur)])).second) continue;
     ++result.expansions;
-    if ((pr.goal_m - nodes[static_cast<std::size_t>(cur)].q).norm() <= vmax * dt && tryFinish(cur)) {
+    if ((pr.goal_m - nodes[static_cast<std::size_t>(cur)].q).norm() <= P.finish_radius_m &&
+        tryFinish(cur)) {
       result.status = SearchStatus::kReachedGoal;
       break;
     }
@@ -133,8 +165,14 @@ SearchResult searchControlPoints(const PlanningProblem& pr, const VehicleLimits&
     for (const Eigen::Vector3d& a : accels) {
       const Node& n = nodes[static_cast<std::size_t>(cur)];
       Node next;
-      next.v = n.v + a * dt;
-      if (next.v.cwiseAbs().maxCoeff() > vmax + 1e-9) continue;
+      Eigen::Vector3d acc = a;
+      if (P.vertical_levels == 0) {
+        // Altitude is not searched: a PD law steers it to the goal's height.
+        const double az = 4.0 * (pr.goal_m.z() - n.q.z()) - 4.0 * n.v.z();
+        acc.z() = std::clamp(az, -0.5 * amax, 0.5 * amax);
+      }
+      next.v = n.v + acc * dt;
+      if (next.v.norm() > vmax + 1e-9) continue;
       next.q = n.q + next.v * dt;
       if (!inBounds(next.q, pr, lim)) continue;
       next.parent = cur;
@@ -147,17 +185,19 @@ SearchResult searchControlPoints(const PlanningProblem& pr, const VehicleLimits&
       bool safe = segmentClearOfMap(seg.data(), *pr.map, lim.radius_m + lim.static_margin_m);
       for (std::size_t o = 0; safe && o < pr.obstacles.size(); ++o) {
         const auto& hulls = pr.obstacles[o].segment_hulls;
-        if (j < static_cast<int>(hulls.size()) && !separateFromObstacle(seg.data(), hulls[static_cast<std::size_t>(j)]))
+        if (j < static_cast<int>(hulls.size()) &&
+            !separateFromObstacle(seg.data(), hulls[static_cast<std::size_t>(j)]))
           safe = false;
       }
       if (!safe) continue;
-      next.g = n.g + dt + P.accel_weight * a.squaredNorm() * dt;
+      next.g = n.g + dt + P.accel_weight * acc.squaredNorm() * dt;
       if (closed.count(key(next))) continue;
       nodes.push_back(next);
       open.push({next.g + P.heuristic_weight * h(next.q), static_cast<int>(nodes.size()) - 1});
     }
   }
-  if (result.status != SearchStatus::kReachedGoal && result.status != SearchStatus::kBudgetExhausted)
+  if (result.status != SearchStatus::kReachedGoal &&
+      result.status != SearchStatus::kBudgetExhausted)
     result.status = SearchStatus::kNoPath;
   result.time_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   return result;

@@ -7,7 +7,8 @@
 // map and against the moving obstacles' prisms over the segment's interval.
 // F = g + lambda h, g the time and smoothness (squared acceleration) so far, h
 // the time to the goal at full speed. The curve starts on the three given
-// control points and ends with three control points at the goal.
+// control points and ends with three control points at the goal, reached from
+// a node by a short smooth ending (a "one-shot" connection) once it is near.
 
 #include "planner_core/planning/planning_problem.hpp"
 
@@ -17,13 +18,16 @@
 namespace sf::planning {
 
 struct SearchParams {
-  double knot_interval_s = 0.25;    ///< dt of the uniform B-spline
-  int accel_levels = 2;             ///< per horizontal axis: {-n..n}/n * a_max (2 -> 5 values)
-  int vertical_levels = 1;          ///< per the vertical axis: {-n..n}/n * a_max / 2
-  double heuristic_weight = 1.5;    ///< lambda
-  double accel_weight = 0.02;       ///< s^2/m^2 per (m/s^2)^2 of acceleration, per second
-  double position_resolution_m = 0.15;  ///< closed-set cells
-  double velocity_resolution_mps = 0.3;
+  double knot_interval_s = 0.25;  ///< dt of the uniform B-spline
+  int accel_directions = 8;  ///< horizontal acceleration control points: this many headings ...
+  int accel_magnitudes = 2;  ///< ... times this many magnitudes (k / n * a_max), plus zero
+  int vertical_levels = 0;   ///< vertical accelerations {-n..n}/n * a_max / 2 (0: hold altitude)
+  double heuristic_weight = 2.0;       ///< lambda
+  double accel_weight = 0.02;          ///< s^2/m^2 per (m/s^2)^2 of acceleration, per second
+  double position_resolution_m = 0.2;  ///< closed-set cells
+  double velocity_resolution_mps = 0.4;
+  double finish_radius_m = 2.5;  ///< within this of the goal, try to end the curve there
+  int max_finish_points = 8;     ///< control points the ending may insert before the goal
   int max_expansions = 4000;
   double max_time_s = 0.02;
   int max_segments = 60;

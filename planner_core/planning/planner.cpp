@@ -4,9 +4,12 @@ namespace sf::planning {
 
 const char* to_string(PlanStatus s) {
   switch (s) {
-    case PlanStatus::kOptimized: return "optimized";
-    case PlanStatus::kSearchOnly: return "search only";
-    case PlanStatus::kNoPath: return "no path";
+    case PlanStatus::kOptimized:
+      return "optimized";
+    case PlanStatus::kSearchOnly:
+      return "search only";
+    case PlanStatus::kNoPath:
+      return "no path";
   }
   return "?";
 }
@@ -23,7 +26,8 @@ PlanResult plan(const PlanningProblem& problem, const PlannerParams& params) {
   r.trajectory = r.search_trajectory;
   r.status = PlanStatus::kSearchOnly;
   if (!params.optimize) return r;
-  const OptimizeResult opt = optimizeTrajectory(problem, params.limits, params.optimizer, found.control_points, dt);
+  const OptimizeResult opt =
+      optimizeTrajectory(problem, params.limits, params.optimizer, found.control_points, dt);
   r.info.optimize_status = opt.status;
   r.info.evaluations = opt.evaluations;
   r.info.planes = opt.planes;

@@ -33,8 +33,9 @@ struct PlanInfo {
 
 struct PlanResult {
   PlanStatus status = PlanStatus::kNoPath;
-  geometry::UniformBspline trajectory;         ///< what to fly (empty when kNoPath)
-  geometry::UniformBspline search_trajectory;  ///< the search's curve, for drawing (paper Fig. 4, blue)
+  geometry::UniformBspline trajectory;  ///< what to fly (empty when kNoPath)
+  geometry::UniformBspline
+      search_trajectory;  ///< the search's curve, for drawing (paper Fig. 4, blue)
   PlanInfo info;
   explicit operator bool() const { return status != PlanStatus::kNoPath; }
 };

@@ -14,7 +14,8 @@ Eigen::Vector3d segmentPoint(const Eigen::Vector3d* q, double s) {
 }
 }  // namespace
 
-bool segmentClearOfMap(const Eigen::Vector3d* q, const geometry::DistanceMap& map, double clearance) {
+bool segmentClearOfMap(const Eigen::Vector3d* q, const geometry::DistanceMap& map,
+                       double clearance) {
   const Eigen::Vector3d c = 0.25 * (q[0] + q[1] + q[2] + q[3]);
   double r = 0.0;
   for (int i = 0; i < 4; ++i) r = std::max(r, (q[i] - c).norm());
@@ -24,7 +25,8 @@ bool segmentClearOfMap(const Eigen::Vector3d* q, const geometry::DistanceMap& ma
   return true;
 }
 
-std::optional<SeparatingPlane> separateFromObstacle(const Eigen::Vector3d* q, const perception::PredictedHull& hull) {
+std::optional<SeparatingPlane> separateFromObstacle(const Eigen::Vector3d* q,
+                                                    const perception::PredictedHull& hull) {
   double q_zmin = q[0].z();
   for (int i = 1; i < 4; ++i) q_zmin = std::min(q_zmin, q[i].z());
   if (q_zmin > hull.z_max_m) {  // above the obstacle: a horizontal plane separates

@@ -13,7 +13,8 @@ namespace sf::planning {
 /// Whether the segment with control points q[0..3] keeps `clearance` from the
 /// static map: first the hull's bounding ball against the distance field; if
 /// that is not conclusive, samples of the curve itself.
-bool segmentClearOfMap(const Eigen::Vector3d* q, const geometry::DistanceMap& map, double clearance);
+bool segmentClearOfMap(const Eigen::Vector3d* q, const geometry::DistanceMap& map,
+                       double clearance);
 
 /// A plane n.x + d = 0 with the obstacle on its positive side (n.O + d >= 1) and
 /// the segment's control points on the negative side (n.Q + d <= -1), when the
@@ -22,6 +23,7 @@ struct SeparatingPlane {
   Eigen::Vector3d n = Eigen::Vector3d::UnitX();
   double d = 0.0;
 };
-std::optional<SeparatingPlane> separateFromObstacle(const Eigen::Vector3d* q, const perception::PredictedHull& hull);
+std::optional<SeparatingPlane> separateFromObstacle(const Eigen::Vector3d* q,
+                                                    const perception::PredictedHull& hull);
 
 }  // namespace sf::planning

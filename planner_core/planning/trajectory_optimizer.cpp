@@ -13,22 +13,32 @@ namespace sf::planning {
 
 const char* to_string(OptimizeStatus s) {
   switch (s) {
-    case OptimizeStatus::kConverged: return "converged";
-    case OptimizeStatus::kStoppedAtLimit: return "stopped at its limit";
-    case OptimizeStatus::kInfeasible: return "infeasible";
-    case OptimizeStatus::kFailed: return "failed";
+    case OptimizeStatus::kConverged:
+      return "converged";
+    case OptimizeStatus::kStoppedAtLimit:
+      return "stopped at its limit";
+    case OptimizeStatus::kInfeasible:
+      return "infeasible";
+    case OptimizeStatus::kFailed:
+      return "failed";
   }
   return "?";
 }
 
 namespace {
-constexpr double kJerkCoeff[4] = {-1.0, 3.0, -3.0, 1.0};  // third difference Q_{i+3} - 3 Q_{i+2} + 3 Q_{i+1} - Q_i
+constexpr double kJerkCoeff[4] = {-1.0, 3.0, -3.0,
+                                  1.0};  // third difference Q_{i+3} - 3 Q_{i+2} + 3 Q_{i+1} - Q_i
 }
 
-TrajectoryObjective::TrajectoryObjective(const PlanningProblem& problem, const VehicleLimits& limits,
-                                         const OptimizerParams& params, std::vector<Eigen::Vector3d> initial,
+TrajectoryObjective::TrajectoryObjective(const PlanningProblem& problem,
+                                         const VehicleLimits& limits, const OptimizerParams& params,
+                                         std::vector<Eigen::Vector3d> initial,
                                          double knot_interval_s)
-    : problem_(problem), limits_(limits), params_(params), q_(std::move(initial)), dt_(knot_interval_s) {
+    : problem_(problem),
+      limits_(limits),
+      params_(params),
+      q_(std::move(initial)),
+      dt_(knot_interval_s) {
   free_count_ = std::max(0, static_cast<int>(q_.size()) - 6);
   for (int i = 0; i < free_count_; ++i)
     for (int a = 0; a < 3; ++a) x0_.push_back(q_[static_cast<std::size_t>(first_free_ + i)][a]);
@@ -40,8 +50,8 @@ TrajectoryObjective::TrajectoryObjective(const PlanningProblem& problem, const V
     for (int j = 0; j < segments && j < static_cast<int>(hulls.size()); ++j) {
       const Eigen::Vector3d* seg = q_.data() + j;
       const auto& hull = hulls[static_cast<std::size_t>(j)];
-      const geometry::Polygon2 a =
-          geometry::convexHull({seg[0].head<2>(), seg[1].head<2>(), seg[2].head<2>(), seg[3].head<2>()});
+      const geometry::Polygon2 a = geometry::convexHull(
+          {seg[0].head<2>(), seg[1].head<2>(), seg[2].head<2>(), seg[3].head<2>()});
       if (geometry::separatingAxis(a, hull.footprint).gap() > params.pair_distance_m) continue;
       const auto plane = separateFromObstacle(seg, hull);
       if (!plane) continue;  // overlapping now: the search would not have produced this
@@ -52,17 +62,21 @@ TrajectoryObjective::TrajectoryObjective(const PlanningProblem& problem, const V
   }
 }
 
-std::vector<Eigen::Vector3d> TrajectoryObjective::controlPoints(const std::vector<double>& x) const {
+std::vector<Eigen::Vector3d> TrajectoryObjective::controlPoints(
+    const std::vector<double>& x) const {
   std::vector<Eigen::Vector3d> q = q_;
   for (int i = 0; i < free_count_; ++i)
-    q[static_cast<std::size_t>(first_free_ + i)] = Eigen::Vector3d(x[3 * i], x[3 * i + 1], x[3 * i + 2]);
+    q[static_cast<std::size_t>(first_free_ + i)] =
+        Eigen::Vector3d(x[3 * i], x[3 * i + 1], x[3 * i + 2]);
   return q;
 }
 
 double TrajectoryObjective::cost(const std::vector<double>& x, std::vector<double>* grad) const {
   const std::vector<Eigen::Vector3d> q = controlPoints(x);
   if (grad) grad->assign(x.size(), 0.0);
-  auto freeIndex = [&](int i) { return i >= first_free_ && i < first_free_ + free_count_ ? i - first_free_ : -1; };
+  auto freeIndex = [&](int i) {
+    return i >= first_free_ && i < first_free_ + free_count_ ? i - first_free_ : -1;
+  };
   double f = 0.0;
   // Smoothness: squared third differences (jerk * dt^3).
   for (int i = 0; i + 3 < static_cast<int>(q.size()); ++i) {
@@ -73,7 +87,9 @@ double TrajectoryObjective::cost(const std::vector<double>& x, std::vector<doubl
     for (int k = 0; k < 4; ++k) {
       const int fi = freeIndex(i + k);
       if (fi < 0) continue;
-      for (int a = 0; a < 3; ++a) (*grad)[static_cast<std::size_t>(3 * fi + a)] += params_.smoothness_weight * 2.0 * j[a] * kJerkCoeff[k];
+      for (int a = 0; a < 3; ++a)
+        (*grad)[static_cast<std::size_t>(3 * fi + a)] +=
+            params_.smoothness_weight * 2.0 * j[a] * kJerkCoeff[k];
     }
   }
   // Collision: control points closer to the walls than d_safe.
@@ -84,7 +100,8 @@ double TrajectoryObjective::cost(const std::vector<double>& x, std::vector<doubl
     const double e = params_.collision_distance_m - d;
     f += params_.collision_weight * e * e;
     if (grad)
-      for (int a = 0; a < 3; ++a) (*grad)[static_cast<std::size_t>(3 * fi + a)] += -2.0 * params_.collision_weight * e * g[a];
+      for (int a = 0; a < 3; ++a)
+        (*grad)[static_cast<std::size_t>(3 * fi + a)] += -2.0 * params_.collision_weight * e * g[a];
   }
   return f;
 }
@@ -97,7 +114,7 @@ int TrajectoryObjective::constraints() const {
                               .vertices()
                               .size()) +
          4;
-  if (free_count_ > 0) m += 6 * (free_count_ + 1) + 6 * (free_count_ + 2);
+  if (free_count_ > 0) m += (free_count_ + 1) + (free_count_ + 2);
   return m;
 }
 
@@ -107,7 +124,9 @@ void TrajectoryObjective::evaluateConstraints(const std::vector<double>& x, std:
   const std::size_t n = x.size();
   c.assign(static_cast<std::size_t>(constraints()), 0.0);
   if (jac) jac->assign(c.size() * n, 0.0);
-  auto freeIndex = [&](int i) { return i >= first_free_ && i < first_free_ + free_count_ ? i - first_free_ : -1; };
+  auto freeIndex = [&](int i) {
+    return i >= first_free_ && i < first_free_ + free_count_ ? i - first_free_ : -1;
+  };
   std::size_t row = 0;
   auto J = [&](std::size_t r, std::size_t col) -> double& { return (*jac)[r * n + col]; };
   // Separating planes.
@@ -140,36 +159,36 @@ void TrajectoryObjective::evaluateConstraints(const std::vector<double>& x, std:
     }
   }
   if (free_count_ == 0) return;
-  // |V_i| <= v_max per axis, V_i = (Q_{i+1} - Q_i)/dt, for every V touching a free point.
+  // |V_i|^2 <= v_max^2, V_i = (Q_{i+1} - Q_i)/dt, for every V touching a free point.
   for (int i = first_free_ - 1; i <= first_free_ + free_count_ - 1; ++i) {
-    const Eigen::Vector3d v = (q[static_cast<std::size_t>(i + 1)] - q[static_cast<std::size_t>(i)]) / dt_;
-    for (int a = 0; a < 3; ++a)
-      for (int sign : {1, -1}) {
-        c[row] = sign * v[a] - limits_.max_speed_mps;
-        if (jac) {
-          if (const int f1 = freeIndex(i + 1); f1 >= 0) J(row, static_cast<std::size_t>(3 * f1 + a)) = sign / dt_;
-          if (const int f0 = freeIndex(i); f0 >= 0) J(row, static_cast<std::size_t>(3 * f0 + a)) = -sign / dt_;
-        }
-        ++row;
+    const Eigen::Vector3d v =
+        (q[static_cast<std::size_t>(i + 1)] - q[static_cast<std::size_t>(i)]) / dt_;
+    c[row] = v.squaredNorm() - limits_.max_speed_mps * limits_.max_speed_mps;
+    if (jac)
+      for (int a = 0; a < 3; ++a) {
+        if (const int f1 = freeIndex(i + 1); f1 >= 0)
+          J(row, static_cast<std::size_t>(3 * f1 + a)) = 2 * v[a] / dt_;
+        if (const int f0 = freeIndex(i); f0 >= 0)
+          J(row, static_cast<std::size_t>(3 * f0 + a)) = -2 * v[a] / dt_;
       }
+    ++row;
   }
-  // |A_i| <= a_max per axis, A_i = (Q_{i+2} - 2 Q_{i+1} + Q_i)/dt^2.
+  // |A_i|^2 <= a_max^2, A_i = (Q_{i+2} - 2 Q_{i+1} + Q_i)/dt^2.
   const double dt2 = dt_ * dt_;
   for (int i = first_free_ - 2; i <= first_free_ + free_count_ - 1; ++i) {
-    const Eigen::Vector3d acc = (q[static_cast<std::size_t>(i + 2)] - 2.0 * q[static_cast<std::size_t>(i + 1)] +
-                                 q[static_cast<std::size_t>(i)]) /
-                                dt2;
-    for (int a = 0; a < 3; ++a)
-      for (int sign : {1, -1}) {
-        c[row] = sign * acc[a] - limits_.max_accel_mps2;
-        if (jac) {
-          const double coeff[3] = {1.0, -2.0, 1.0};
-          for (int k = 0; k < 3; ++k)
-            if (const int fk = freeIndex(i + k); fk >= 0)
-              J(row, static_cast<std::size_t>(3 * fk + a)) += sign * coeff[k] / dt2;
-        }
-        ++row;
-      }
+    const Eigen::Vector3d acc =
+        (q[static_cast<std::size_t>(i + 2)] - 2.0 * q[static_cast<std::size_t>(i + 1)] +
+         q[static_cast<std::size_t>(i)]) /
+        dt2;
+    c[row] = acc.squaredNorm() - limits_.max_accel_mps2 * limits_.max_accel_mps2;
+    if (jac) {
+      const double coeff[3] = {1.0, -2.0, 1.0};
+      for (int k = 0; k < 3; ++k)
+        if (const int fk = freeIndex(i + k); fk >= 0)
+          for (int a = 0; a < 3; ++a)
+            J(row, static_cast<std::size_t>(3 * fk + a)) += 2 * acc[a] * coeff[k] / dt2;
+    }
+    ++row;
   }
 }
 
@@ -186,7 +205,8 @@ double costCallback(const std::vector<double>& x, std::vector<double>& grad, voi
   return ctx->objective->cost(x, grad.empty() ? nullptr : &grad);
 }
 
-void constraintCallback(unsigned m, double* result, unsigned n, const double* x, double* grad, void* data) {
+void constraintCallback(unsigned m, double* result, unsigned n, const double* x, double* grad,
+                        void* data) {
   auto* ctx = static_cast<Context*>(data);
   const std::vector<double> xv(x, x + n);
   std::vector<double> c, jac;
@@ -197,25 +217,38 @@ void constraintCallback(unsigned m, double* result, unsigned n, const double* x,
 
 const char* resultName(nlopt::result r) {
   switch (r) {
-    case nlopt::SUCCESS: return "success";
-    case nlopt::STOPVAL_REACHED: return "stopval reached";
-    case nlopt::FTOL_REACHED: return "ftol reached";
-    case nlopt::XTOL_REACHED: return "xtol reached";
-    case nlopt::MAXEVAL_REACHED: return "maxeval reached";
-    case nlopt::MAXTIME_REACHED: return "maxtime reached";
-    case nlopt::FAILURE: return "failure";
-    case nlopt::INVALID_ARGS: return "invalid arguments";
-    case nlopt::OUT_OF_MEMORY: return "out of memory";
-    case nlopt::ROUNDOFF_LIMITED: return "roundoff limited";
-    case nlopt::FORCED_STOP: return "forced stop";
-    default: return "unknown";
+    case nlopt::SUCCESS:
+      return "success";
+    case nlopt::STOPVAL_REACHED:
+      return "stopval reached";
+    case nlopt::FTOL_REACHED:
+      return "ftol reached";
+    case nlopt::XTOL_REACHED:
+      return "xtol reached";
+    case nlopt::MAXEVAL_REACHED:
+      return "maxeval reached";
+    case nlopt::MAXTIME_REACHED:
+      return "maxtime reached";
+    case nlopt::FAILURE:
+      return "failure";
+    case nlopt::INVALID_ARGS:
+      return "invalid arguments";
+    case nlopt::OUT_OF_MEMORY:
+      return "out of memory";
+    case nlopt::ROUNDOFF_LIMITED:
+      return "roundoff limited";
+    case nlopt::FORCED_STOP:
+      return "forced stop";
+    default:
+      return "unknown";
   }
 }
 
 }  // namespace
 
 OptimizeResult optimizeTrajectory(const PlanningProblem& problem, const VehicleLimits& limits,
-                                  const OptimizerParams& params, const std::vector<Eigen::Vector3d>& initial,
+                                  const OptimizerParams& params,
+                                  const std::vector<Eigen::Vector3d>& initial,
                                   double knot_interval_s) {
   const auto t0 = std::chrono::steady_clock::now();
   OptimizeResult r;
@@ -235,7 +268,8 @@ OptimizeResult optimizeTrajectory(const PlanningProblem& problem, const VehicleL
   local.set_maxeval(std::max(10, params.max_evaluations / 4));
   opt.set_local_optimizer(local);
   opt.set_min_objective(costCallback, &ctx);
-  const std::vector<double> tol(static_cast<std::size_t>(objective.constraints()), params.constraint_tolerance);
+  const std::vector<double> tol(static_cast<std::size_t>(objective.constraints()),
+                                params.constraint_tolerance);
   opt.add_inequality_mconstraint(constraintCallback, &ctx, tol);
   opt.set_maxeval(params.max_evaluations);
   opt.set_maxtime(params.max_time_s);
@@ -260,15 +294,18 @@ OptimizeResult optimizeTrajectory(const PlanningProblem& problem, const VehicleL
   std::vector<Eigen::Vector3d> q = objective.controlPoints(x);
   // The result must be at least as safe as the search's: limits and every segment.
   bool ok = res > 0 && r.max_violation <= 10 * params.constraint_tolerance;
-  for (int j = 0; ok && j + 3 < static_cast<int>(q.size()); ++j) ok = segmentIsSafe(q, j, problem, limits);
+  for (int j = 0; ok && j + 3 < static_cast<int>(q.size()); ++j)
+    ok = segmentIsSafe(q, j, problem, limits);
   if (ok) {
     r.control_points = std::move(q);
-    r.status = (res == nlopt::MAXEVAL_REACHED || res == nlopt::MAXTIME_REACHED) ? OptimizeStatus::kStoppedAtLimit
-                                                                                : OptimizeStatus::kConverged;
+    r.status = (res == nlopt::MAXEVAL_REACHED || res == nlopt::MAXTIME_REACHED)
+                   ? OptimizeStatus::kStoppedAtLimit
+                   : OptimizeStatus::kConverged;
   } else {
     r.status = res > 0 ? OptimizeStatus::kInfeasible : OptimizeStatus::kFailed;
   }
-  r.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  r.time_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }
 

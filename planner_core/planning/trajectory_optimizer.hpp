@@ -7,8 +7,9 @@
 // obstacle close to it. Cost: smoothness (squared jerk control points) plus a
 // collision cost from the distance field at the control points. Constraints:
 // n.O + d >= 1 for the obstacle prism's vertices, n.Q + d <= -1 for the
-// segment's control points, |V| <= v_max and |A| <= a_max per axis on the
-// velocity and acceleration control points. Gradients are analytic.
+// segment's control points, |V| <= v_max and |A| <= a_max (Euclidean norm, as
+// the vehicle's limits are) on the velocity and acceleration control points. Gradients are
+// analytic.
 
 #include "planner_core/planning/planning_problem.hpp"
 
@@ -18,10 +19,10 @@
 namespace sf::planning {
 
 struct OptimizerParams {
-  double smoothness_weight = 1.0;    ///< on sum |J_i|^2 dt (jerk control points)
-  double collision_weight = 20.0;    ///< on sum (d_safe - d)^2 over control points closer than d_safe
-  double collision_distance_m = 0.5; ///< d_safe: wanted distance from the control points to walls
-  double pair_distance_m = 1.5;      ///< only segments within this of an obstacle prism get a plane
+  double smoothness_weight = 1.0;  ///< on sum |J_i|^2 dt (jerk control points)
+  double collision_weight = 20.0;  ///< on sum (d_safe - d)^2 over control points closer than d_safe
+  double collision_distance_m = 0.5;  ///< d_safe: wanted distance from the control points to walls
+  double pair_distance_m = 1.5;  ///< only segments within this of an obstacle prism get a plane
   int max_evaluations = 300;
   double max_time_s = 0.008;
   double constraint_tolerance = 1e-3;
@@ -46,8 +47,9 @@ struct OptimizeResult {
 /// the planes (n, d).
 class TrajectoryObjective {
  public:
-  TrajectoryObjective(const PlanningProblem& problem, const VehicleLimits& limits, const OptimizerParams& params,
-                      std::vector<Eigen::Vector3d> initial, double knot_interval_s);
+  TrajectoryObjective(const PlanningProblem& problem, const VehicleLimits& limits,
+                      const OptimizerParams& params, std::vector<Eigen::Vector3d> initial,
+                      double knot_interval_s);
 
   int dimension() const { return static_cast<int>(x0_.size()); }
   int constraints() const;
@@ -56,7 +58,8 @@ class TrajectoryObjective {
 
   double cost(const std::vector<double>& x, std::vector<double>* grad) const;
   /// c_k(x) <= 0 for every k; jacobian row-major (constraints x dimension) if not null.
-  void evaluateConstraints(const std::vector<double>& x, std::vector<double>& c, std::vector<double>* jacobian) const;
+  void evaluateConstraints(const std::vector<double>& x, std::vector<double>& c,
+                           std::vector<double>* jacobian) const;
   std::vector<Eigen::Vector3d> controlPoints(const std::vector<double>& x) const;
 
  private:
@@ -74,7 +77,8 @@ class TrajectoryObjective {
 };
 
 OptimizeResult optimizeTrajectory(const PlanningProblem& problem, const VehicleLimits& limits,
-                                  const OptimizerParams& params, const std::vector<Eigen::Vector3d>& initial,
+                                  const OptimizerParams& params,
+                                  const std::vector<Eigen::Vector3d>& initial,
                                   double knot_interval_s);
 
 }  // namespace sf::planning

@@ -1,0 +1,275 @@
+#include "planner_core/autopilot/autopilot.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+namespace sf::autopilot {
+
+const char* to_string(EventType t) {
+  switch (t) {
+    case EventType::kGoalSet:
+      return "goal_set";
+    case EventType::kPersonDetected:
+      return "person_detected";
+    case EventType::kCollisionPredicted:
+      return "collision_predicted";
+    case EventType::kReplanned:
+      return "replanned";
+    case EventType::kNoSafeTrajectory:
+      return "no_safe_trajectory";
+    case EventType::kResumed:
+      return "resumed";
+    case EventType::kGoalReached:
+      return "goal_reached";
+  }
+  return "?";
+}
+
+const char* to_string(Mode m) {
+  switch (m) {
+    case Mode::kIdle:
+      return "idle";
+    case Mode::kFlying:
+      return "flying";
+    case Mode::kBraking:
+      return "braking";
+    case Mode::kArrived:
+      return "arrived";
+  }
+  return "?";
+}
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+}  // namespace
+
+Autopilot::Autopilot(const AutopilotParams& params, std::unique_ptr<perception::Detector> detector,
+                     const geometry::Aabb& geofence)
+    : params_(params),
+      perception_(
+          [&] {
+            perception::PerceptionParams p = params.perception;
+            if (params.static_baseline) p.keep_people_out_of_map = false;
+            return p;
+          }(),
+          std::move(detector)),
+      geofence_(geofence) {}
+
+void Autopilot::setGoal(const Eigen::Vector3d& goal_m, double /*t_s*/) {
+  goal_ = goal_m;
+  mode_ = Mode::kFlying;
+  last_plan_t_ = -1e9;  // plan at the next step
+}
+
+void Autopilot::hold(const VehicleState& state, double t_now) {
+  goal_.reset();
+  brake(state, t_now);
+  mode_ = Mode::kIdle;
+}
+
+void Autopilot::brake(const VehicleState& state, double /*t_now*/) {
+  // Stop as the controller's acceleration limit allows, and hold there.
+  const double v = state.velocity_mps.norm();
+  const double a = params_.planner.limits.max_accel_mps2;
+  hold_.position_m =
+      state.position_m +
+      (v > 1e-6 ? Eigen::Vector3d(state.velocity_mps * (v / (2 * a))) : Eigen::Vector3d::Zero());
+  hold_.velocity_mps.setZero();
+  hold_.accel_mps2.setZero();
+  hold_.yaw_rad = yaw_;
+  trajectory_ = geometry::UniformBspline();
+  mode_ = Mode::kBraking;
+}
+
+Reference Autopilot::reference(double t) const {
+  if (trajectory_.empty()) return hold_;
+  Reference r;
+  r.position_m = trajectory_.position(t);
+  r.velocity_mps = t <= trajectory_.endTime() ? trajectory_.velocity(t) : Eigen::Vector3d::Zero();
+  r.accel_mps2 = t <= trajectory_.endTime() ? trajectory_.acceleration(t) : Eigen::Vector3d::Zero();
+  r.yaw_rad = yaw_;
+  return r;
+}
+
+Eigen::Vector3d Autopilot::localGoal(const Eigen::Vector3d& from) const {
+  const Eigen::Vector3d to = *goal_ - from;
+  const double dist = to.norm();
+  if (dist <= params_.horizon_m) return *goal_;
+  // On the line to the goal at the horizon; stepped back to free space if needed.
+  const auto& lim = params_.planner.limits;
+  const double clearance = lim.radius_m + lim.static_margin_m + 0.05;
+  for (double s = params_.horizon_m; s > 1.0; s -= 0.25) {
+    const Eigen::Vector3d p = from + to * (s / dist);
+    if (perception_.localMap().distance(p) >= clearance) return p;
+  }
+  return from + to * (params_.horizon_m / dist);
+}
+
+std::vector<planning::MovingObstacle> Autopilot::forecast(double t0, int segments) const {
+  std::vector<planning::MovingObstacle> out;
+  if (params_.static_baseline) return out;
+  perception::PredictionParams pp = perception_.predictor().params();
+  pp.extra_margin_m += params_.planner.limits.radius_m + params_.dynamic_margin_m;
+  const perception::Predictor predictor(pp);
+  const double dt = params_.planner.search.knot_interval_s;
+  for (const perception::Track* t : perception_.movingTracks()) {
+    planning::MovingObstacle o;
+    o.track_id = t->id;
+    o.segment_hulls.reserve(static_cast<std::size_t>(segments));
+    for (int j = 0; j < segments; ++j)
+      o.segment_hulls.push_back(predictor.hull(*t, t0 + j * dt, t0 + (j + 1) * dt));
+    out.push_back(std::move(o));
+  }
+  return out;
+}
+
+void Autopilot::updateHeading(double t, const VehicleState& state) {
+  double best = params_.watch_distance_m;
+  const perception::Track* watched = nullptr;
+  if (!params_.static_baseline)
+    for (const perception::Track* tr : perception_.movingTracks()) {
+      const double d = (tr->positionAt(t) - state.position_m.head<2>()).norm();
+      if (d < best) {
+        best = d;
+        watched = tr;
+      }
+    }
+  if (watched) {
+    const Eigen::Vector2d to = watched->positionAt(t) - state.position_m.head<2>();
+    yaw_ = std::atan2(to.y(), to.x());
+    return;
+  }
+  Eigen::Vector2d dir = state.velocity_mps.head<2>();
+  if (!trajectory_.empty()) dir = trajectory_.velocity(t + 0.3).head<2>();
+  if (dir.norm() > 0.3) yaw_ = std::atan2(dir.y(), dir.x());
+}
+
+bool Autopilot::trajectoryIsSafe(double t_now, int* track_hit) const {
+  if (trajectory_.empty()) return false;
+  const auto& lim = params_.planner.limits;
+  const double t_end = std::min(trajectory_.endTime(), t_now + params_.check_horizon_s);
+  const auto& map = perception_.localMap();
+  const perception::Predictor& predictor = perception_.predictor();
+  const auto moving = params_.static_baseline ? std::vector<const perception::Track*>{}
+                                              : perception_.movingTracks();
+  for (double t = t_now; t <= t_end + 1e-9; t += 0.05) {
+    const Eigen::Vector3d p = trajectory_.position(t);
+    if (map.distance(p) < lim.radius_m) return false;
+    for (const perception::Track* tr : moving) {
+      const auto pred = predictor.at(*tr, t);
+      if (p.z() > tr->height_m + lim.radius_m) continue;
+      const double keep = 0.5 * tr->width_m + lim.radius_m +
+                          predictor.params().sigma_scale * std::min(pred.sigma_m, 0.3);
+      if ((p.head<2>() - pred.position_m).norm() < keep) {
+        if (track_hit) *track_hit = tr->id;
+        return false;
+      }
+    }
+  }
+  return true;
+}
+
+bool Autopilot::replan(double t_now, const VehicleState& state) {
+  const auto t0 = Clock::now();
+  const auto& P = params_.planner;
+  const double dt = P.search.knot_interval_s;
+  planning::PlanningProblem pr;
+  pr.start_time_s = t_now;
+  // Continue the current trajectory smoothly where the vehicle follows it;
+  // otherwise start from the vehicle's own state.
+  Eigen::Vector3d p = state.position_m, v = state.velocity_mps, a = Eigen::Vector3d::Zero();
+  if (!trajectory_.empty() && (trajectory_.position(t_now) - state.position_m).norm() < 0.3) {
+    p = trajectory_.position(t_now);
+    v = trajectory_.velocity(t_now);
+    a = trajectory_.acceleration(t_now);
+  }
+  // Keep the start feasible for the search's per-axis limits.
+  for (int k = 0; k < 3; ++k) {
+    v[k] = std::clamp(v[k], -P.limits.max_speed_mps, P.limits.max_speed_mps);
+    a[k] = std::clamp(a[k], -P.limits.max_accel_mps2, P.limits.max_accel_mps2);
+  }
+  pr.start_control_points = geometry::UniformBspline::startControlPoints(p, v, a, dt);
+  pr.goal_m = localGoal(p);
+  pr.map = &perception_.localMap();
+  pr.bounds = geofence_;
+  // The distance field where this plan can go.
+  const double m = params_.map_region_margin_m;
+  geometry::Aabb region{p.cwiseMin(pr.goal_m) - Eigen::Vector3d::Constant(m),
+                        p.cwiseMax(pr.goal_m) + Eigen::Vector3d::Constant(m)};
+  perception_.localMap().updateDistanceField(region);
+  obstacles_ = forecast(t_now, static_cast<int>(std::ceil(params_.prediction_horizon_s / dt)));
+  pr.obstacles = obstacles_;
+  planning::PlanResult result = planning::plan(pr, P);
+  timings_.planning_ms += msSince(t0);
+  timings_.planned = true;
+  last_plan_t_ = t_now;
+  if (!result) {
+    last_plan_.info = result.info;
+    last_plan_.status = result.status;
+    return false;
+  }
+  last_plan_ = std::move(result);
+  trajectory_ = last_plan_.trajectory;
+  return true;
+}
+
+std::vector<Event> Autopilot::step(const sensor::RgbdFrame& frame, const VehicleState& state) {
+  std::vector<Event> events;
+  timings_ = {};
+  const double t = frame.stamp_s;
+  auto t0 = Clock::now();
+  perception_.process(frame);
+  timings_.perception_ms = msSince(t0);
+  updateHeading(t, state);
+
+  for (const perception::Track* tr : perception_.movingTracks()) {
+    if (!announced_tracks_.insert(tr->id).second) continue;
+    Event e{EventType::kPersonDetected, t, tr->id};
+    e.where = Eigen::Vector3d(tr->kf.position().x(), tr->kf.position().y(), 0.0);
+    e.speed_mps = tr->kf.velocity().norm();
+    events.push_back(e);
+  }
+  if (!goal_ || mode_ == Mode::kIdle) return events;
+
+  if ((state.position_m - *goal_).norm() <= params_.goal_tolerance_m &&
+      state.velocity_mps.norm() < 0.2) {
+    if (mode_ != Mode::kArrived) {
+      events.push_back({EventType::kGoalReached, t, -1, *goal_});
+      mode_ = Mode::kArrived;
+      hold_ = {*goal_, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), yaw_};
+      trajectory_ = geometry::UniformBspline();
+    }
+    return events;
+  }
+  if (mode_ == Mode::kArrived) mode_ = Mode::kFlying;  // pushed away from the goal: go back
+
+  int hit = -1;
+  const bool safe = trajectoryIsSafe(t, &hit);
+  const bool due = t - last_plan_t_ >= params_.replan_period_s;
+  if (!trajectory_.empty() && !safe) {
+    Event e{EventType::kCollisionPredicted, t, hit};
+    events.push_back(e);
+  }
+  if (safe && !due && mode_ == Mode::kFlying) return events;
+
+  const bool planned = replan(t, state);
+  if (planned) {
+    if (mode_ == Mode::kBraking)
+      events.push_back({EventType::kResumed, t});
+    else if (!safe && hit >= 0)
+      events.push_back({EventType::kReplanned, t, hit});
+    mode_ = Mode::kFlying;
+  } else if (!safe || trajectory_.empty()) {
+    if (mode_ != Mode::kBraking) {
+      brake(state, t);
+      events.push_back({EventType::kNoSafeTrajectory, t, hit, hold_.position_m});
+    }
+  }
+  return events;
+}
+
+}  // namespace sf::autopilot

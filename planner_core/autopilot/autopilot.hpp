@@ -1,0 +1,134 @@
+#pragma once
+// The autopilot: one step per sensor frame. Perception updates tracks and the
+// map; the current trajectory is checked against both; the planner replans at a
+// fixed rate, at once when a collision is predicted, and when no safe
+// trajectory is found the vehicle brakes to a hover and keeps trying. The
+// simulator and, later, the skills executor drive it through step() and fly
+// reference(t). It does not know whether the frames come from a simulator.
+
+#include "planner_core/geometry/bspline.hpp"
+#include "planner_core/perception/pipeline.hpp"
+#include "planner_core/planning/planner.hpp"
+
+#include <Eigen/Core>
+
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace sf::autopilot {
+
+struct VehicleState {
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d velocity_mps = Eigen::Vector3d::Zero();
+  double yaw_rad = 0.0;
+};
+
+/// A point to track: position, velocity and acceleration feed-forward, heading.
+struct Reference {
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d velocity_mps = Eigen::Vector3d::Zero();
+  Eigen::Vector3d accel_mps2 = Eigen::Vector3d::Zero();
+  double yaw_rad = 0.0;
+};
+
+enum class EventType {
+  kGoalSet,             ///< a new goal was accepted
+  kPersonDetected,      ///< a track became a confirmed moving obstacle
+  kCollisionPredicted,  ///< the current trajectory would hit something: replanning at once
+  kReplanned,           ///< a new trajectory after a predicted collision
+  kNoSafeTrajectory,    ///< nothing safe found: braking to a hover, still trying
+  kResumed,             ///< a safe trajectory again after braking
+  kGoalReached,
+};
+const char* to_string(EventType t);
+
+struct Event {
+  EventType type;
+  double t_s = 0.0;
+  int track_id = -1;  ///< for kPersonDetected / kCollisionPredicted, when a person is the cause
+  Eigen::Vector3d where = Eigen::Vector3d::Zero();  ///< goal, person or braking point
+  double speed_mps = 0.0;                           ///< person's speed for kPersonDetected
+};
+
+enum class Mode { kIdle, kFlying, kBraking, kArrived };
+const char* to_string(Mode m);
+
+struct AutopilotParams {
+  perception::PerceptionParams perception;
+  planning::PlannerParams planner;
+  double replan_period_s = 0.1;  ///< routine replanning rate
+  double horizon_m = 7.0;        ///< local goal distance
+  double goal_tolerance_m = 0.3;
+  double check_horizon_s = 2.0;  ///< how far ahead the current trajectory is checked each frame
+  double dynamic_margin_m =
+      0.1;  ///< extra clearance to people's predicted prisms beyond the radius
+  double prediction_horizon_s =
+      3.0;  ///< people's prisms constrain the segments up to this far ahead
+  double map_region_margin_m =
+      2.0;  ///< distance field computed around start and local goal, grown by this
+  bool static_baseline =
+      false;  ///< people as static map content, no prediction (EGO-Planner's assumption)
+  /// Perception-aware heading: look at the nearest moving person within this
+  /// distance (so that one who passed and may come back stays in view); farther
+  /// or none: look where the UAV flies. 0 turns it off.
+  double watch_distance_m = 6.0;
+};
+
+struct CycleTimings {
+  double perception_ms = 0.0;
+  double planning_ms = 0.0;  ///< search + optimization (+ distance field) when a plan ran this step
+  bool planned = false;
+};
+
+class Autopilot {
+ public:
+  Autopilot(const AutopilotParams& params, std::unique_ptr<perception::Detector> detector,
+            const geometry::Aabb& geofence);
+
+  void setGoal(const Eigen::Vector3d& goal_m, double t_s);
+  /// Stop where it is: brake and hold.
+  void hold(const VehicleState& state, double t_s);
+
+  /// Processes one frame; returns what happened.
+  std::vector<Event> step(const sensor::RgbdFrame& frame, const VehicleState& state);
+  /// The reference to track at time t.
+  Reference reference(double t_s) const;
+
+  Mode mode() const { return mode_; }
+  const perception::PerceptionPipeline& perception() const { return perception_; }
+  perception::PerceptionPipeline& perception() { return perception_; }
+  const planning::PlanResult& lastPlan() const { return last_plan_; }
+  const geometry::UniformBspline& trajectory() const { return trajectory_; }
+  const CycleTimings& lastTimings() const { return timings_; }
+  std::optional<Eigen::Vector3d> goal() const { return goal_; }
+  const AutopilotParams& params() const { return params_; }
+  /// The moving obstacles handed to the last plan (for drawing).
+  const std::vector<planning::MovingObstacle>& lastObstacles() const { return obstacles_; }
+
+ private:
+  bool trajectoryIsSafe(double t_now, int* track_hit) const;
+  bool replan(double t_now, const VehicleState& state);
+  void brake(const VehicleState& state, double t_now);
+  Eigen::Vector3d localGoal(const Eigen::Vector3d& from) const;
+  std::vector<planning::MovingObstacle> forecast(double t0, int segments) const;
+  void updateHeading(double t, const VehicleState& state);
+
+  AutopilotParams params_;
+  perception::PerceptionPipeline perception_;
+  geometry::Aabb geofence_;
+  std::optional<Eigen::Vector3d> goal_;
+  Mode mode_ = Mode::kIdle;
+  geometry::UniformBspline trajectory_;
+  planning::PlanResult last_plan_;
+  std::vector<planning::MovingObstacle> obstacles_;
+  Reference hold_;
+  double last_plan_t_ = -1e9;
+  double yaw_ = 0.0;
+  std::set<int> announced_tracks_;
+  CycleTimings timings_;
+};
+
+}  // namespace sf::autopilot
