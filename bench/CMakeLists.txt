@@ -5,7 +5,8 @@ add_library(sf_bench
   predictor_eval.cpp
   eval_predictor_command.cpp
   map_command.cpp
-  flight.cpp)
+  flight.cpp
+  planner_benches.cpp)
 target_link_libraries(sf_bench
   PUBLIC sf_sim sf_perception sf_autopilot
   PRIVATE sf_cli sf_io nlohmann_json::nlohmann_json safeflight_warnings)

@@ -10,6 +10,10 @@ namespace sf::bench {
 int renderBench(const std::vector<std::string>& args);
 /// `safeflight bench tracking`: paper Table 1.
 int trackingBench(const std::vector<std::string>& args);
+/// `safeflight bench max-speed`, `scenes`, `cycle`: paper Tables 2 and 3, cycle time.
+int maxSpeedBench(const std::vector<std::string>& args);
+int scenesBench(const std::vector<std::string>& args);
+int cycleBench(const std::vector<std::string>& args);
 /// `safeflight eval-predictor`: prediction ADE/FDE on real pedestrian tracks.
 int evalPredictorCommand(const std::vector<std::string>& args);
 /// `safeflight map`: fly a scenario and write the global OctoMap (.bt).

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <numbers>
 
 namespace sf::autopilot {
 
@@ -95,6 +96,37 @@ Reference Autopilot::reference(double t) const {
   return r;
 }
 
+bool Autopilot::evade(double t, const VehicleState& state) {
+  // Escape points around the UAV, the ones farthest from people's predicted
+  // paths first; the first with a safe trajectory wins.
+  const auto moving = perception_.movingTracks();
+  if (moving.empty()) return false;
+  const auto& lim = params_.planner.limits;
+  struct Candidate {
+    Eigen::Vector3d p;
+    double clearance;
+  };
+  std::vector<Candidate> candidates;
+  for (int k = 0; k < 8; ++k) {
+    const double a = k * std::numbers::pi / 4;
+    const Eigen::Vector3d p =
+        state.position_m + params_.evade_radius_m * Eigen::Vector3d(std::cos(a), std::sin(a), 0);
+    if (!geofence_.contains(p) ||
+        perception_.localMap().distance(p) < lim.radius_m + lim.static_margin_m)
+      continue;
+    double c = 1e9;
+    for (const perception::Track* tr : moving)
+      for (double tau = 0; tau <= 2.0; tau += 0.25)
+        c = std::min(c, (perception_.predictor().at(*tr, t + tau).position_m - p.head<2>()).norm());
+    candidates.push_back({p, c});
+  }
+  std::sort(candidates.begin(), candidates.end(),
+            [](const auto& x, const auto& y) { return x.clearance > y.clearance; });
+  for (std::size_t i = 0; i < candidates.size() && i < 4; ++i)
+    if (replan(t, state, candidates[i].p)) return true;
+  return false;
+}
+
 Eigen::Vector3d Autopilot::localGoal(const Eigen::Vector3d& from) const {
   const Eigen::Vector3d to = *goal_ - from;
   const double dist = to.norm();
@@ -128,18 +160,27 @@ std::vector<planning::MovingObstacle> Autopilot::forecast(double t0, int segment
 }
 
 void Autopilot::updateHeading(double t, const VehicleState& state) {
-  double best = params_.watch_distance_m;
-  const perception::Track* watched = nullptr;
+  // Look where the danger is (perception-aware heading, after PANTHER): at the
+  // tracked person whose predicted path comes closest to the UAV's over the
+  // next seconds, when that is close; otherwise where the UAV flies.
+  const perception::Track* threat = nullptr;
+  double threat_d = params_.threat_distance_m;
   if (!params_.static_baseline)
     for (const perception::Track* tr : perception_.movingTracks()) {
-      const double d = (tr->positionAt(t) - state.position_m.head<2>()).norm();
-      if (d < best) {
-        best = d;
-        watched = tr;
+      if (tr->status != perception::TrackStatus::kConfirmed) continue;
+      for (double tau = 0.0; tau <= params_.check_horizon_s + 1e-9; tau += 0.1) {
+        const Eigen::Vector3d me =
+            trajectory_.empty() ? state.position_m : trajectory_.position(t + tau);
+        const double d =
+            (perception_.predictor().at(*tr, t + tau).position_m - me.head<2>()).norm();
+        if (d < threat_d) {
+          threat_d = d;
+          threat = tr;
+        }
       }
     }
-  if (watched) {
-    const Eigen::Vector2d to = watched->positionAt(t) - state.position_m.head<2>();
+  if (threat) {
+    const Eigen::Vector2d to = threat->positionAt(t) - state.position_m.head<2>();
     yaw_ = std::atan2(to.y(), to.x());
     return;
   }
@@ -173,7 +214,8 @@ bool Autopilot::trajectoryIsSafe(double t_now, int* track_hit) const {
   return true;
 }
 
-bool Autopilot::replan(double t_now, const VehicleState& state) {
+bool Autopilot::replan(double t_now, const VehicleState& state,
+                       const std::optional<Eigen::Vector3d>& escape) {
   const auto t0 = Clock::now();
   const auto& P = params_.planner;
   const double dt = P.search.knot_interval_s;
@@ -193,7 +235,7 @@ bool Autopilot::replan(double t_now, const VehicleState& state) {
     a[k] = std::clamp(a[k], -P.limits.max_accel_mps2, P.limits.max_accel_mps2);
   }
   pr.start_control_points = geometry::UniformBspline::startControlPoints(p, v, a, dt);
-  pr.goal_m = localGoal(p);
+  pr.goal_m = escape ? *escape : localGoal(p);
   pr.map = &perception_.localMap();
   pr.bounds = geofence_;
   // The distance field where this plan can go.
@@ -203,6 +245,9 @@ bool Autopilot::replan(double t_now, const VehicleState& state) {
   perception_.localMap().updateDistanceField(region);
   obstacles_ = forecast(t_now, static_cast<int>(std::ceil(params_.prediction_horizon_s / dt)));
   pr.obstacles = obstacles_;
+  if (escape)  // escaping: the first segment is committed anyway; do not let it block every way out
+    for (auto& o : pr.obstacles)
+      if (!o.segment_hulls.empty()) o.segment_hulls.front().footprint.clear();
   planning::PlanResult result = planning::plan(pr, P);
   timings_.planning_ms += msSince(t0);
   timings_.planned = true;
@@ -256,7 +301,8 @@ std::vector<Event> Autopilot::step(const sensor::RgbdFrame& frame, const Vehicle
   }
   if (safe && !due && mode_ == Mode::kFlying) return events;
 
-  const bool planned = replan(t, state);
+  bool planned = replan(t, state, std::nullopt);
+  if (!planned) planned = evade(t, state);
   if (planned) {
     if (mode_ == Mode::kBraking)
       events.push_back({EventType::kResumed, t});

@@ -71,10 +71,10 @@ struct AutopilotParams {
       2.0;  ///< distance field computed around start and local goal, grown by this
   bool static_baseline =
       false;  ///< people as static map content, no prediction (EGO-Planner's assumption)
-  /// Perception-aware heading: look at the nearest moving person within this
-  /// distance (so that one who passed and may come back stays in view); farther
-  /// or none: look where the UAV flies. 0 turns it off.
-  double watch_distance_m = 6.0;
+  double threat_distance_m = 2.0;   ///< heading: look at a person predicted to come this close
+  bool reversal_hypothesis = true;  ///< a person out of view may have turned back: plan around both
+  double evade_radius_m =
+      1.5;  ///< when no way to the goal is safe, try escape points this far away
 };
 
 struct CycleTimings {
@@ -110,7 +110,9 @@ class Autopilot {
 
  private:
   bool trajectoryIsSafe(double t_now, int* track_hit) const;
-  bool replan(double t_now, const VehicleState& state);
+  bool replan(double t_now, const VehicleState& state,
+              const std::optional<Eigen::Vector3d>& escape);
+  bool evade(double t_now, const VehicleState& state);
   void brake(const VehicleState& state, double t_now);
   Eigen::Vector3d localGoal(const Eigen::Vector3d& from) const;
   std::vector<planning::MovingObstacle> forecast(double t0, int segments) const;

@@ -35,6 +35,12 @@ class ConstantVelocityKF {
   Eigen::Vector2d position() const { return x_.head<2>(); }
   Eigen::Vector2d velocity() const { return x_.tail<2>(); }
 
+  /// A copy of `kf` with its state replaced (covariance kept).
+  static ConstantVelocityKF withState(ConstantVelocityKF kf, const Vec4& x) {
+    kf.x_ = x;
+    return kf;
+  }
+
   /// The transition A(dt) and process noise Q(dt) used by predict().
   static Mat4 transition(double dt);
   static Mat4 processNoise(double dt, double accel_sigma);

@@ -29,7 +29,9 @@ bool segmentIsSafe(const std::vector<Eigen::Vector3d>& q, int j, const PlanningP
   const Eigen::Vector3d* seg = q.data() + j;
   if (!segmentClearOfMap(seg, *problem.map, limits.radius_m + limits.static_margin_m)) return false;
   for (const auto& o : problem.obstacles) {
-    if (j >= static_cast<int>(o.segment_hulls.size())) continue;
+    if (j >= static_cast<int>(o.segment_hulls.size()) ||
+        o.segment_hulls[static_cast<std::size_t>(j)].footprint.empty())
+      continue;
     if (!separateFromObstacle(seg, o.segment_hulls[static_cast<std::size_t>(j)])) return false;
   }
   return true;

@@ -25,7 +25,8 @@ struct VehicleLimits {
 
 /// A moving obstacle as the planner sees it: for each trajectory segment j (time
 /// [t0 + j dt, t0 + (j+1) dt]), the prism the person may occupy, already grown
-/// by the UAV's radius and margin.
+/// by the UAV's radius and margin. A hull with an empty footprint constrains
+/// nothing.
 struct MovingObstacle {
   int track_id = 0;
   std::vector<perception::PredictedHull> segment_hulls;

@@ -50,6 +50,7 @@ TrajectoryObjective::TrajectoryObjective(const PlanningProblem& problem,
     for (int j = 0; j < segments && j < static_cast<int>(hulls.size()); ++j) {
       const Eigen::Vector3d* seg = q_.data() + j;
       const auto& hull = hulls[static_cast<std::size_t>(j)];
+      if (hull.footprint.empty()) continue;  // no constraint for this segment
       const geometry::Polygon2 a = geometry::convexHull(
           {seg[0].head<2>(), seg[1].head<2>(), seg[2].head<2>(), seg[3].head<2>()});
       if (geometry::separatingAxis(a, hull.footprint).gap() > params.pair_distance_m) continue;

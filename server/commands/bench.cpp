@@ -15,7 +15,10 @@ int bench(const Args& args) {
       "and with --json one JSON object on stdout.\n\n"
       "benchmarks:\n"
       "  render      frames per second of the simulated RGB-D camera\n"
-      "  tracking    paper Table 1: tracker RMSE, near-wall detection, perception time\n\n"
+      "  tracking    paper Table 1: tracker RMSE, near-wall detection, perception time\n"
+      "  max-speed   paper Table 2: fastest pedestrian avoided, full planner vs static baseline\n"
+      "  scenes      paper Table 3: collision / freezing / success in Scenes I and II\n"
+      "  cycle       time of one perception step and one planning cycle\n\n"
       "Run 'safeflight bench NAME --help' for a benchmark's options.\n";
   if (args.empty() || args[0] == "--help" || args[0] == "-h") {
     std::cout << kHelp;
@@ -24,6 +27,9 @@ int bench(const Args& args) {
   const Args rest(args.begin() + 1, args.end());
   if (args[0] == "render") return sf::bench::renderBench(rest);
   if (args[0] == "tracking") return sf::bench::trackingBench(rest);
+  if (args[0] == "max-speed") return sf::bench::maxSpeedBench(rest);
+  if (args[0] == "scenes") return sf::bench::scenesBench(rest);
+  if (args[0] == "cycle") return sf::bench::cycleBench(rest);
   throw cli::UsageError("unknown benchmark '" + args[0] + "' (see 'safeflight bench --help')");
 }
 

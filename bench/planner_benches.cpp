@@ -1,0 +1,402 @@
+// The paper's planning experiments (docs/benchmarks.md §2-4):
+//   safeflight bench max-speed  (Table 2)
+//   safeflight bench scenes     (Table 3)
+//   safeflight bench cycle      (time of one perception step and one planning cycle)
+
+#include "bench/bench.hpp"
+#include "bench/flight.hpp"
+#include "bench/progress.hpp"
+#include "bench/stats.hpp"
+#include "bench/svg.hpp"
+#include "server/cli.hpp"
+#include "server/paths.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+
+namespace sf::bench {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double secondsSince(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+void writeFile(const std::string& path, const std::string& text) {
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error("cannot write " + path);
+  out << text;
+}
+
+const char* methodName(bool static_baseline) {
+  return static_baseline ? "static" : "full";
+}
+
+}  // namespace
+
+int maxSpeedBench(const std::vector<std::string>& args) {
+  cli::ArgParser p(
+      "safeflight bench max-speed [options]",
+      "Paper Table 2: the pedestrian walks back and forth in the corridor at speed v,\n"
+      "from 0 up by --step; at each v one trial per seed. A method's result is the\n"
+      "largest v with no collision in any trial at any speed up to v. Both the full\n"
+      "planner and the static baseline (people as static map content, no prediction).\n"
+      "A method stops at its first collision unless --all-speeds.");
+  p.option("scenario", "FILE", "corridor scenario", "scenarios/corridor.json")
+      .option("trials", "N", "seeds per speed (seeds seed .. seed+N-1)", "5")
+      .option("seed", "N", "first seed", "1")
+      .option("step", "MPS", "speed increment", "0.1")
+      .option("max", "MPS", "highest speed tried", "3.5")
+      .option("plot", "FILE.svg", "pedestrian speed vs minimum clearance", "")
+      .flag("all-speeds", "keep going after a method's first collision")
+      .flag("json", "print one JSON object on stdout");
+  if (!p.parse(args, std::cout)) return 0;
+  const int trials = static_cast<int>(p.getInt("trials"));
+  const double step = p.getDouble("step"), vmax = p.getDouble("max");
+  const auto seed0 = static_cast<std::uint64_t>(p.getInt("seed"));
+  if (trials < 1 || trials > 100) throw cli::UsageError("--trials must be in [1, 100]");
+  if (step <= 0 || vmax < 0 || vmax > 10)
+    throw cli::UsageError("--step must be > 0 and --max in [0, 10]");
+  const sim::Scenario base = sim::loadScenario(paths::resolve(p.get("scenario")));
+  const int speeds = static_cast<int>(std::floor(vmax / step + 1e-9)) + 1;
+
+  struct Run {
+    double speed;
+    std::uint64_t seed;
+    bool collision, freeze;
+    double min_clearance;
+  };
+  struct Method {
+    bool static_baseline;
+    std::vector<Run> runs;
+    double max_speed = -1;
+    int freezes = 0;
+    bool stopped = false;
+  };
+  std::vector<Method> methods = {{false, {}}, {true, {}}};
+  const auto wall0 = Clock::now();
+  double sim_s = 0;
+  ProgressBar bar("max-speed", 2L * speeds * trials);
+  long done = 0;
+  for (int k = 0; k < speeds; ++k) {
+    const double v = k * step;
+    sim::Scenario s = base;
+    for (auto& person : s.people) person.speed_mps = v;
+    for (Method& m : methods) {
+      if (m.stopped) {
+        done += trials;
+        continue;
+      }
+      bool collided = false;
+      for (int i = 0; i < trials; ++i) {
+        FlightOptions o;
+        o.seed = seed0 + static_cast<std::uint64_t>(i);
+        o.static_baseline = m.static_baseline;
+        const FlightResult r = fly(s, o);
+        sim_s += r.sim_s;
+        m.runs.push_back({v, o.seed, r.collision, r.freeze, r.min_person_clearance_m});
+        collided |= r.collision;
+        m.freezes += r.freeze;
+        bar.update(++done);
+      }
+      if (collided) {
+        if (m.max_speed < 0) m.max_speed = std::max(0.0, v - step);
+        if (!p.has("all-speeds")) m.stopped = true;
+      }
+    }
+  }
+  bar.finish();
+  for (Method& m : methods)
+    if (m.max_speed < 0) m.max_speed = (speeds - 1) * step;  // no collision up to the top speed
+  const double wall_s = secondsSince(wall0);
+
+  std::fprintf(stderr, "\n%-8s %10s %12s %10s %10s\n", "speed", "method", "collisions", "freezes",
+               "min clear");
+  for (int k = 0; k < speeds; ++k) {
+    const double v = k * step;
+    for (const Method& m : methods) {
+      int c = 0, f = 0, n = 0;
+      double mc = 1e9;
+      for (const Run& r : m.runs)
+        if (std::abs(r.speed - v) < 1e-9) {
+          ++n;
+          c += r.collision;
+          f += r.freeze;
+          mc = std::min(mc, r.min_clearance);
+        }
+      if (n)
+        std::fprintf(stderr, "%-8.2f %10s %9d/%d %10d %9.2f m\n", v, methodName(m.static_baseline),
+                     c, n, f, mc);
+    }
+  }
+  std::fprintf(stderr, "\n%-26s %s\n", "method", "max pedestrian speed without collision");
+  std::fprintf(stderr, "%-26s %.1f m/s\n%-26s %.1f m/s\n", "EGO-Planner (paper)", 0.8,
+               "paper's system", 1.7);
+  for (const Method& m : methods)
+    std::fprintf(stderr, "%-26s %.1f m/s (%d freezes)\n",
+                 m.static_baseline ? "static baseline (ours)" : "full planner (ours)", m.max_speed,
+                 m.freezes);
+  std::fprintf(stderr, "goal >= 3.0 m/s with zero freezing; sim_time / wall_time = %.1f\n",
+               sim_s / wall_s);
+
+  if (!p.get("plot").empty()) {
+    Svg svg(0, -0.5, std::max(1.0, vmax), 2.0, 640, 400);
+    svg.axes(0.5, 0.5, "pedestrian speed (m/s)", "minimum clearance (m)");
+    svg.polyline({{0, 0}, {std::max(1.0, vmax), 0}}, "#999", 1, "4 3");
+    for (const Method& m : methods)
+      for (const Run& r : m.runs)
+        svg.circle(r.speed + (m.static_baseline ? 0.02 : -0.02), std::max(-0.5, r.min_clearance),
+                   r.collision ? 4 : 3, m.static_baseline ? "#d62728" : "#1f77b4");
+    svg.text(60, 20, "blue: full planner, red: static baseline; below 0 = collision", 12);
+    writeFile(p.get("plot"), svg.str());
+  }
+  if (p.has("json")) {
+    nlohmann::json ms = nlohmann::json::array();
+    for (const Method& m : methods) {
+      nlohmann::json runs = nlohmann::json::array();
+      for (const Run& r : m.runs)
+        runs.push_back({{"speed_mps", r.speed},
+                        {"seed", r.seed},
+                        {"collision", r.collision},
+                        {"freeze", r.freeze},
+                        {"min_clearance_m", r.min_clearance}});
+      ms.push_back({{"planner", methodName(m.static_baseline)},
+                    {"max_speed_mps", m.max_speed},
+                    {"freezes", m.freezes},
+                    {"runs", runs}});
+    }
+    std::cout << nlohmann::json{{"methods", ms}, {"sim_speedup", sim_s / wall_s}}.dump(2) << "\n";
+  }
+  return 0;
+}
+
+namespace {
+
+// One trial's top-down picture: walls, people's true paths, the UAV's path, and
+// at a few replans the searched (blue) and optimized (red) curves with the
+// predicted prisms (green).
+std::string topDown(const sim::Scenario& s, const FlightOptions& o) {
+  Svg svg(s.floor.min.x(), s.floor.min.y(), s.floor.max.x(), s.floor.max.y(), 900,
+          static_cast<int>(900 * (s.floor.max.y() - s.floor.min.y()) /
+                           (s.floor.max.x() - s.floor.min.x())) +
+              40,
+          20);
+  for (const auto& w : s.statics)
+    svg.rect(w.box.min.x(), w.box.min.y(), w.box.max.x(), w.box.max.y(), "#bbb");
+  std::vector<Eigen::Vector2d> flown;
+  int snapshots = 0;
+  double last_snapshot = -10;
+  fly(s, o,
+      [&](const sim::World& w, const autopilot::Autopilot& a,
+          const std::vector<autopilot::Event>&) {
+        flown.push_back(w.uav().position_m.head<2>());
+        if (snapshots < 4 && !a.lastObstacles().empty() && a.lastTimings().planned &&
+            w.time() - last_snapshot > 1.5 &&
+            a.lastPlan().status != planning::PlanStatus::kNoPath) {
+          ++snapshots;
+          last_snapshot = w.time();
+          for (const auto& ob : a.lastObstacles())
+            for (std::size_t j = 0; j < ob.segment_hulls.size(); j += 4)
+              svg.polygon(ob.segment_hulls[j].footprint, "#2ca02c", "none", 0.12);
+          auto curve = [&](const geometry::UniformBspline& b, const std::string& colour) {
+            std::vector<Eigen::Vector2d> pts;
+            for (double t = b.startTime(); t <= b.endTime(); t += 0.05)
+              pts.push_back(b.position(t).head<2>());
+            svg.polyline(pts, colour, 1.5);
+          };
+          curve(a.lastPlan().search_trajectory, "#1f77b4");
+          curve(a.lastPlan().trajectory, "#d62728");
+          for (const auto& person : w.people())
+            svg.circle(person.position_m.x(), person.position_m.y(), 5, "#2ca02c");
+          svg.circle(w.uav().position_m.x(), w.uav().position_m.y(), 4, "#000");
+        }
+      });
+  svg.polyline(flown, "#000", 2.0, "5 3");
+  svg.text(
+      25, 15,
+      s.name + ": flown (black dashed), searched (blue), optimized (red), predicted people (green)",
+      12);
+  return svg.str();
+}
+
+}  // namespace
+
+int scenesBench(const std::vector<std::string>& args) {
+  cli::ArgParser p(
+      "safeflight bench scenes [options]",
+      "Paper Table 3: trials per scene and method (seeds vary the pedestrians' start\n"
+      "phase and the UAV's start by up to 0.3 m): collision / freezing / success, and\n"
+      "minimum and mean distance to pedestrians, time to goal, path length, planning\n"
+      "time. Full planner and static baseline.");
+  p.option("scenario", "FILES", "comma-separated scenes",
+           "scenarios/scene1.json,scenarios/scene2.json")
+      .option("trials", "N", "trials per scene and method (seeds seed .. seed+N-1)", "15")
+      .option("seed", "N", "first seed", "1")
+      .option("plot", "FILE.svg",
+              "top-down view of the first trial of the last scene (full planner)", "")
+      .flag("json", "print one JSON object on stdout");
+  if (!p.parse(args, std::cout)) return 0;
+  const int trials = static_cast<int>(p.getInt("trials"));
+  if (trials < 1 || trials > 200) throw cli::UsageError("--trials must be in [1, 200]");
+  const auto seed0 = static_cast<std::uint64_t>(p.getInt("seed"));
+  std::vector<sim::Scenario> scenes;
+  std::stringstream list(p.get("scenario"));
+  for (std::string item; std::getline(list, item, ',');)
+    scenes.push_back(sim::loadScenario(paths::resolve(item)));
+  if (scenes.empty()) throw cli::UsageError("--scenario names no file");
+
+  const auto wall0 = Clock::now();
+  double sim_s = 0;
+  ProgressBar bar("scenes", 2L * trials * static_cast<long>(scenes.size()));
+  long done = 0;
+  nlohmann::json rows = nlohmann::json::array();
+  std::fprintf(stderr, "\n");
+  struct Row {
+    std::string line;
+  };
+  std::vector<std::string> lines;
+  for (const auto& scene : scenes) {
+    for (bool baseline : {false, true}) {
+      int collisions = 0, freezes = 0, successes = 0;
+      double min_d = 1e9, mean_d = 0, ttg = 0, len = 0;
+      std::vector<double> planning;
+      for (int i = 0; i < trials; ++i) {
+        const std::uint64_t seed = seed0 + static_cast<std::uint64_t>(i);
+        FlightOptions o;
+        o.seed = seed;
+        o.static_baseline = baseline;
+        const FlightResult r = fly(varied(scene, seed), o);
+        sim_s += r.sim_s;
+        collisions += r.collision;
+        freezes += r.freeze;
+        successes += r.success();
+        min_d = std::min(min_d, r.min_person_clearance_m);
+        mean_d += r.mean_person_distance_m / trials;
+        if (r.success()) {
+          ttg += r.time_to_goal_s;
+          len += r.path_length_m;
+        }
+        planning.insert(planning.end(), r.planning_ms.begin(), r.planning_ms.end());
+        bar.update(++done);
+      }
+      const double n_ok = std::max(1, successes);
+      rows.push_back({{"scene", scene.name},
+                      {"planner", methodName(baseline)},
+                      {"trials", trials},
+                      {"collision", collisions},
+                      {"freezing", freezes},
+                      {"success", successes},
+                      {"min_distance_m", min_d},
+                      {"mean_distance_m", mean_d},
+                      {"time_to_goal_s", ttg / n_ok},
+                      {"path_length_m", len / n_ok},
+                      {"planning_ms",
+                       {{"median", quantile(planning, 0.5)}, {"p99", quantile(planning, 0.99)}}}});
+      char buf[256];
+      std::snprintf(buf, sizeof buf,
+                    "%-8s %-7s %3d / %3d / %3d   %6.2f m %7.2f m %8.1f s %8.1f m %7.2f / %6.2f ms",
+                    scene.name.c_str(), methodName(baseline), collisions, freezes, successes, min_d,
+                    mean_d, ttg / n_ok, len / n_ok, quantile(planning, 0.5),
+                    quantile(planning, 0.99));
+      lines.push_back(buf);
+    }
+  }
+  bar.finish();
+  const double wall_s = secondsSince(wall0);
+  std::fprintf(stderr, "\n%-8s %-7s %-17s %9s %9s %10s %10s %18s\n", "scene", "method",
+               "coll / frz / succ", "min dist", "mean dist", "to goal", "path", "planning med/p99");
+  for (const auto& l : lines) std::fprintf(stderr, "%s\n", l.c_str());
+  std::fprintf(
+      stderr,
+      "paper (EGO-Planner | ours): Scene I 13/0/2 | 0/0/15, Scene II 15/0/0 | 3/0/12; goal 0/0/15 "
+      "both\n"
+      "(distances are surface to surface, min over trials; time and path over successful trials)\n"
+      "sim_time / wall_time = %.1f\n",
+      sim_s / wall_s);
+  if (!p.get("plot").empty()) {
+    FlightOptions o;
+    o.seed = seed0;
+    writeFile(p.get("plot"), topDown(varied(scenes.back(), seed0), o));
+  }
+  if (p.has("json"))
+    std::cout << nlohmann::json{{"scenes", rows}, {"sim_speedup", sim_s / wall_s}}.dump(2) << "\n";
+  return 0;
+}
+
+int cycleBench(const std::vector<std::string>& args) {
+  cli::ArgParser p(
+      "safeflight bench cycle [options]",
+      "Wall time of (a) perception per frame and (b) one planning cycle (distance field,\n"
+      "search, optimization) over Scene II trials with the full planner,\n"
+      "single-threaded; and (a)+(b) per frame over the 33.3 ms camera period.");
+  p.option("scenario", "FILE", "scene", "scenarios/scene2.json")
+      .option("trials", "N", "trials (seeds seed .. seed+N-1)", "5")
+      .option("seed", "N", "first seed", "1")
+      .flag("json", "print one JSON object on stdout");
+  if (!p.parse(args, std::cout)) return 0;
+  const int trials = static_cast<int>(p.getInt("trials"));
+  if (trials < 1 || trials > 200) throw cli::UsageError("--trials must be in [1, 200]");
+  const auto seed0 = static_cast<std::uint64_t>(p.getInt("seed"));
+  const sim::Scenario scene = sim::loadScenario(paths::resolve(p.get("scenario")));
+  std::vector<double> perception, planning, per_frame;
+  const auto wall0 = Clock::now();
+  double sim_s = 0;
+  ProgressBar bar("cycle", trials);
+  for (int i = 0; i < trials; ++i) {
+    const std::uint64_t seed = seed0 + static_cast<std::uint64_t>(i);
+    FlightOptions o;
+    o.seed = seed;
+    const FlightResult r =
+        fly(varied(scene, seed), o,
+            [&](const sim::World&, const autopilot::Autopilot& a,
+                const std::vector<autopilot::Event>&) {
+              const auto& t = a.lastTimings();
+              per_frame.push_back(t.perception_ms + (t.planned ? t.planning_ms : 0.0));
+            });
+    sim_s += r.sim_s;
+    perception.insert(perception.end(), r.perception_ms.begin(), r.perception_ms.end());
+    planning.insert(planning.end(), r.planning_ms.begin(), r.planning_ms.end());
+    bar.update(i + 1);
+  }
+  bar.finish();
+  const double wall_s = secondsSince(wall0);
+  auto summary = [](const std::vector<double>& v) {
+    return nlohmann::json{{"median", quantile(v, 0.5)},
+                          {"p90", quantile(v, 0.9)},
+                          {"p99", quantile(v, 0.99)},
+                          {"max", quantile(v, 1.0)},
+                          {"count", v.size()}};
+  };
+  const double period_ms = 1000.0 / scene.camera.rate_hz;
+  const double ratio = (quantile(perception, 0.5) + quantile(planning, 0.5)) / period_ms;
+  std::fprintf(stderr, "\n%-22s %8s %8s %8s %8s %8s\n", "", "median", "p90", "p99", "max", "count");
+  for (const auto& [name, v] :
+       {std::pair<const char*, const std::vector<double>*>{"perception (ms/frame)", &perception},
+        {"planning (ms/cycle)", &planning},
+        {"both, per frame (ms)", &per_frame}})
+    std::fprintf(stderr, "%-22s %8.2f %8.2f %8.2f %8.2f %8zu\n", name, quantile(*v, 0.5),
+                 quantile(*v, 0.9), quantile(*v, 0.99), quantile(*v, 1.0), v->size());
+  std::fprintf(
+      stderr,
+      "(median perception + median planning) / %.1f ms frame period = %.3f\n"
+      "paper: ~200 ms per planning cycle (i5-1145G7); goal: planning median <= 5 ms, p99 <= 20 ms, "
+      "perception median <= 5 ms, ratio <= 0.3\nsim_time / wall_time = %.1f\n",
+      period_ms, ratio, sim_s / wall_s);
+  if (p.has("json"))
+    std::cout << nlohmann::json{{"perception_ms", summary(perception)},
+                                {"planning_ms", summary(planning)},
+                                {"per_frame_ms", summary(per_frame)},
+                                {"frame_budget_ratio", ratio},
+                                {"sim_speedup", sim_s / wall_s}}
+                     .dump(2)
+              << "\n";
+  return 0;
+}
+
+}  // namespace sf::bench
