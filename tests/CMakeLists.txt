@@ -37,3 +37,9 @@ safeflight_test(perception_io_tests
   perception/global_map_test.cpp
   perception/predictor_real_data_test.cpp)
 target_link_libraries(perception_io_tests PRIVATE sf_onnx_detector sf_perception sf_bench)
+
+safeflight_test(planning_tests
+  geometry/bspline_test.cpp
+  planning/planner_test.cpp
+  planning/autopilot_test.cpp)
+target_link_libraries(planning_tests PRIVATE sf_planning sf_bench)

@@ -1,0 +1,77 @@
+// The autopilot flying in the simulator, through the same driver the benchmarks use.
+
+#include "bench/flight.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+namespace sf::bench {
+namespace {
+
+sim::Scenario load(const std::string& name) {
+  return sim::loadScenario(std::string(SAFEFLIGHT_SOURCE_DIR) + "/scenarios/" + name);
+}
+
+bool has(const FlightResult& r, autopilot::EventType t) {
+  return std::any_of(r.events.begin(), r.events.end(), [&](const auto& e) { return e.type == t; });
+}
+
+TEST(Autopilot, FliesTheCorridorPastAWalkingPerson) {
+  FlightOptions o;
+  o.seed = 1;
+  const FlightResult r = fly(load("corridor.json"), o);
+  EXPECT_TRUE(r.success()) << "collision " << r.collision << " freeze " << r.freeze << " reached "
+                           << r.reached << " min clearance " << r.min_person_clearance_m;
+  EXPECT_GT(r.min_person_clearance_m, 0.1);
+  EXPECT_TRUE(has(r, autopilot::EventType::kPersonDetected));
+  EXPECT_TRUE(r.reached);
+  EXPECT_LT(r.time_to_goal_s, 3.0 * 14.0 / 1.5);
+}
+
+TEST(Autopilot, BrakesAndHoversWhenTheWayIsBlocked) {
+  sim::Scenario s = load("corridor.json");
+  s.people.clear();
+  s.statics.push_back(
+      {"blocking_wall", sim::ObjectClass::kWall,
+       geometry::Aabb{Eigen::Vector3d(5.0, -2.0, 0.0), Eigen::Vector3d(5.3, 2.0, 3.0)}});
+  FlightOptions o;
+  o.goal = Eigen::Vector3d(8.0, 0.0, 1.2);
+  std::vector<double> speeds;
+  const FlightResult r =
+      fly(s, o, [&](const sim::World& w, const autopilot::Autopilot&, const auto&) {
+        speeds.push_back(w.uav().velocity_mps.norm());
+      });
+  EXPECT_FALSE(r.collision);
+  EXPECT_FALSE(r.reached);
+  EXPECT_TRUE(has(r, autopilot::EventType::kNoSafeTrajectory));
+  EXPECT_GT(r.min_static_clearance_m, 0.0);
+  ASSERT_FALSE(speeds.empty());
+  EXPECT_LT(speeds.back(), 0.1) << "ends hovering, not drifting";
+}
+
+TEST(Autopilot, StaticBaselinePutsPeopleIntoTheMap) {
+  // Flying down the corridor toward the walker.
+  for (bool baseline : {false, true}) {
+    sim::Scenario s = load("corridor.json");
+    FlightOptions o;
+    o.static_baseline = baseline;
+    int occupied_at_person = 0;
+    fly(s, o, [&](const sim::World& w, const autopilot::Autopilot& a, const auto&) {
+      const Eigen::Vector2d p = w.people()[0].position_m;
+      const double ahead = p.x() - w.uav().position_m.x();
+      if (ahead < 2.0 || ahead > 4.0) return;  // in view, well inside the depth range
+      for (double dx = -0.3; dx <= 0.3; dx += 0.1)
+        for (double z = 0.5; z <= 1.5; z += 0.1)
+          occupied_at_person += a.perception().localMap().isOccupied({p.x() + dx, p.y(), z});
+    });
+    if (baseline) {
+      EXPECT_GT(occupied_at_person, 5) << "the baseline sees the person as map content";
+    } else {
+      EXPECT_EQ(occupied_at_person, 0) << "the full planner keeps people out of the map";
+    }
+  }
+}
+
+}  // namespace
+}  // namespace sf::bench

@@ -1,0 +1,188 @@
+#include "planner_core/planning/planner.hpp"
+
+#include "planner_core/perception/predictor.hpp"
+#include "planner_core/planning/segment_checks.hpp"
+#include "planner_core/util/rng.hpp"
+#include "tests/planning/fake_maps.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace sf::planning {
+namespace {
+
+using testing::PillarMap;
+
+PlanningProblem problem(const geometry::DistanceMap& map, Eigen::Vector3d start,
+                        Eigen::Vector3d goal) {
+  PlanningProblem pr;
+  pr.start_control_points = geometry::UniformBspline::startControlPoints(
+      start, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), 0.25);
+  pr.goal_m = goal;
+  pr.map = &map;
+  pr.bounds = {Eigen::Vector3d(-10, -10, 0), Eigen::Vector3d(20, 10, 3)};
+  return pr;
+}
+
+// Independent check of a curve: dense samples against the map and the limits.
+void expectSafeAndFeasible(const geometry::UniformBspline& b, const geometry::DistanceMap& map,
+                           const VehicleLimits& lim, const Eigen::Vector3d& goal) {
+  ASSERT_FALSE(b.empty());
+  for (double t = b.startTime(); t <= b.endTime(); t += 0.01) {
+    EXPECT_GE(map.distance(b.position(t)), lim.radius_m) << "t=" << t;
+    EXPECT_LE(b.velocity(t).norm(), lim.max_speed_mps * 1.01) << "t=" << t;
+    EXPECT_LE(b.acceleration(t).norm(), lim.max_accel_mps2 * std::sqrt(3.0) * 1.01) << "t=" << t;
+  }
+  EXPECT_NEAR((b.position(b.endTime()) - goal).norm(), 0.0, 1e-9);
+  EXPECT_NEAR(b.velocity(b.endTime()).norm(), 0.0, 1e-9);
+  for (const auto& v : b.velocityControlPoints()) EXPECT_LE(v.norm(), lim.max_speed_mps + 1e-3);
+  for (const auto& a : b.accelerationControlPoints())
+    EXPECT_LE(a.norm(), lim.max_accel_mps2 + 1e-3);
+}
+
+TEST(ControlPointSearch, StraightToTheGoalInFreeSpace) {
+  const PillarMap map({});
+  const VehicleLimits lim;
+  const auto pr = problem(map, {0, 0, 1.2}, {5, 0, 1.2});
+  const SearchResult r = searchControlPoints(pr, lim);
+  ASSERT_EQ(r.status, SearchStatus::kReachedGoal);
+  const geometry::UniformBspline b(r.control_points, 0.25, 0.0);
+  expectSafeAndFeasible(b, map, lim, pr.goal_m);
+  // Not much longer than the straight line, and near full speed in the middle.
+  EXPECT_LT(b.duration(), 5.0 / lim.max_speed_mps + 3.0);
+}
+
+TEST(ControlPointSearch, GoesAroundAPillar) {
+  const PillarMap map({{Eigen::Vector2d(3, 0), 0.5}});
+  const VehicleLimits lim;
+  const auto pr = problem(map, {0, 0, 1.2}, {6, 0, 1.2});
+  const SearchResult r = searchControlPoints(pr, lim);
+  ASSERT_EQ(r.status, SearchStatus::kReachedGoal) << r.expansions;
+  expectSafeAndFeasible(geometry::UniformBspline(r.control_points, 0.25, 0.0), map, lim, pr.goal_m);
+}
+
+TEST(ControlPointSearch, AvoidsAPersonCrossingItsPath) {
+  const PillarMap map({});
+  const VehicleLimits lim;
+  auto pr = problem(map, {0, 0, 1.2}, {8, 0, 1.2});
+  // A walker crossing x = 4 from y = -4 toward +y at 1.2 m/s.
+  perception::Track walker;
+  walker.kf = perception::ConstantVelocityKF::withState(
+      perception::ConstantVelocityKF(perception::KalmanParams{}, {4, -4}),
+      Eigen::Vector4d(4, -4, 0, 1.2));
+  walker.width_m = 0.5;
+  walker.height_m = 1.75;
+  perception::PredictionParams pp;
+  pp.extra_margin_m += lim.radius_m + 0.1;
+  const perception::Predictor predictor(pp);
+  MovingObstacle o;
+  for (int j = 0; j < 40; ++j)
+    o.segment_hulls.push_back(predictor.hull(walker, j * 0.25, (j + 1) * 0.25));
+  pr.obstacles.push_back(o);
+  const PlanResult r = plan(pr, PlannerParams{});
+  ASSERT_TRUE(r) << to_string(r.info.search_status);
+  // Brute force: at every instant, the UAV keeps away from the walker's predicted centre.
+  for (double t = 0; t <= r.trajectory.endTime(); t += 0.02) {
+    const Eigen::Vector2d person = predictor.at(walker, t).position_m;
+    EXPECT_GT((r.trajectory.position(t).head<2>() - person).norm(), 0.25 + lim.radius_m)
+        << "t=" << t;
+  }
+  expectSafeAndFeasible(r.trajectory, map, lim, pr.goal_m);
+}
+
+TEST(ControlPointSearch, ReportsNoPathWhenWalledIn) {
+  std::vector<PillarMap::Pillar> ring;
+  for (int k = 0; k < 24; ++k)
+    ring.push_back(
+        {Eigen::Vector2d(6 + 1.2 * std::cos(k * M_PI / 12), 1.2 * std::sin(k * M_PI / 12)), 0.3});
+  const PillarMap map(ring);
+  SearchParams sp;
+  sp.max_expansions = 3000;
+  sp.max_time_s = 1.0;
+  const SearchResult r =
+      searchControlPoints(problem(map, {0, 0, 1.2}, {6, 0, 1.2}), VehicleLimits{}, sp);
+  EXPECT_NE(r.status, SearchStatus::kReachedGoal);
+  EXPECT_FALSE(static_cast<bool>(r));
+}
+
+TEST(SegmentChecks, SeparatingPlaneSeparates) {
+  perception::PredictedHull hull;
+  hull.footprint = geometry::convexHull({{2, -0.5}, {3, -0.5}, {3, 0.5}, {2, 0.5}});
+  hull.z_max_m = 1.8;
+  const Eigen::Vector3d q[4] = {{0, 0, 1}, {0.5, 0.1, 1}, {1.0, 0.0, 1.1}, {1.5, -0.1, 1.2}};
+  const auto plane = separateFromObstacle(q, hull);
+  ASSERT_TRUE(plane.has_value());
+  for (const auto& o : hull.vertices()) EXPECT_GE(plane->n.dot(o) + plane->d, 1.0 - 1e-9);
+  for (const auto& p : q) EXPECT_LE(plane->n.dot(p) + plane->d, -1.0 + 1e-9);
+  const Eigen::Vector3d overlapping[4] = {{1.5, 0, 1}, {2.2, 0, 1}, {2.6, 0, 1}, {3.5, 0, 1}};
+  EXPECT_FALSE(separateFromObstacle(overlapping, hull).has_value());
+  const Eigen::Vector3d above[4] = {{1.5, 0, 2.2}, {2.2, 0, 2.2}, {2.6, 0, 2.3}, {3.5, 0, 2.2}};
+  const auto top = separateFromObstacle(above, hull);
+  ASSERT_TRUE(top.has_value());
+  for (const auto& o : hull.vertices()) EXPECT_GE(top->n.dot(o) + top->d, 1.0 - 1e-9);
+  for (const auto& p : above) EXPECT_LE(top->n.dot(p) + top->d, -1.0 + 1e-9);
+}
+
+TEST(TrajectoryObjective, GradientsMatchFiniteDifferences) {
+  const PillarMap map({{Eigen::Vector2d(3, 0.6), 0.4}});
+  auto pr = problem(map, {0, 0, 1.2}, {6, 0, 1.2});
+  perception::PredictedHull hull;
+  hull.footprint = geometry::convexHull({{3.0, -2.0}, {3.6, -2.0}, {3.6, -1.4}, {3.0, -1.4}});
+  hull.z_max_m = 1.9;
+  MovingObstacle o;
+  o.segment_hulls.assign(40, hull);
+  pr.obstacles.push_back(o);
+  const SearchResult s = searchControlPoints(pr, VehicleLimits{});
+  ASSERT_TRUE(s);
+  OptimizerParams op;
+  op.pair_distance_m = 5.0;  // make sure planes are part of the problem
+  const TrajectoryObjective f(pr, VehicleLimits{}, op, s.control_points, 0.25);
+  ASSERT_GT(f.planes(), 0);
+  util::Rng rng(4);
+  std::vector<double> x = f.initialGuess();
+  for (double& xi : x)
+    xi += rng.normal(0, 0.05);  // off the search's curve, into the collision cost
+  std::vector<double> g;
+  f.cost(x, &g);
+  const double h = 1e-6;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    std::vector<double> xp = x, xm = x;
+    xp[i] += h;
+    xm[i] -= h;
+    const double fd = (f.cost(xp, nullptr) - f.cost(xm, nullptr)) / (2 * h);
+    EXPECT_NEAR(g[i], fd, 1e-4 * (1 + std::abs(fd))) << "variable " << i;
+  }
+  std::vector<double> c, jac, cp, cm;
+  f.evaluateConstraints(x, c, &jac);
+  ASSERT_EQ(static_cast<int>(c.size()), f.constraints());
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    std::vector<double> xp = x, xm = x;
+    xp[i] += h;
+    xm[i] -= h;
+    f.evaluateConstraints(xp, cp, nullptr);
+    f.evaluateConstraints(xm, cm, nullptr);
+    for (std::size_t k = 0; k < c.size(); ++k) {
+      const double fd = (cp[k] - cm[k]) / (2 * h);
+      ASSERT_NEAR(jac[k * x.size() + i], fd, 1e-4 * (1 + std::abs(fd)))
+          << "constraint " << k << " variable " << i;
+    }
+  }
+}
+
+TEST(TrajectoryOptimizer, SmoothsTheSearchedCurveAndStaysFeasible) {
+  const PillarMap map({{Eigen::Vector2d(3, 0), 0.5}});
+  const VehicleLimits lim;
+  const auto pr = problem(map, {0, 0, 1.2}, {6, 0.5, 1.2});
+  const SearchResult s = searchControlPoints(pr, lim);
+  ASSERT_TRUE(s);
+  const OptimizeResult o = optimizeTrajectory(pr, lim, OptimizerParams{}, s.control_points, 0.25);
+  EXPECT_TRUE(o.status == OptimizeStatus::kConverged || o.status == OptimizeStatus::kStoppedAtLimit)
+      << to_string(o.status) << " " << o.nlopt_result;
+  EXPECT_LT(o.cost_after, o.cost_before);
+  EXPECT_LE(o.max_violation, 1e-2);
+  expectSafeAndFeasible(geometry::UniformBspline(o.control_points, 0.25, 0.0), map, lim, pr.goal_m);
+}
+
+}  // namespace
+}  // namespace sf::planning
