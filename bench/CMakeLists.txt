@@ -6,7 +6,8 @@ add_library(sf_bench
   eval_predictor_command.cpp
   map_command.cpp
   flight.cpp
-  planner_benches.cpp)
+  planner_benches.cpp
+  fly_command.cpp)
 target_link_libraries(sf_bench
   PUBLIC sf_sim sf_perception sf_autopilot
   PRIVATE sf_cli sf_io nlohmann_json::nlohmann_json safeflight_warnings)

@@ -16,6 +16,8 @@ int scenesBench(const std::vector<std::string>& args);
 int cycleBench(const std::vector<std::string>& args);
 /// `safeflight eval-predictor`: prediction ADE/FDE on real pedestrian tracks.
 int evalPredictorCommand(const std::vector<std::string>& args);
+/// `safeflight fly`: one headless flight, optionally recorded.
+int flyCommand(const std::vector<std::string>& args);
 /// `safeflight map`: fly a scenario and write the global OctoMap (.bt).
 int mapCommand(const std::vector<std::string>& args);
 

@@ -21,6 +21,7 @@ constexpr Command kCommands[] = {
     {"serve", "start the HTTP server with a simulated world", sf::commands::serve},
     {"render", "write the UAV camera's depth, RGB and mask images at a time", sf::commands::render},
     {"bench", "run a benchmark (see 'safeflight bench --help')", sf::commands::bench},
+    {"fly", "fly a scenario to its goal headless; --record writes a replayable log", sf::bench::flyCommand},
     {"map", "fly a scenario with perception and write the global OctoMap (.bt)", sf::bench::mapCommand},
     {"eval-predictor", "prediction error on real pedestrian tracks (ADE/FDE)",
      sf::bench::evalPredictorCommand},
