@@ -60,10 +60,16 @@ Autopilot::Autopilot(const AutopilotParams& params, std::unique_ptr<perception::
           std::move(detector)),
       geofence_(geofence) {}
 
-void Autopilot::setGoal(const Eigen::Vector3d& goal_m, double /*t_s*/) {
+void Autopilot::setGoal(const Eigen::Vector3d& goal_m, double /*t_s*/, double max_speed_mps) {
   goal_ = goal_m;
+  speed_limit_mps_ = std::max(0.0, max_speed_mps);
   mode_ = Mode::kFlying;
   last_plan_t_ = -1e9;  // plan at the next step
+}
+
+void Autopilot::setHeading(double yaw_rad) {
+  yaw_ = yaw_rad;
+  hold_.yaw_rad = yaw_rad;
 }
 
 void Autopilot::hold(const VehicleState& state, double t_now) {
@@ -99,7 +105,7 @@ Reference Autopilot::reference(double t) const {
 bool Autopilot::evade(double t, const VehicleState& state) {
   // Escape points around the UAV, the ones farthest from people's predicted
   // paths first; the first with a safe trajectory wins.
-  const auto moving = perception_.movingTracks();
+  const auto moving = perception_.dynamicTracks();
   if (moving.empty()) return false;
   const auto& lim = params_.planner.limits;
   struct Candidate {
@@ -148,7 +154,7 @@ std::vector<planning::MovingObstacle> Autopilot::forecast(double t0, int segment
   pp.extra_margin_m += params_.planner.limits.radius_m + params_.dynamic_margin_m;
   const perception::Predictor predictor(pp);
   const double dt = params_.planner.search.knot_interval_s;
-  for (const perception::Track* t : perception_.movingTracks()) {
+  for (const perception::Track* t : perception_.dynamicTracks()) {
     planning::MovingObstacle o;
     o.track_id = t->id;
     o.segment_hulls.reserve(static_cast<std::size_t>(segments));
@@ -166,7 +172,7 @@ void Autopilot::updateHeading(double t, const VehicleState& state) {
   const perception::Track* threat = nullptr;
   double threat_d = params_.threat_distance_m;
   if (!params_.static_baseline)
-    for (const perception::Track* tr : perception_.movingTracks()) {
+    for (const perception::Track* tr : perception_.dynamicTracks()) {
       if (tr->status != perception::TrackStatus::kConfirmed) continue;
       for (double tau = 0.0; tau <= params_.check_horizon_s + 1e-9; tau += 0.1) {
         const Eigen::Vector3d me =
@@ -179,6 +185,14 @@ void Autopilot::updateHeading(double t, const VehicleState& state) {
         }
       }
     }
+  // With no threat and exactly one person known, keep that person in view while
+  // near: one who passed may turn back, and the camera only sees ahead.
+  std::vector<const perception::Track*> known;
+  for (const perception::Track* tr : perception_.dynamicTracks())
+    if (tr->status != perception::TrackStatus::kTentative) known.push_back(tr);
+  if (!threat && known.size() == 1 && !params_.static_baseline &&
+      (known[0]->positionAt(t) - state.position_m.head<2>()).norm() < params_.watch_distance_m)
+    threat = known[0];
   if (threat) {
     const Eigen::Vector2d to = threat->positionAt(t) - state.position_m.head<2>();
     yaw_ = std::atan2(to.y(), to.x());
@@ -196,7 +210,7 @@ bool Autopilot::trajectoryIsSafe(double t_now, int* track_hit) const {
   const auto& map = perception_.localMap();
   const perception::Predictor& predictor = perception_.predictor();
   const auto moving = params_.static_baseline ? std::vector<const perception::Track*>{}
-                                              : perception_.movingTracks();
+                                              : perception_.dynamicTracks();
   for (double t = t_now; t <= t_end + 1e-9; t += 0.05) {
     const Eigen::Vector3d p = trajectory_.position(t);
     if (map.distance(p) < lim.radius_m) return false;
@@ -217,7 +231,12 @@ bool Autopilot::trajectoryIsSafe(double t_now, int* track_hit) const {
 bool Autopilot::replan(double t_now, const VehicleState& state,
                        const std::optional<Eigen::Vector3d>& escape) {
   const auto t0 = Clock::now();
-  const auto& P = params_.planner;
+  // Escaping, the margins beyond the vehicle's radius are given up: the way out
+  // may start closer to an obstacle than a normal plan would go.
+  planning::PlannerParams P = params_.planner;
+  if (escape) P.limits.static_margin_m = 0.0;
+  if (speed_limit_mps_ > 0.0)
+    P.limits.max_speed_mps = std::min(P.limits.max_speed_mps, speed_limit_mps_);
   const double dt = P.search.knot_interval_s;
   planning::PlanningProblem pr;
   pr.start_time_s = t_now;

@@ -72,6 +72,7 @@ struct AutopilotParams {
   bool static_baseline =
       false;  ///< people as static map content, no prediction (EGO-Planner's assumption)
   double threat_distance_m = 2.0;   ///< heading: look at a person predicted to come this close
+  double watch_distance_m = 6.0;  ///< heading: the only person known is watched while this near
   bool reversal_hypothesis = true;  ///< a person out of view may have turned back: plan around both
   double evade_radius_m =
       1.5;  ///< when no way to the goal is safe, try escape points this far away
@@ -88,7 +89,10 @@ class Autopilot {
   Autopilot(const AutopilotParams& params, std::unique_ptr<perception::Detector> detector,
             const geometry::Aabb& geofence);
 
-  void setGoal(const Eigen::Vector3d& goal_m, double t_s);
+  /// Flies to `goal_m`; `max_speed_mps` > 0 flies slower than the vehicle's limit.
+  void setGoal(const Eigen::Vector3d& goal_m, double t_s, double max_speed_mps = 0.0);
+  /// Sets the heading to hold (after the vehicle was turned by someone else).
+  void setHeading(double yaw_rad);
   /// Stop where it is: brake and hold.
   void hold(const VehicleState& state, double t_s);
 
@@ -128,6 +132,7 @@ class Autopilot {
   std::vector<planning::MovingObstacle> obstacles_;
   Reference hold_;
   double last_plan_t_ = -1e9;
+  double speed_limit_mps_ = 0.0;  ///< 0: the vehicle's limit
   double yaw_ = 0.0;
   std::set<int> announced_tracks_;
   CycleTimings timings_;

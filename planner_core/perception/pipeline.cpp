@@ -29,6 +29,13 @@ std::vector<const Track*> PerceptionPipeline::movingTracks() const {
   return out;
 }
 
+std::vector<const Track*> PerceptionPipeline::dynamicTracks(int min_hits) const {
+  std::vector<const Track*> out;
+  for (const Track& t : tracker_.tracks())
+    if (t.hits >= min_hits) out.push_back(&t);
+  return out;
+}
+
 void PerceptionPipeline::process(const sensor::RgbdFrame& frame) {
   timings_ = {};
   last_stamp_s_ = frame.stamp_s;
@@ -74,12 +81,14 @@ void PerceptionPipeline::process(const sensor::RgbdFrame& frame) {
   timings_.track_ms = msSince(t0);
 
   // People, or anything not known to stand still, stay out of the static map:
-  // every track not classified static, at its position now.
+  // every person (one standing still may walk off at any moment; the planner
+  // avoids them through their prediction) and every other track not classified
+  // static, at its position now.
   t0 = Clock::now();
   exclusions_.clear();
   if (params_.keep_people_out_of_map)
     for (const Track& t : tracker_.tracks())
-      if (t.motion != MotionState::kStatic)
+      if (t.class_id == kClassPerson || t.motion != MotionState::kStatic)
         exclusions_.push_back(t.boxAt(frame.stamp_s, params_.exclusion_margin_m));
   local_map_.recenter(frame.T_world_camera.translation());
   local_map_.integrate(frame, exclusions_);

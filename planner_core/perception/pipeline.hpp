@@ -60,8 +60,14 @@ class PerceptionPipeline {
   const std::vector<geometry::Aabb>& lastExclusions() const { return exclusions_; }
   double lastFrameTime() const { return last_stamp_s_; }
 
-  /// Tracks that the planner must treat as moving obstacles (moving and not too stale).
+  /// Confirmed or lost tracks classified as moving (what the user is told about).
   std::vector<const Track*> movingTracks() const;
+  /// Tracks the planner avoids through their predictions: every track with at
+  /// least `min_hits` measurements, confirmed or not (a person just seen is
+  /// avoided before its velocity is certain; the prediction's uncertainty covers
+  /// that), and static ones too (a person standing still may walk off, and a
+  /// duplicate track must not clear them from the map unnoticed).
+  std::vector<const Track*> dynamicTracks(int min_hits = 2) const;
 
  private:
   PerceptionParams params_;
