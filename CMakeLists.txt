@@ -28,6 +28,7 @@ target_compile_options(safeflight_warnings INTERFACE -Wall -Wextra -Wpedantic -W
 add_subdirectory(planner_core)
 add_subdirectory(sim)
 add_subdirectory(bench)
+add_subdirectory(skills)
 add_subdirectory(server)
 
 if(SAFEFLIGHT_BUILD_TESTS)

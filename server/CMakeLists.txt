@@ -12,10 +12,11 @@ target_link_libraries(sf_io PUBLIC sf_sensor PRIVATE PNG::PNG safeflight_warning
 add_library(sf_commands
   commands/render.cpp
   commands/serve.cpp
-  commands/bench.cpp)
+  commands/bench.cpp
+  commands/run.cpp)
 target_link_libraries(sf_commands
   PUBLIC sf_cli
-  PRIVATE sf_sim sf_bench sf_io PkgConfig::HTTPLIB nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE sf_sim sf_bench sf_skills sf_io PkgConfig::HTTPLIB nlohmann_json::nlohmann_json Threads::Threads
           safeflight_warnings)
 
 add_executable(safeflight main.cpp)

@@ -23,6 +23,8 @@ const char* to_string(EventType t) {
       return "resumed";
     case EventType::kGoalReached:
       return "goal_reached";
+    case EventType::kEvading:
+      return "evading";
   }
   return "?";
 }
@@ -228,6 +230,24 @@ bool Autopilot::trajectoryIsSafe(double t_now, int* track_hit) const {
   return true;
 }
 
+bool Autopilot::pointIsSafe(double t_now, const Eigen::Vector3d& p, int* track_hit) const {
+  const auto& lim = params_.planner.limits;
+  const perception::Predictor& predictor = perception_.predictor();
+  for (const perception::Track* tr : perception_.dynamicTracks()) {
+    if (p.z() > tr->height_m + lim.radius_m) continue;
+    for (double t = t_now; t <= t_now + params_.check_horizon_s + 1e-9; t += 0.1) {
+      const auto pred = predictor.at(*tr, t);
+      const double keep = 0.5 * tr->width_m + lim.radius_m + params_.dynamic_margin_m +
+                          predictor.params().sigma_scale * std::min(pred.sigma_m, 0.3);
+      if ((p.head<2>() - pred.position_m).norm() < keep) {
+        if (track_hit) *track_hit = tr->id;
+        return false;
+      }
+    }
+  }
+  return true;
+}
+
 bool Autopilot::replan(double t_now, const VehicleState& state,
                        const std::optional<Eigen::Vector3d>& escape) {
   const auto t0 = Clock::now();
@@ -297,7 +317,17 @@ std::vector<Event> Autopilot::step(const sensor::RgbdFrame& frame, const Vehicle
     e.speed_mps = tr->kf.velocity().norm();
     events.push_back(e);
   }
-  if (!goal_ || mode_ == Mode::kIdle) return events;
+  if (!goal_ || mode_ == Mode::kIdle || mode_ == Mode::kArrived) {
+    // Holding still, a person walking into the vehicle is avoided all the same:
+    // when their prediction comes near where it holds, it moves out of the way.
+    const Eigen::Vector3d here = reference(t).position_m;
+    int hit = -1;
+    if (params_.evade_when_holding && !params_.static_baseline && !pointIsSafe(t, here, &hit) &&
+        (trajectory_.empty() || t > trajectory_.endTime() - 0.5 || !trajectoryIsSafe(t, nullptr))) {
+      if (evade(t, state)) events.push_back({EventType::kEvading, t, hit, trajectory_.position(trajectory_.endTime())});
+    }
+    if (!goal_ || mode_ == Mode::kIdle) return events;
+  }
 
   if ((state.position_m - *goal_).norm() <= params_.goal_tolerance_m &&
       state.velocity_mps.norm() < 0.2) {

@@ -42,6 +42,7 @@ enum class EventType {
   kNoSafeTrajectory,    ///< nothing safe found: braking to a hover, still trying
   kResumed,             ///< a safe trajectory again after braking
   kGoalReached,
+  kEvading,  ///< hovering or holding at the goal, a person is coming: moving out of the way
 };
 const char* to_string(EventType t);
 
@@ -73,6 +74,7 @@ struct AutopilotParams {
       false;  ///< people as static map content, no prediction (EGO-Planner's assumption)
   double threat_distance_m = 2.0;   ///< heading: look at a person predicted to come this close
   double watch_distance_m = 6.0;  ///< heading: the only person known is watched while this near
+  bool evade_when_holding = true;  ///< hovering, move out of the way of a person coming
   bool reversal_hypothesis = true;  ///< a person out of view may have turned back: plan around both
   double evade_radius_m =
       1.5;  ///< when no way to the goal is safe, try escape points this far away
@@ -114,6 +116,8 @@ class Autopilot {
 
  private:
   bool trajectoryIsSafe(double t_now, int* track_hit) const;
+  /// Whether a person's prediction comes near `p` within the check horizon.
+  bool pointIsSafe(double t_now, const Eigen::Vector3d& p, int* track_hit) const;
   bool replan(double t_now, const VehicleState& state,
               const std::optional<Eigen::Vector3d>& escape);
   bool evade(double t_now, const VehicleState& state);

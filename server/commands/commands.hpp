@@ -14,5 +14,9 @@ int serve(const Args& args);
 /// Asks a running serve() to return (as SIGINT does). Safe from any thread.
 void stopServing();
 int bench(const Args& args);
+/// A mission headless in lockstep (skills issue).
+int run(const Args& args);
+/// A skill script's validation result.
+int validate(const Args& args);
 
 }  // namespace sf::commands

@@ -1,0 +1,194 @@
+// `safeflight run` and `safeflight validate`: a mission headless in lockstep
+// with the simulated world, and a script's validation result.
+
+#include "server/cli.hpp"
+#include "server/commands/commands.hpp"
+#include "server/paths.hpp"
+#include "sim/scenario.hpp"
+#include "skills/executor.hpp"
+#include "skills/interpreter.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+namespace sf::commands {
+
+namespace {
+
+std::string readFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read " + path);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
+int run(const Args& args) {
+  cli::ArgParser p(
+      "safeflight run --scenario FILE (--script FILE | --say \"TEXT\") [options]",
+      "Runs a mission headless in the simulated world, in lockstep (as fast as it\n"
+      "computes): a skill script, or a request in plain English read by the builtin\n"
+      "interpreter. Prints the feedback as it happens and the result. Exit code 0 only\n"
+      "when the mission succeeded; 1 when it failed, was refused or the script is\n"
+      "invalid; 3 when the simulator saw a collision.");
+  p.option("scenario", "FILE", "scenario JSON file", "scenarios/corridor.json")
+      .option("script", "FILE", "skill script (JSON)", "")
+      .option("say", "TEXT", "request in plain English", "")
+      .option("seed", "N", "seed of the world", "1")
+      .option("estop-after", "SECONDS", "press the emergency stop this long after the start", "")
+      .option("cancel-after", "SECONDS", "cancel the mission this long after the start", "")
+      .flag("estop-lands", "after an emergency stop, land (default: hover)")
+      .flag("start-flying", "start hovering at the scenario's start instead of landed")
+      .flag("json", "print the events and the report as JSON lines on stdout");
+  if (!p.parse(args, std::cout)) return 0;
+  const bool has_script = !p.get("script").empty(), has_say = !p.get("say").empty();
+  if (has_script == has_say) throw cli::UsageError("give exactly one of --script FILE or --say TEXT");
+  const sim::Scenario scenario = sim::loadScenario(paths::resolve(p.get("scenario")));
+  skills::SimFlightOptions fo;
+  fo.seed = static_cast<std::uint64_t>(p.getInt("seed"));
+  fo.start_landed = !p.has("start-flying");
+  skills::SimFlight flight(scenario, fo);
+  skills::ExecutorParams ep;
+  if (p.has("estop-lands")) ep.estop_action = skills::EstopAction::kLand;
+  skills::MissionExecutor exec(flight, ep);
+  const bool json_out = p.has("json");
+  auto say = [&](double t, const std::string& text) {
+    if (!json_out && !text.empty()) std::printf("[%6.2f s] %s\n", t, text.c_str());
+    std::fflush(stdout);
+  };
+
+  nlohmann::json script;
+  if (has_say) {
+    const skills::Interpretation in = skills::interpret(p.get("say"), flight.info(), exec.snapshot());
+    if (json_out)
+      std::cout << nlohmann::json{{"type", "reply"}, {"message", in.reply}, {"script", in.script ? *in.script : nullptr}}.dump() << "\n";
+    else
+      std::printf("builtin: %s\n", in.reply.c_str());
+    if (!in.script) return 1;
+    script = *in.script;
+  } else {
+    const std::string path = paths::resolve(p.get("script"));
+    const std::string text = readFile(path);
+    const auto r = skills::validateScriptText(text, flight.info(), exec.snapshot());
+    if (!r.ok()) {
+      std::cerr << path << ": the script is invalid:\n" << skills::toString(r.problems);
+      return 1;
+    }
+    script = nlohmann::json::parse(text);
+  }
+  const auto r = skills::validateScript(script, flight.info(), exec.snapshot());
+  if (!r.ok()) {
+    std::cerr << "the script is invalid:\n" << skills::toString(r.problems);
+    return 1;
+  }
+  if (!json_out) std::printf("script: %s\n", script.dump().c_str());
+  exec.start("m-1", r.steps);
+  const double estop_at = p.get("estop-after").empty() ? -1 : p.getDouble("estop-after");
+  const double cancel_at = p.get("cancel-after").empty() ? -1 : p.getDouble("cancel-after");
+  const double limit = r.expected_duration_s * 3.0 + 120.0;
+  auto print = [&](const std::vector<skills::MissionEvent>& events) {
+    for (const auto& e : events) {
+      if (json_out)
+        std::cout << e.toJson().dump() << "\n";
+      else
+        say(e.t_s, e.message);
+    }
+  };
+  std::vector<skills::MissionEvent> pending;
+  // Events of start() itself (instant first steps) are in the first tick's output.
+  double settle_until = -1.0;
+  while (flight.time() < limit) {
+    if (estop_at >= 0 && flight.time() >= estop_at && exec.running()) {
+      exec.emergencyStop();
+      settle_until = flight.time() + 10.0;
+    }
+    if (cancel_at >= 0 && flight.time() >= cancel_at && exec.running()) {
+      exec.cancel();
+      settle_until = flight.time() + 3.0;
+    }
+    const bool collided_before = flight.collided();
+    print(exec.tick());
+    if (flight.collided() && !collided_before && !json_out) {
+      const auto& q = flight.world().uav();
+      std::printf("[%6.2f s] simulator: COLLISION at (%.2f, %.2f, %.2f)\n", flight.time(),
+                  q.position_m.x(), q.position_m.y(), q.position_m.z());
+    }
+    if (!exec.running() && (settle_until < 0 || flight.time() >= settle_until)) break;
+  }
+  if (exec.running()) exec.cancel("the run's time limit was reached");
+  print(exec.tick());
+  const auto& rep = exec.report();
+  const double clearance = flight.minPersonClearance();
+  if (json_out) {
+    nlohmann::json j = rep.toJson();
+    j["type"] = "report";
+    j["simulator"] = {{"collision", flight.collided()},
+                      {"min_person_clearance_m", clearance < 1e8 ? nlohmann::json(clearance) : nullptr},
+                      {"landed", exec.landed()}};
+    std::cout << j.dump() << "\n";
+  } else {
+    std::printf("result: %s%s%s\n", skills::to_string(rep.status), rep.reason.empty() ? "" : ": ",
+                rep.reason.c_str());
+    if (clearance < 1e8)
+      std::printf("simulator: %s, min clearance to people %.2f m\n",
+                  flight.collided() ? "COLLISION" : "no collision", clearance);
+    else
+      std::printf("simulator: %s\n", flight.collided() ? "COLLISION" : "no collision");
+  }
+  if (flight.collided()) return 3;
+  return rep.status == skills::MissionStatus::kSucceeded ? 0 : 1;
+}
+
+int validate(const Args& args) {
+  cli::ArgParser p("safeflight validate FILE [--scenario FILE] [--flying] [--json]",
+                   "Validates a skill script against a world (its geofence and landmarks) and a\n"
+                   "vehicle state (landed at the scenario's start, or flying there). Prints every\n"
+                   "problem with its path; exit code 0 when the script is valid.");
+  p.option("scenario", "FILE", "scenario JSON file", "scenarios/corridor.json")
+      .flag("flying", "the vehicle is flying (hovering at the start) instead of landed")
+      .flag("json", "print the result as JSON");
+  std::vector<std::string> rest;
+  std::string file;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a == "--scenario" && i + 1 < args.size()) {
+      rest.push_back(a);
+      rest.push_back(args[++i]);
+    } else if (!a.empty() && a[0] == '-') {
+      rest.push_back(a);
+    } else if (file.empty()) {
+      file = a;
+    } else {
+      throw cli::UsageError("one script FILE at a time (got '" + file + "' and '" + a + "')");
+    }
+  }
+  if (!p.parse(rest, std::cout)) return 0;
+  if (file.empty()) throw cli::UsageError("give the script FILE to validate");
+  const sim::Scenario scenario = sim::loadScenario(paths::resolve(p.get("scenario")));
+  const skills::WorldInfo world = skills::worldInfo(scenario);
+  skills::VehicleSnapshot v;
+  v.flying = p.has("flying");
+  v.position_m = scenario.start.position_m;
+  if (!v.flying) v.position_m.z() = 0.0;
+  v.yaw_rad = scenario.start.yaw_rad;
+  v.home_m = Eigen::Vector3d(v.position_m.x(), v.position_m.y(), 0.0);
+  const auto r = skills::validateScriptText(readFile(file), world, v);
+  if (p.has("json")) {
+    std::cout << r.toJson().dump(2) << "\n";
+  } else if (r.ok()) {
+    std::printf("%s: valid, %zu steps after expansion, about %.0f s\n", file.c_str(), r.steps.size(),
+                r.expected_duration_s);
+  } else {
+    std::printf("%s: %zu problem%s\n%s", file.c_str(), r.problems.size(),
+                r.problems.size() == 1 ? "" : "s", skills::toString(r.problems).c_str());
+  }
+  return r.ok() ? 0 : 1;
+}
+
+}  // namespace sf::commands

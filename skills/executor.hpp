@@ -1,0 +1,128 @@
+#pragma once
+// The mission executor: runs a validated script's steps one after another over
+// the autopilot, one camera frame per tick (lockstep in tests and `safeflight
+// run`; the server ticks it paced to the wall clock). It decides what the
+// vehicle does, whatever asked for it: a step that cannot be done fails with a
+// reason and the vehicle brakes and hovers; cancel and emergency stop work at
+// any moment; the vehicle is never left moving without a plan.
+
+#include "skills/feedback.hpp"
+#include "skills/scene_memory.hpp"
+#include "skills/script.hpp"
+#include "skills/sim_flight.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace sf::skills {
+
+enum class MissionStatus { kIdle, kRunning, kSucceeded, kFailed, kCancelled, kStopped };
+const char* to_string(MissionStatus s);
+
+/// One thing that happened, said in words and described for machines.
+struct MissionEvent {
+  std::string type;  ///< see docs/skills.md: mission_started, step_started, ...
+  double t_s = 0.0;
+  std::string mission_id;
+  int step = -1;  ///< index into the expanded steps, -1 when not about a step
+  std::string skill;
+  std::string message;  ///< natural language; may be empty for purely machine events
+  nlohmann::json data = nlohmann::json::object();
+  nlohmann::json toJson() const;
+};
+
+enum class EstopAction { kHold, kLand };
+
+struct ExecutorParams {
+  EstopAction estop_action = EstopAction::kHold;  ///< after an emergency stop: hover, or land
+  double no_safe_timeout_s = 10.0;  ///< braking with no safe trajectory this long fails the step
+  double climb_speed_mps = 0.5;     ///< take-off and landing
+  double yaw_rate_radps = 0.8;      ///< turn and scan
+  double step_timeout_factor = 3.0;  ///< a step fails after factor × expected + extra seconds
+  double step_timeout_extra_s = 20.0;
+};
+
+struct MissionReport {
+  std::string id;
+  MissionStatus status = MissionStatus::kIdle;
+  std::string reason;  ///< why it failed, was cancelled or stopped
+  int steps_done = 0, steps_total = 0;
+  double started_s = 0.0, ended_s = 0.0;
+  nlohmann::json results = nlohmann::json::object();  ///< named detect/count results
+  std::vector<std::string> reports;                  ///< texts of report steps, filled in
+  double distance_m = 0.0;
+  std::string summary;  ///< one paragraph for the user
+  nlohmann::json toJson() const;
+};
+
+class MissionExecutor {
+ public:
+  explicit MissionExecutor(SimFlight& flight, const ExecutorParams& params = {});
+
+  /// Starts a validated mission. Returns false (and changes nothing) while
+  /// another is running or after an emergency stop that is still landing.
+  bool start(const std::string& id, const std::vector<Step>& steps);
+  /// Advances the world one frame and the mission; returns what happened.
+  std::vector<MissionEvent> tick();
+  /// Stops the mission: brake and hover. No effect when none runs.
+  void cancel(const std::string& why = "cancelled by the user");
+  /// Always accepted: stops any mission, brakes, then hovers or lands (params).
+  void emergencyStop();
+
+  bool running() const { return report_.status == MissionStatus::kRunning; }
+  MissionStatus status() const { return report_.status; }
+  int currentStep() const { return step_; }
+  const std::vector<Step>& steps() const { return steps_; }
+  const MissionReport& report() const { return report_; }
+  bool landed() const { return landed_; }
+  /// The vehicle now, for validating the next script.
+  VehicleSnapshot snapshot() const;
+  const SceneMemory& memory() const { return memory_; }
+  const SimFlight& flight() const { return flight_; }
+
+ private:
+  enum class Phase { kNone, kClimb, kFly, kYaw, kWait };
+  void startStep();
+  void updateStep();
+  void finishStep();
+  void failStep(const std::string& reason);
+  void endMission(MissionStatus s, const std::string& reason);
+  void hoverHere();
+  void startClimb(double z_target);
+  void startFly(const Eigen::Vector3d& target, double speed);
+  void startYaw(double delta_rad);
+  bool updateClimb();
+  bool updateYaw();
+  void emit(const std::string& type, const std::string& message,
+            nlohmann::json data = nlohmann::json::object());
+  void instantSkill(const Step& st);
+
+  SimFlight& flight_;
+  ExecutorParams params_;
+  SceneMemory memory_;
+  std::vector<Step> steps_;
+  int step_ = -1;
+  MissionReport report_;
+  std::vector<MissionEvent> out_;
+  bool landed_ = true;
+  bool estop_landing_ = false;
+  Eigen::Vector3d home_ = Eigen::Vector3d::Zero();
+
+  // The active step.
+  Phase phase_ = Phase::kNone;
+  double step_started_s_ = 0.0, step_deadline_s_ = 0.0;
+  double braking_since_s_ = -1.0;
+  Eigen::Vector3d hold_point_ = Eigen::Vector3d::Zero();
+  double climb_z_ = 0.0, climb_target_z_ = 0.0;
+  double yaw_ = 0.0, yaw_end_ = 0.0, yaw_step_ = 0.0;
+  std::vector<Eigen::Vector3d> legs_;  ///< remaining targets of goto/move/fly_path/return_home
+  double leg_speed_ = 0.0;
+  bool land_after_legs_ = false;
+  double wait_until_s_ = 0.0;
+  double scan_start_s_ = -1.0, scan_end_s_ = -1.0;  ///< the last completed scan
+};
+
+}  // namespace sf::skills

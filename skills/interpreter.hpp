@@ -1,0 +1,31 @@
+#pragma once
+// The builtin provider: plain English to a skill script, offline and
+// deterministic (docs/interpreter.md lists what it understands). It never
+// guesses a motion: a request with any part it cannot read gets a helpful
+// reply and no script.
+
+#include "skills/script.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <optional>
+#include <string>
+#include <string_view>
+
+namespace sf::skills {
+
+struct Interpretation {
+  bool understood = false;
+  std::string reply;                    ///< what to tell the user
+  std::optional<nlohmann::json> script;  ///< a validated script, when there is one
+  bool stop = false;                     ///< the user asked to stop / cancel
+};
+
+Interpretation interpret(std::string_view text, const WorldInfo& world,
+                         const VehicleSnapshot& vehicle, const ScriptLimits& limits = {});
+
+/// "take off to one and a half metres" → "take off to 1.5 m" (lower case,
+/// numbers as digits, units normalized). Exposed for tests.
+std::string normalizeRequest(std::string_view text);
+
+}  // namespace sf::skills

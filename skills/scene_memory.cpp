@@ -1,0 +1,63 @@
+#include "skills/scene_memory.hpp"
+
+#include <algorithm>
+
+namespace sf::skills {
+
+void SceneMemory::update(const std::vector<perception::Track>& tracks, double t_s) {
+  for (const perception::Track& tr : tracks) {
+    // Only confirmed tracks measured this frame: lost ones are where a person
+    // was predicted to be, not where they were seen.
+    if (tr.status != perception::TrackStatus::kConfirmed) continue;
+    if (t_s - tr.last_update_s > 0.2) continue;
+    auto it = std::find_if(objects_.begin(), objects_.end(),
+                           [&](const SeenObject& o) { return o.track_id == tr.id; });
+    if (it == objects_.end()) {
+      objects_.push_back({tr.id, tr.class_id, tr.kf.position(), tr.kf.velocity(), t_s, t_s, false});
+      it = objects_.end() - 1;
+    }
+    it->position_m = tr.kf.position();
+    it->velocity_mps = tr.kf.velocity();
+    it->last_seen_s = t_s;
+    it->moving = tr.isMoving();
+  }
+}
+
+std::vector<SeenObject> SceneMemory::seenBetween(int class_id, double t0, double t1) const {
+  std::vector<SeenObject> in;
+  for (const auto& o : objects_)
+    if (o.class_id == class_id && o.last_seen_s >= t0 && o.first_seen_s <= t1) in.push_back(o);
+  std::sort(in.begin(), in.end(),
+            [](const SeenObject& a, const SeenObject& b) { return a.first_seen_s < b.first_seen_s; });
+  // Greedy chaining: a track that starts after another ended, near where the
+  // first object's velocity would have taken it in the gap, continues it.
+  std::vector<SeenObject> out;
+  for (const auto& o : in) {
+    bool merged = false;
+    for (auto& p : out) {
+      const double gap = o.first_seen_s - p.last_seen_s;
+      if (gap < 0) continue;  // seen at the same time: two objects
+      const Eigen::Vector2d predicted = p.position_m + p.velocity_mps * gap;
+      if ((o.position_m - predicted).norm() <= same_place_m + spread_mps * gap && gap < 10.0) {
+        const int keep_id = p.track_id;
+        const double first = p.first_seen_s;
+        p = o;
+        p.track_id = keep_id;
+        p.first_seen_s = first;
+        merged = true;
+        break;
+      }
+    }
+    if (!merged) out.push_back(o);
+  }
+  return out;
+}
+
+std::vector<SeenObject> SceneMemory::visibleNow(int class_id, double t_s, double recent_s) const {
+  std::vector<SeenObject> out;
+  for (const auto& o : objects_)
+    if (o.class_id == class_id && t_s - o.last_seen_s <= recent_s) out.push_back(o);
+  return out;
+}
+
+}  // namespace sf::skills

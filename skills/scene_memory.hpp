@@ -1,0 +1,41 @@
+#pragma once
+// What the vehicle has seen: every confirmed track of perception, remembered
+// after it is lost, with the times it was seen. `detect` and `count` read it,
+// never the simulator's ground truth. A person who leaves the view and comes
+// back gets a new track; a track that starts where an earlier one (no longer
+// seen) was heading counts as the same object.
+
+#include "planner_core/perception/tracker.hpp"
+
+#include <Eigen/Core>
+
+#include <vector>
+
+namespace sf::skills {
+
+struct SeenObject {
+  int track_id = 0;
+  int class_id = 0;
+  Eigen::Vector2d position_m = Eigen::Vector2d::Zero();  ///< where last seen
+  Eigen::Vector2d velocity_mps = Eigen::Vector2d::Zero();
+  double first_seen_s = 0.0, last_seen_s = 0.0;
+  bool moving = false;
+};
+
+class SceneMemory {
+ public:
+  /// Records the confirmed tracks of this frame.
+  void update(const std::vector<perception::Track>& tracks, double t_s);
+  /// Distinct objects of `class_id` seen within [t0, t1] (tracks of one object merged).
+  std::vector<SeenObject> seenBetween(int class_id, double t0_s, double t1_s) const;
+  /// Objects of `class_id` confirmed and in view within `recent_s` before t.
+  std::vector<SeenObject> visibleNow(int class_id, double t_s, double recent_s = 0.5) const;
+
+  double same_place_m = 1.0;  ///< a track starting this close to where another's velocity led ...
+  double spread_mps = 0.5;    ///< ... (plus this much per second of gap) continues it
+
+ private:
+  std::vector<SeenObject> objects_;  ///< one per track id
+};
+
+}  // namespace sf::skills
