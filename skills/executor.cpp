@@ -148,8 +148,22 @@ std::vector<MissionEvent> MissionExecutor::tick() {
       data["y_m"] = e.where.y();
       data["speed_mps"] = e.speed_mps;
     }
-    if (e.type == autopilot::EventType::kNoSafeTrajectory) data["hover_at"] = point(e.where);
+    if (e.type == autopilot::EventType::kNoSafeTrajectory) {
+      // Said only when it lasts: a brake that a replan lifts within half a
+      // second is not news.
+      data["hover_at"] = point(e.where);
+      pending_brake_ = {autopilot::to_string(e.type), text, data, flight_.time()};
+      continue;
+    }
+    if (e.type == autopilot::EventType::kResumed && pending_brake_) {
+      pending_brake_.reset();
+      continue;
+    }
     emit(autopilot::to_string(e.type), text, data);
+  }
+  if (pending_brake_ && flight_.time() - pending_brake_->t_s >= 0.5) {
+    emit(pending_brake_->type, pending_brake_->message, pending_brake_->data);
+    pending_brake_.reset();
   }
   if (estop_landing_ && updateClimb()) {
     estop_landing_ = false;

@@ -107,6 +107,12 @@ class MissionExecutor {
   int step_ = -1;
   MissionReport report_;
   std::vector<MissionEvent> out_;
+  struct Pending {
+    std::string type, message;
+    nlohmann::json data;
+    double t_s = 0.0;
+  };
+  std::optional<Pending> pending_brake_;
   bool landed_ = true;
   bool estop_landing_ = false;
   Eigen::Vector3d home_ = Eigen::Vector3d::Zero();

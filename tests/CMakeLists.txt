@@ -43,3 +43,10 @@ safeflight_test(planning_tests
   planning/planner_test.cpp
   planning/autopilot_test.cpp)
 target_link_libraries(planning_tests PRIVATE sf_planning sf_bench)
+
+safeflight_test(skills_tests
+  skills/skill_library_test.cpp
+  skills/script_test.cpp
+  skills/interpreter_test.cpp
+  skills/executor_test.cpp)
+target_link_libraries(skills_tests PRIVATE sf_skills)

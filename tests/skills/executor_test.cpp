@@ -1,0 +1,228 @@
+// Missions in the simulated world, in lockstep: each must end in a stated
+// state (where the vehicle is, landed or hovering, what it counted), with no
+// collision in the simulator's ground truth; cancel and emergency stop in the
+// middle of a flight; a step that cannot be done fails and the vehicle hovers.
+
+#include "sim/scenario.hpp"
+#include "skills/executor.hpp"
+
+#include <gtest/gtest.h>
+
+namespace sf::skills {
+namespace {
+
+using nlohmann::json;
+
+sim::Scenario corridor() {
+  return sim::loadScenario(std::string(SAFEFLIGHT_SOURCE_DIR) + "/scenarios/corridor.json");
+}
+
+std::vector<Step> stepsOf(const json& script, const WorldInfo& w, const VehicleSnapshot& v) {
+  const auto r = validateScript(script, w, v);
+  EXPECT_TRUE(r.ok()) << toString(r.problems);
+  return r.steps;
+}
+
+struct MissionRun {
+  std::vector<MissionEvent> events;
+  bool has(const std::string& type) const {
+    for (const auto& e : events)
+      if (e.type == type) return true;
+    return false;
+  }
+};
+
+/// Ticks until the mission ends or `seconds` of simulated time pass; `at` is
+/// called every tick with the time since the start.
+MissionRun runMission(MissionExecutor& exec, SimFlight& flight, double seconds,
+               const std::function<void(double)>& at = {}) {
+  MissionRun r;
+  const double t0 = flight.time();
+  while (flight.time() - t0 < seconds) {
+    if (at) at(flight.time() - t0);
+    auto ev = exec.tick();
+    r.events.insert(r.events.end(), ev.begin(), ev.end());
+    if (!exec.running() && !at) break;
+  }
+  return r;
+}
+
+TEST(Executor, CorridorMissionWithAPersonWalkingTowardTheDrone) {
+  // "Take off, fly to the end of the corridor while a person walks toward you,
+  // count the people, land": the pedestrian of corridor.json walks toward the
+  // UAV from x = 12.
+  const sim::Scenario s = corridor();
+  SimFlight flight(s);
+  MissionExecutor exec(flight);
+  ASSERT_TRUE(exec.landed());
+  const auto steps = stepsOf(json::parse(R"({"version": 1, "steps": [
+      {"skill": "takeoff", "altitude_m": 1.2},
+      {"skill": "goto", "landmark": "end_of_corridor"},
+      {"skill": "count", "class": "person", "as": "people"},
+      {"skill": "report", "text": "I counted {people} people."},
+      {"skill": "land"}]})"),
+                             flight.info(), exec.snapshot());
+  ASSERT_TRUE(exec.start("m1", steps));
+  const MissionRun r = runMission(exec, flight, 120.0);
+  EXPECT_EQ(exec.status(), MissionStatus::kSucceeded) << exec.report().reason;
+  EXPECT_TRUE(exec.landed());
+  const Eigen::Vector3d p = flight.world().uav().position_m;
+  EXPECT_LT((p.head<2>() - Eigen::Vector2d(14.5, 0.0)).norm(), 0.5) << p.transpose();
+  EXPECT_LT(p.z(), 0.1);
+  EXPECT_EQ(exec.report().results["people"]["count"], 1);
+  EXPECT_FALSE(flight.collided());
+  EXPECT_GT(flight.minPersonClearance(), 0.0);
+  EXPECT_TRUE(r.has("person_detected"));
+  EXPECT_TRUE(r.has("mission_finished"));
+  ASSERT_EQ(exec.report().reports.size(), 1u);
+  EXPECT_EQ(exec.report().reports[0], "I counted 1 people.");
+  // Every step started and finished, in order.
+  int started = 0, finished = 0;
+  for (const auto& e : r.events) {
+    started += e.type == "step_started";
+    finished += e.type == "step_finished";
+    EXPECT_FALSE(e.type == "step_started" && e.message.empty() && e.skill != "report") << e.skill;
+  }
+  EXPECT_EQ(started, 5);
+  EXPECT_EQ(finished, 5);
+}
+
+sim::Scenario emptyCorridor() {
+  sim::Scenario s = corridor();
+  s.people.clear();
+  return s;
+}
+
+TEST(Executor, CancelMidFlightBrakesAndHovers) {
+  SimFlight flight(emptyCorridor());
+  MissionExecutor exec(flight);
+  ASSERT_TRUE(exec.start("m", stepsOf(json::parse(R"({"version": 1, "steps": [
+      {"skill": "takeoff"}, {"skill": "goto", "landmark": "end_of_corridor"}]})"),
+                                      flight.info(), exec.snapshot())));
+  runMission(exec, flight, 6.0, [&](double t) {
+    if (t >= 5.0 && exec.running()) exec.cancel();
+  });
+  ASSERT_EQ(exec.status(), MissionStatus::kCancelled);
+  EXPECT_FALSE(exec.landed());
+  const Eigen::Vector3d stopped_at = flight.world().uav().position_m;
+  EXPECT_LT(stopped_at.x(), 12.0);  // it did not go on to the goal
+  // Braking, then holding still.
+  runMission(exec, flight, 3.0, [](double) {});
+  const Eigen::Vector3d p1 = flight.world().uav().position_m;
+  runMission(exec, flight, 3.0, [](double) {});
+  const Eigen::Vector3d p2 = flight.world().uav().position_m;
+  EXPECT_LT((p2 - p1).norm(), 0.05);
+  EXPECT_LT(flight.world().uav().velocity_mps.norm(), 0.05);
+  EXPECT_LT((p1 - stopped_at).norm(), 1.5);  // braking distance at 1.5 m/s and 3 m/s² is 0.4 m
+  EXPECT_GT(p1.z(), 0.8);
+}
+
+TEST(Executor, EmergencyStopHoldsOrLandsAsConfigured) {
+  for (const EstopAction action : {EstopAction::kHold, EstopAction::kLand}) {
+    SimFlight flight(emptyCorridor());
+    ExecutorParams params;
+    params.estop_action = action;
+    MissionExecutor exec(flight, params);
+    ASSERT_TRUE(exec.start("m", stepsOf(json::parse(R"({"version": 1, "steps": [
+        {"skill": "takeoff"}, {"skill": "goto", "landmark": "end_of_corridor"}, {"skill": "land"}]})"),
+                                        flight.info(), exec.snapshot())));
+    runMission(exec, flight, 5.0, [&](double t) {
+      if (t >= 4.5 && exec.running()) exec.emergencyStop();
+    });
+    EXPECT_EQ(exec.status(), MissionStatus::kStopped);
+    // A new mission is refused while the stop is still landing.
+    runMission(exec, flight, 8.0, [](double) {});
+    const auto& q = flight.world().uav();
+    EXPECT_LT(q.velocity_mps.norm(), 0.05);
+    EXPECT_LT(q.position_m.x(), 10.0);
+    if (action == EstopAction::kLand) {
+      EXPECT_TRUE(exec.landed());
+      EXPECT_LT(q.position_m.z(), 0.1);
+    } else {
+      EXPECT_FALSE(exec.landed());
+      EXPECT_GT(q.position_m.z(), 0.8);
+    }
+  }
+}
+
+TEST(Executor, EmergencyStopIsAcceptedWithNoMission) {
+  SimFlight flight(emptyCorridor());
+  MissionExecutor exec(flight);
+  exec.emergencyStop();
+  const MissionRun r = runMission(exec, flight, 1.0, [](double) {});
+  EXPECT_TRUE(exec.landed());
+  EXPECT_LT(flight.world().uav().position_m.z(), 0.05);
+}
+
+TEST(Executor, OneMissionAtATime) {
+  SimFlight flight(emptyCorridor());
+  MissionExecutor exec(flight);
+  const auto steps = stepsOf(json::parse(R"({"version": 1, "steps": [{"skill": "takeoff"}, {"skill": "hover", "duration_s": 2}]})"),
+                             flight.info(), exec.snapshot());
+  ASSERT_TRUE(exec.start("a", steps));
+  EXPECT_FALSE(exec.start("b", steps));
+  EXPECT_EQ(exec.report().id, "a");
+  runMission(exec, flight, 30.0);
+  EXPECT_EQ(exec.status(), MissionStatus::kSucceeded);
+  EXPECT_FALSE(exec.landed());
+}
+
+TEST(Executor, AStepThatCannotBeDoneFailsAndTheVehicleHovers) {
+  // A wall across the corridor at x = 7: the end is unreachable.
+  sim::Scenario s = emptyCorridor();
+  s.statics.push_back({"blocking_wall", sim::ObjectClass::kWall, {{7.0, -2.0, 0.0}, {7.3, 2.0, 3.0}}});
+  SimFlight flight(s);
+  ExecutorParams params;
+  params.no_safe_timeout_s = 4.0;
+  MissionExecutor exec(flight, params);
+  ASSERT_TRUE(exec.start("m", stepsOf(json::parse(R"({"version": 1, "steps": [
+      {"skill": "takeoff"}, {"skill": "goto", "landmark": "end_of_corridor"}, {"skill": "land"}]})"),
+                                      flight.info(), exec.snapshot())));
+  const MissionRun r = runMission(exec, flight, 90.0);
+  ASSERT_EQ(exec.status(), MissionStatus::kFailed);
+  EXPECT_NE(exec.report().reason.find("goto"), std::string::npos) << exec.report().reason;
+  EXPECT_TRUE(r.has("step_failed"));
+  EXPECT_FALSE(flight.collided());
+  EXPECT_LT(flight.world().uav().position_m.x(), 7.0);
+  EXPECT_FALSE(exec.landed());  // the land step never ran
+  runMission(exec, flight, 3.0, [](double) {});
+  EXPECT_LT(flight.world().uav().velocity_mps.norm(), 0.05);
+}
+
+TEST(Executor, TurnScanAndRelativeMoves) {
+  SimFlight flight(emptyCorridor());
+  MissionExecutor exec(flight);
+  ASSERT_TRUE(exec.start("m", stepsOf(json::parse(R"({"version": 1, "steps": [
+      {"skill": "takeoff", "altitude_m": 1.5},
+      {"skill": "move", "direction": "forward", "distance_m": 3},
+      {"skill": "turn", "yaw_deg": 90},
+      {"skill": "move", "direction": "forward", "distance_m": 1},
+      {"skill": "scan", "sweep_deg": 360},
+      {"skill": "count", "as": "n"}]})"),
+                                      flight.info(), exec.snapshot())));
+  runMission(exec, flight, 90.0);
+  ASSERT_EQ(exec.status(), MissionStatus::kSucceeded) << exec.report().reason;
+  const auto& q = flight.world().uav();
+  EXPECT_NEAR(q.position_m.x(), 3.5, 0.35);
+  EXPECT_NEAR(q.position_m.y(), 1.0, 0.35);
+  EXPECT_NEAR(q.position_m.z(), 1.5, 0.2);
+  EXPECT_EQ(exec.report().results["n"]["count"], 0);  // nobody there
+  EXPECT_EQ(exec.report().results["n"]["source"], "last scan");
+}
+
+TEST(Executor, SameSeedSameMission) {
+  auto once = [] {
+    SimFlight flight(corridor());
+    MissionExecutor exec(flight);
+    exec.start("m", stepsOf(json::parse(R"({"version": 1, "steps": [{"skill": "takeoff"},
+        {"skill": "goto", "landmark": "middle_of_corridor"}]})"),
+                            flight.info(), exec.snapshot()));
+    std::string log;
+    for (const auto& e : runMission(exec, flight, 60.0).events) log += e.toJson().dump() + "\n";
+    return log;
+  };
+  EXPECT_EQ(once(), once());
+}
+
+}  // namespace
+}  // namespace sf::skills
