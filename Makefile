@@ -32,6 +32,9 @@ bench: build
 	@for f in eth_hotel eth_univ; do for n in 0 0.1; do \
 	  echo "eval-predictor $$f noise $$n"; \
 	  $(BUILD_DIR)/safeflight eval-predictor --tracks tests/data/pedestrians/$$f.csv --noise $$n; done; done
+	@$(BUILD_DIR)/safeflight bench max-speed --plot $(BUILD_DIR)/max-speed.svg
+	@$(BUILD_DIR)/safeflight bench scenes --plot $(BUILD_DIR)/scenes.svg
+	@$(BUILD_DIR)/safeflight bench cycle
 
 format:
 	@clang-format -i $$(git ls-files '*.cpp' '*.hpp')

@@ -53,7 +53,9 @@ json MissionReport::toJson() const {
 
 namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
-json point(const Eigen::Vector3d& p) { return {p.x(), p.y(), p.z()}; }
+json point(const Eigen::Vector3d& p) {
+  return {p.x(), p.y(), p.z()};
+}
 std::string f1(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.1f", v);
@@ -118,7 +120,8 @@ bool MissionExecutor::start(const std::string& id, const std::vector<Step>& step
   if (steps_.size() > 6) names += ", ...";
   emit("mission_started",
        "Starting: " + std::to_string(steps_.size()) + " step" + (steps_.size() == 1 ? "" : "s") +
-           " (" + names + "), about " + std::to_string(static_cast<int>(std::ceil(expected))) + " s.",
+           " (" + names + "), about " + std::to_string(static_cast<int>(std::ceil(expected))) +
+           " s.",
        {{"steps", steps_.size()}, {"expected_duration_s", expected}});
   step_ = 0;
   phase_ = Phase::kNone;
@@ -271,7 +274,8 @@ void MissionExecutor::instantSkill(const Step& st) {
     if (st.args.contains("as")) report_.results[st.args["as"].get<std::string>()] = result;
     std::string text;
     if (st.skill == "count") {
-      text = "I count " + countText(seen.size(), cls) + (scanned ? " in the scan." : " so far on this mission.");
+      text = "I count " + countText(seen.size(), cls) +
+             (scanned ? " in the scan." : " so far on this mission.");
     } else {
       text = "I see " + countText(seen.size(), cls);
       const auto state = flight_.state();
@@ -306,8 +310,8 @@ void MissionExecutor::startStep() {
   legs_.clear();
   land_after_legs_ = false;
   const json& a = st.args;
-  const bool needs_air = st.skill != "takeoff" && st.skill != "detect" && st.skill != "count" &&
-                         st.skill != "report";
+  const bool needs_air =
+      st.skill != "takeoff" && st.skill != "detect" && st.skill != "count" && st.skill != "report";
   if (needs_air && landed_) return failStep("the vehicle is landed; take off first");
   const double speed = a.contains("speed_mps") ? a["speed_mps"].get<double>() : 0.0;
   auto checked = [&](const Eigen::Vector3d& p) {
@@ -445,7 +449,8 @@ void MissionExecutor::failStep(const std::string& reason) {
   emit("step_failed",
        "Step " + std::to_string(step_ + 1) + " (" + st.skill + ") failed: " + reason + ".",
        {{"path", st.path}, {"reason", reason}});
-  endMission(MissionStatus::kFailed, "step " + std::to_string(step_ + 1) + " (" + st.skill + "): " + reason);
+  endMission(MissionStatus::kFailed,
+             "step " + std::to_string(step_ + 1) + " (" + st.skill + "): " + reason);
 }
 
 void MissionExecutor::endMission(MissionStatus status, const std::string& reason) {
@@ -458,15 +463,17 @@ void MissionExecutor::endMission(MissionStatus status, const std::string& reason
   report_.reason = reason;
   report_.ended_s = flight_.time();
   report_.distance_m += flight_.distanceFlown();
-  const std::string where = landed_ ? "Landed at " + pointText(s.position_m) + "."
-                                    : "Hovering at " +
-                                          pointText(flight_.pilot().reference(flight_.time()).position_m) + ".";
+  const std::string where =
+      landed_
+          ? "Landed at " + pointText(s.position_m) + "."
+          : "Hovering at " + pointText(flight_.pilot().reference(flight_.time()).position_m) + ".";
   std::string summary;
-  const std::string steps = std::to_string(report_.steps_done) + " of " + std::to_string(report_.steps_total) + " steps";
+  const std::string steps =
+      std::to_string(report_.steps_done) + " of " + std::to_string(report_.steps_total) + " steps";
   switch (status) {
     case MissionStatus::kSucceeded:
-      summary = "Mission complete: " + steps + " in " + f1(report_.ended_s - report_.started_s) + " s, " +
-                f1(report_.distance_m) + " m flown. " + where;
+      summary = "Mission complete: " + steps + " in " + f1(report_.ended_s - report_.started_s) +
+                " s, " + f1(report_.distance_m) + " m flown. " + where;
       break;
     case MissionStatus::kFailed:
       summary = "Mission failed after " + steps + ": " + reason + ". Braked; " + where;

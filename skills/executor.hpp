@@ -38,9 +38,9 @@ enum class EstopAction { kHold, kLand };
 
 struct ExecutorParams {
   EstopAction estop_action = EstopAction::kHold;  ///< after an emergency stop: hover, or land
-  double no_safe_timeout_s = 10.0;  ///< braking with no safe trajectory this long fails the step
-  double climb_speed_mps = 0.5;     ///< take-off and landing
-  double yaw_rate_radps = 0.8;      ///< turn and scan
+  double no_safe_timeout_s = 10.0;   ///< braking with no safe trajectory this long fails the step
+  double climb_speed_mps = 0.5;      ///< take-off and landing
+  double yaw_rate_radps = 0.8;       ///< turn and scan
   double step_timeout_factor = 3.0;  ///< a step fails after factor × expected + extra seconds
   double step_timeout_extra_s = 20.0;
 };
@@ -52,7 +52,7 @@ struct MissionReport {
   int steps_done = 0, steps_total = 0;
   double started_s = 0.0, ended_s = 0.0;
   nlohmann::json results = nlohmann::json::object();  ///< named detect/count results
-  std::vector<std::string> reports;                  ///< texts of report steps, filled in
+  std::vector<std::string> reports;                   ///< texts of report steps, filled in
   double distance_m = 0.0;
   std::string summary;  ///< one paragraph for the user
   nlohmann::json toJson() const;

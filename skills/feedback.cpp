@@ -66,8 +66,9 @@ std::string motionText(const Eigen::Vector2d& object, const Eigen::Vector2d& vel
   if (speed < 0.3) return "standing still";
   const Eigen::Vector2d to_me = (state.position_m.head<2>() - object).normalized();
   const double c = velocity.normalized().dot(to_me);
-  const std::string how = c > 0.7 ? "walking toward me" : c < -0.7 ? "walking away from me"
-                                                                   : "crossing my path";
+  const std::string how = c > 0.7    ? "walking toward me"
+                          : c < -0.7 ? "walking away from me"
+                                     : "crossing my path";
   return how + " at " + f1(speed) + " m/s";
 }
 
@@ -77,22 +78,27 @@ std::string stepStartText(const Step& st, const WorldInfo& /*world*/) {
   if (s == "takeoff") return "Taking off to " + g(a["altitude_m"].get<double>()) + " m.";
   if (s == "land") return "Landing.";
   if (s == "goto") {
-    if (a.contains("landmark")) return "Flying to " + placeName(a["landmark"].get<std::string>()) + ".";
+    if (a.contains("landmark"))
+      return "Flying to " + placeName(a["landmark"].get<std::string>()) + ".";
     std::string t = "Flying to (" + f1(a["x_m"].get<double>()) + ", " + f1(a["y_m"].get<double>());
     if (a.contains("z_m")) t += ", " + f1(a["z_m"].get<double>());
     return t + ").";
   }
   if (s == "move")
-    return "Moving " + a["direction"].get<std::string>() + " " + g(a["distance_m"].get<double>()) + " m.";
+    return "Moving " + a["direction"].get<std::string>() + " " + g(a["distance_m"].get<double>()) +
+           " m.";
   if (s == "turn") {
-    if (a.contains("heading_deg")) return "Turning to heading " + g(a["heading_deg"].get<double>()) + "°.";
+    if (a.contains("heading_deg"))
+      return "Turning to heading " + g(a["heading_deg"].get<double>()) + "°.";
     const double d = a["yaw_deg"].get<double>();
     return std::string("Turning ") + (d >= 0 ? "left " : "right ") + g(std::abs(d)) + "°.";
   }
   if (s == "hover") return "Hovering for " + g(a["duration_s"].get<double>()) + " s.";
   if (s == "scan") return "Scanning " + g(a["sweep_deg"].get<double>()) + "° around me.";
-  if (s == "detect") return "Looking for " + countText(2, a["class"].get<std::string>()).substr(2) + ".";
-  if (s == "count") return "Counting " + countText(2, a["class"].get<std::string>()).substr(2) + ".";
+  if (s == "detect")
+    return "Looking for " + countText(2, a["class"].get<std::string>()).substr(2) + ".";
+  if (s == "count")
+    return "Counting " + countText(2, a["class"].get<std::string>()).substr(2) + ".";
   if (s == "report") return "";
   if (s == "return_home") return "Returning home.";
   if (s == "fly_path") {
@@ -111,11 +117,13 @@ std::string stepDoneText(const Step& st, const WorldInfo& /*world*/,
   if (s == "takeoff") return "Airborne at " + f1(state.position_m.z()) + " m.";
   if (s == "land") return "Landed.";
   if (s == "goto") {
-    if (a.contains("landmark")) return "Arrived at " + placeName(a["landmark"].get<std::string>()) + ".";
+    if (a.contains("landmark"))
+      return "Arrived at " + placeName(a["landmark"].get<std::string>()) + ".";
     return "Arrived at " + pointText(state.position_m) + ".";
   }
   if (s == "move" || s == "fly_path") return "Done; now at " + pointText(state.position_m) + ".";
-  if (s == "turn") return "Facing " + g(std::remainder(state.yaw_rad, 2 * kPi) * 180.0 / kPi) + "°.";
+  if (s == "turn")
+    return "Facing " + g(std::remainder(state.yaw_rad, 2 * kPi) * 180.0 / kPi) + "°.";
   if (s == "hover") return "";
   if (s == "scan") return "Scan complete.";
   if (s == "return_home") return "Home and landed.";
@@ -174,7 +182,8 @@ std::string fillReport(const std::string& text, const json& results) {
       const auto& objs = r.value("objects", json::array());
       for (std::size_t i = 0; i < objs.size(); ++i) {
         if (i) list += i + 1 == objs.size() ? " and " : ", ";
-        list += "(" + f1(objs[i]["x_m"].get<double>()) + ", " + f1(objs[i]["y_m"].get<double>()) + ")";
+        list +=
+            "(" + f1(objs[i]["x_m"].get<double>()) + ", " + f1(objs[i]["y_m"].get<double>()) + ")";
       }
       out += list.empty() ? "nowhere" : list;
     } else {

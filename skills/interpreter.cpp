@@ -18,16 +18,16 @@ using nlohmann::json;
 namespace {
 
 const std::map<std::string, int> kSmall = {
-    {"zero", 0},     {"one", 1},        {"two", 2},       {"three", 3},    {"four", 4},
-    {"five", 5},     {"six", 6},        {"seven", 7},     {"eight", 8},    {"nine", 9},
-    {"ten", 10},     {"eleven", 11},    {"twelve", 12},   {"thirteen", 13}, {"fourteen", 14},
-    {"fifteen", 15}, {"sixteen", 16},   {"seventeen", 17}, {"eighteen", 18}, {"nineteen", 19}};
+    {"zero", 0},     {"one", 1},      {"two", 2},        {"three", 3},     {"four", 4},
+    {"five", 5},     {"six", 6},      {"seven", 7},      {"eight", 8},     {"nine", 9},
+    {"ten", 10},     {"eleven", 11},  {"twelve", 12},    {"thirteen", 13}, {"fourteen", 14},
+    {"fifteen", 15}, {"sixteen", 16}, {"seventeen", 17}, {"eighteen", 18}, {"nineteen", 19}};
 const std::map<std::string, int> kTens = {{"twenty", 20}, {"thirty", 30}, {"forty", 40},
                                           {"fifty", 50},  {"sixty", 60},  {"seventy", 70},
                                           {"eighty", 80}, {"ninety", 90}};
-const std::set<std::string> kUnitWords = {"m",      "meter",  "meters", "metre",   "metres",
-                                          "second", "seconds", "minute", "minutes", "degree",
-                                          "degrees", "foot",   "feet",   "deg",     "s"};
+const std::set<std::string> kUnitWords = {"m",       "meter",   "meters", "metre",   "metres",
+                                          "second",  "seconds", "minute", "minutes", "degree",
+                                          "degrees", "foot",    "feet",   "deg",     "s"};
 
 std::string fmtNum(double v) {
   std::ostringstream o;
@@ -35,7 +35,9 @@ std::string fmtNum(double v) {
   return o.str();
 }
 
-bool isNumberWord(const std::string& w) { return kSmall.count(w) || kTens.count(w) || w == "hundred"; }
+bool isNumberWord(const std::string& w) {
+  return kSmall.count(w) || kTens.count(w) || w == "hundred";
+}
 
 /// Number words to digits, in a token list.
 std::vector<std::string> numbersToDigits(const std::vector<std::string>& in) {
@@ -115,7 +117,8 @@ std::vector<std::string> split(const std::string& s) {
   return out;
 }
 
-std::string join(const std::vector<std::string>& w, std::size_t from = 0, std::size_t to = std::string::npos) {
+std::string join(const std::vector<std::string>& w, std::size_t from = 0,
+                 std::size_t to = std::string::npos) {
   std::string s;
   for (std::size_t i = from; i < std::min(to, w.size()); ++i) s += (s.empty() ? "" : " ") + w[i];
   return s;
@@ -153,8 +156,8 @@ struct Builder {
 
   /// A named place from words ("the end of the corridor", "behind the wall").
   const Landmark* place(const std::string& phrase, std::string* said) {
-    static const std::set<std::string> filler = {"the", "a", "an", "of", "to", "at", "please",
-                                                 "now", "point", "place", "area", "its"};
+    static const std::set<std::string> filler = {"the",    "a",   "an",    "of",    "to",   "at",
+                                                 "please", "now", "point", "place", "area", "its"};
     auto words = [&](const std::string& s) {
       std::string t = s;
       for (char& c : t)
@@ -171,7 +174,8 @@ struct Builder {
     std::vector<const Landmark*> partial;
     for (const auto& l : world.landmarks) {
       const auto have = words(l.name);
-      if (have == want) exact = &l;
+      if (have == want)
+        exact = &l;
       else if (std::includes(have.begin(), have.end(), want.begin(), want.end()) ||
                std::includes(want.begin(), want.end(), have.begin(), have.end()))
         partial.push_back(&l);
@@ -193,8 +197,10 @@ struct Builder {
   /// Coordinates ("xyz 3 1 1.5", "x 3 y 1", "3 1") → goto fields.
   bool coordinates(const std::string& phrase, json& step) {
     std::smatch m;
-    static const std::regex xyz(R"(^(?:xyz |coordinates? |position |point )?(-?[\d.]+) (-?[\d.]+)(?: (-?[\d.]+))?(?: m)?$)");
-    static const std::regex named(R"(^(?:coordinates? |position |point )?x (-?[\d.]+)(?: m)? y (-?[\d.]+)(?: m)?(?: z (-?[\d.]+))?(?: m)?$)");
+    static const std::regex xyz(
+        R"(^(?:xyz |coordinates? |position |point )?(-?[\d.]+) (-?[\d.]+)(?: (-?[\d.]+))?(?: m)?$)");
+    static const std::regex named(
+        R"(^(?:coordinates? |position |point )?x (-?[\d.]+)(?: m)? y (-?[\d.]+)(?: m)?(?: z (-?[\d.]+))?(?: m)?$)");
     if (std::regex_match(phrase, m, xyz) || std::regex_match(phrase, m, named)) {
       step["x_m"] = std::stod(m[1].str());
       step["y_m"] = std::stod(m[2].str());
@@ -228,7 +234,8 @@ struct Builder {
 
 double speedOf(std::string& c) {
   std::smatch m;
-  static const std::regex at(R"( at (-?[\d.]+) (?:m/s|mps|meters? per second|m per second|metres? per second))");
+  static const std::regex at(
+      R"( at (-?[\d.]+) (?:m/s|mps|meters? per second|m per second|metres? per second))");
   if (std::regex_search(c, m, at)) {
     const double v = std::stod(m[1].str());
     c = m.prefix().str() + m.suffix().str();
@@ -267,29 +274,52 @@ bool Builder::clause(std::string c) {
   const std::size_t first_step = steps.size();
   const double speed = speedOf(c);
 
-  static const std::regex stop_re(R"(^(stop|abort|cancel|halt|freeze|emergency stop|stop everything|cancel (the )?mission|e-?stop)$)");
-  static const std::regex help_re(R"(^(help|what can you do|hi|hello|hey there|what do you understand)$)");
-  static const std::regex takeoff(R"(^(?:take ?off|launch|lift ?off|start flying|get airborne|go airborne)(?: (?:to|at|and climb to|and hover at|up to) (-?[\d.]+) m)?$)");
-  static const std::regex land(R"(^(?:land|land here|land now|touch down|set down|descend and land|come down and land|put down)$)");
-  static const std::regex home(R"(^(?:return|come back|go back|fly back|head back|return home|go home|come home|fly home|return to (?:home|base|the take-?off point|where you started|launch)|come back home|return to launch|rtl)(?: and land)?$)");
-  static const std::regex climb_to(R"(^(?:(?:climb|ascend|rise|go up|fly up|descend|go down|come down) to|change altitude to|fly at|hold an altitude of) (?:an altitude of |altitude )?(-?[\d.]+) m(?: altitude| high)?$)");
-  static const std::regex move1(R"(^(?:go|move|fly|head|step|drift|slide)?\s*(forward|forwards|ahead|back|backward|backwards|left|right|up|down)(?: by)? (-?[\d.]+) m$)");
-  static const std::regex move2(R"(^(?:go|move|fly|head|step|drift|slide)?\s*(-?[\d.]+) m (forward|forwards|ahead|back|backward|backwards|left|right|up|down|to the left|to the right)$)");
-  static const std::regex updown(R"(^(climb|ascend|rise|descend|drop|sink|lower)(?: by)? (-?[\d.]+) m$)");
-  static const std::regex move_nodist(R"(^(?:go|move|fly|head|step)\s+(forward|forwards|ahead|back|backward|backwards|left|right|up|down)$)");
-  static const std::regex turn1(R"(^(?:turn|rotate|yaw|spin)(?: to the)? (left|right)(?: by)?(?: (-?[\d.]+) deg)?$)");
-  static const std::regex turn2(R"(^(?:turn|rotate|yaw|spin)(?: by)? (-?[\d.]+) deg(?: to the| to)? ?(left|right|clockwise|counterclockwise|anticlockwise|counter-clockwise)?$)");
-  static const std::regex turn_around(R"(^(?:turn around|turn back|do a u-?turn|spin around|about face)$)");
-  static const std::regex heading(R"(^(?:turn to|face|point|look|head)(?: to| toward| towards)?(?: the)? (north|south|east|west|heading (-?[\d.]+)(?: deg)?)$)");
-  static const std::regex hover(R"(^(?:hover|wait|hold|stay|pause|hold position|stay there|stay here|hover in place|wait there)(?: (?:there|here|in place))?(?: for)?(?: (-?[\d.]+) (s|min))?$)");
-  static const std::regex scan(R"(^(?:scan|look around|survey|sweep|have a look around|look around you|scan the area|scan around|scan the room|do a scan|do a (-?[\d.]+) deg scan|scan (-?[\d.]+) deg)$)");
-  static const std::regex how_many(R"(^(?:how many (?:people|persons|humans|pedestrians)(?: (?:can you see|do you see|are there|are around|are here|did you see|are in view))?|count (?:the |all )?(?:people|persons|pedestrians|humans)(?: you see| in view| around)?)$)");
-  static const std::regex what_see(R"(^(?:what do you see|what can you see|detect people|look for people|find people|who is there|is anyone there|is there anyone|are there (?:any )?people(?: around| here)?|do you see (?:anyone|any people|people))$)");
-  static const std::regex check_at(R"(^(?:check|see|look|find out|tell me)(?: if| whether)? (?:there (?:are|is) )?(?:any )?(?:people|anyone|someone|persons?|somebody|a person) (.+)$)");
-  static const std::regex goto_re(R"(^(?:go|fly|head|move|navigate|proceed|travel|get|come)(?: over| back)? (?:to|towards|toward|into) (.+)$)");
-  static const std::regex rect(R"(^(?:fly|do|make|trace|draw)?\s*(?:a |an )?(-?[\d.]+)(?: m)? (?:by|x) (-?[\d.]+)(?: m)? (?:rectangle|rectangular path|box)(?: to the (left|right))?$)");
-  static const std::regex square(R"(^(?:fly|do|make|trace|draw)?\s*(?:a |an )?(?:(-?[\d.]+) m square|square (?:of|with sides of|with side) (-?[\d.]+) m)(?: to the (left|right))?$)");
-  static const std::regex patrol(R"(^(?:patrol|fly back and forth|go back and forth|shuttle) between (.+) & (.+)$)");
+  static const std::regex stop_re(
+      R"(^(stop|abort|cancel|halt|freeze|emergency stop|stop everything|cancel (the )?mission|e-?stop)$)");
+  static const std::regex help_re(
+      R"(^(help|what can you do|hi|hello|hey there|what do you understand)$)");
+  static const std::regex takeoff(
+      R"(^(?:take ?off|launch|lift ?off|start flying|get airborne|go airborne)(?: (?:to|at|and climb to|and hover at|up to) (-?[\d.]+) m)?$)");
+  static const std::regex land(
+      R"(^(?:land|land here|land now|touch down|set down|descend and land|come down and land|put down)$)");
+  static const std::regex home(
+      R"(^(?:return|come back|go back|fly back|head back|return home|go home|come home|fly home|return to (?:home|base|the take-?off point|where you started|launch)|come back home|return to launch|rtl)(?: and land)?$)");
+  static const std::regex climb_to(
+      R"(^(?:(?:climb|ascend|rise|go up|fly up|descend|go down|come down) to|change altitude to|fly at|hold an altitude of) (?:an altitude of |altitude )?(-?[\d.]+) m(?: altitude| high)?$)");
+  static const std::regex move1(
+      R"(^(?:go|move|fly|head|step|drift|slide)?\s*(forward|forwards|ahead|back|backward|backwards|left|right|up|down)(?: by)? (-?[\d.]+) m$)");
+  static const std::regex move2(
+      R"(^(?:go|move|fly|head|step|drift|slide)?\s*(-?[\d.]+) m (forward|forwards|ahead|back|backward|backwards|left|right|up|down|to the left|to the right)$)");
+  static const std::regex updown(
+      R"(^(climb|ascend|rise|descend|drop|sink|lower)(?: by)? (-?[\d.]+) m$)");
+  static const std::regex move_nodist(
+      R"(^(?:go|move|fly|head|step)\s+(forward|forwards|ahead|back|backward|backwards|left|right|up|down)$)");
+  static const std::regex turn1(
+      R"(^(?:turn|rotate|yaw|spin)(?: to the)? (left|right)(?: by)?(?: (-?[\d.]+) deg)?$)");
+  static const std::regex turn2(
+      R"(^(?:turn|rotate|yaw|spin)(?: by)? (-?[\d.]+) deg(?: to the| to)? ?(left|right|clockwise|counterclockwise|anticlockwise|counter-clockwise)?$)");
+  static const std::regex turn_around(
+      R"(^(?:turn around|turn back|do a u-?turn|spin around|about face)$)");
+  static const std::regex heading(
+      R"(^(?:turn to|face|point|look|head)(?: to| toward| towards)?(?: the)? (north|south|east|west|heading (-?[\d.]+)(?: deg)?)$)");
+  static const std::regex hover(
+      R"(^(?:hover|wait|hold|stay|pause|hold position|stay there|stay here|hover in place|wait there)(?: (?:there|here|in place))?(?: for)?(?: (-?[\d.]+) (s|min))?$)");
+  static const std::regex scan(
+      R"(^(?:scan|look around|survey|sweep|have a look around|look around you|scan the area|scan around|scan the room|do a scan|do a (-?[\d.]+) deg scan|scan (-?[\d.]+) deg)$)");
+  static const std::regex how_many(
+      R"(^(?:how many (?:people|persons|humans|pedestrians)(?: (?:can you see|do you see|are there|are around|are here|did you see|are in view))?|count (?:the |all )?(?:people|persons|pedestrians|humans)(?: you see| in view| around)?)$)");
+  static const std::regex what_see(
+      R"(^(?:what do you see|what can you see|detect people|look for people|find people|who is there|is anyone there|is there anyone|are there (?:any )?people(?: around| here)?|do you see (?:anyone|any people|people))$)");
+  static const std::regex check_at(
+      R"(^(?:check|see|look|find out|tell me)(?: if| whether)? (?:there (?:are|is) )?(?:any )?(?:people|anyone|someone|persons?|somebody|a person) (.+)$)");
+  static const std::regex goto_re(
+      R"(^(?:go|fly|head|move|navigate|proceed|travel|get|come)(?: over| back)? (?:to|towards|toward|into) (.+)$)");
+  static const std::regex rect(
+      R"(^(?:fly|do|make|trace|draw)?\s*(?:a |an )?(-?[\d.]+)(?: m)? (?:by|x) (-?[\d.]+)(?: m)? (?:rectangle|rectangular path|box)(?: to the (left|right))?$)");
+  static const std::regex square(
+      R"(^(?:fly|do|make|trace|draw)?\s*(?:a |an )?(?:(-?[\d.]+) m square|square (?:of|with sides of|with side) (-?[\d.]+) m)(?: to the (left|right))?$)");
+  static const std::regex patrol(
+      R"(^(?:patrol|fly back and forth|go back and forth|shuttle) between (.+) & (.+)$)");
 
   if (std::regex_match(c, stop_re)) {
     stop = true;
@@ -315,7 +345,9 @@ bool Builder::clause(std::string c) {
       v.position_m.z() = std::stod(m[1].str());
       return true;
     }
-    add({{"skill", "goto"}, {"x_m", v.position_m.x()}, {"y_m", v.position_m.y()},
+    add({{"skill", "goto"},
+         {"x_m", v.position_m.x()},
+         {"y_m", v.position_m.y()},
          {"z_m", std::stod(m[1].str())}});
   } else if (std::regex_match(c, m, move1) || std::regex_match(c, m, move2) ||
              std::regex_match(c, m, updown)) {
@@ -352,8 +384,11 @@ bool Builder::clause(std::string c) {
     add({{"skill", "turn"}, {"yaw_deg", 180.0}});
   } else if (std::regex_match(c, m, heading)) {
     const std::string h = m[1].str();
-    const double deg = h == "east" ? 0 : h == "north" ? 90 : h == "west" ? 180 : h == "south" ? -90
-                                                                                   : std::stod(m[2].str());
+    const double deg = h == "east"    ? 0
+                       : h == "north" ? 90
+                       : h == "west"  ? 180
+                       : h == "south" ? -90
+                                      : std::stod(m[2].str());
     add({{"skill", "turn"}, {"heading_deg", deg}});
   } else if (std::regex_match(c, m, hover)) {
     json s = {{"skill", "hover"}};
@@ -371,7 +406,8 @@ bool Builder::clause(std::string c) {
     if (v.flying) add({{"skill", "scan"}});
     const std::string name = counter++ == 0 ? "seen" : "seen" + std::to_string(counter);
     add({{"skill", "detect"}, {"class", "person"}, {"as", name}});
-    add({{"skill", "report"}, {"text", "People seen: {" + name + "}, at {" + name + ".positions}."}});
+    add({{"skill", "report"},
+         {"text", "People seen: {" + name + "}, at {" + name + ".positions}."}});
   } else if (std::regex_match(c, m, check_at)) {
     std::string where = m[1].str();
     std::string said;
@@ -420,9 +456,11 @@ bool Builder::clause(std::string c) {
     const Eigen::Vector3d fwd(std::cos(v.yaw_rad), std::sin(v.yaw_rad), 0.0);
     const Eigen::Vector3d left = sgn * Eigen::Vector3d(-fwd.y(), fwd.x(), 0.0);
     json wps = json::array();
-    for (const Eigen::Vector3d& p : {Eigen::Vector3d(p0 + a * fwd), Eigen::Vector3d(p0 + a * fwd + b * left),
-                                     Eigen::Vector3d(p0 + b * left), p0}) {
-      wps.push_back({{"x_m", std::round(p.x() * 100) / 100}, {"y_m", std::round(p.y() * 100) / 100},
+    for (const Eigen::Vector3d& p :
+         {Eigen::Vector3d(p0 + a * fwd), Eigen::Vector3d(p0 + a * fwd + b * left),
+          Eigen::Vector3d(p0 + b * left), p0}) {
+      wps.push_back({{"x_m", std::round(p.x() * 100) / 100},
+                     {"y_m", std::round(p.y() * 100) / 100},
                      {"z_m", std::round(p.z() * 100) / 100}});
     }
     if (!v.flying) {
@@ -436,7 +474,8 @@ bool Builder::clause(std::string c) {
     add(s);
   } else if (std::regex_match(c, m, goto_re)) {
     std::string target = m[1].str();
-    static const std::regex home_words(R"(^(?:home|base|the take-?off point|where you started|launch)$)");
+    static const std::regex home_words(
+        R"(^(?:home|base|the take-?off point|where you started|launch)$)");
     if (std::regex_match(target, home_words) && !world.findLandmark("home")) {
       add({{"skill", "return_home"}});
     } else {
@@ -472,7 +511,8 @@ const char* kHelp =
 
 std::string helpText(const Builder& b) {
   std::string places = b.knownPlaces();
-  std::string example = b.world.landmarks.empty() ? "3, 1" : placeName(b.world.landmarks.back().name);
+  std::string example =
+      b.world.landmarks.empty() ? "3, 1" : placeName(b.world.landmarks.back().name);
   char buf[1024];
   std::snprintf(buf, sizeof buf, kHelp, places.c_str(), example.c_str());
   return buf;
@@ -508,8 +548,12 @@ std::string normalizeRequest(std::string_view text) {
   std::vector<std::string> words = numbersToDigits(split(t));
   t = join(words);
   // Coordinates "3 , 1 , 1.5" (commas became separators above) and "( 3 , 1 )".
-  t = replaceAll(t, std::regex(R"((-?\d+(?:\.\d+)?) , (-?\d+(?:\.\d+)?) , (-?\d+(?:\.\d+)?)\b)"), "xyz $1 $2 $3");
-  t = replaceAll(t, std::regex(R"((to|at|point|coordinates?|position) (-?\d+(?:\.\d+)?) , (-?\d+(?:\.\d+)?)\b)"), "$1 xyz $2 $3");
+  t = replaceAll(t, std::regex(R"((-?\d+(?:\.\d+)?) , (-?\d+(?:\.\d+)?) , (-?\d+(?:\.\d+)?)\b)"),
+                 "xyz $1 $2 $3");
+  t = replaceAll(
+      t,
+      std::regex(R"((to|at|point|coordinates?|position) (-?\d+(?:\.\d+)?) , (-?\d+(?:\.\d+)?)\b)"),
+      "$1 xyz $2 $3");
   // Units.
   t = replaceAll(t, std::regex(R"(\b(meters|meter|metres|metre)\b)"), "m");
   t = replaceAll(t, std::regex(R"(\b(degrees|degree)\b)"), "deg");
@@ -521,8 +565,10 @@ std::string normalizeRequest(std::string_view text) {
   // Unit conversions to metres.
   std::smatch m;
   static const std::regex cm(R"(#CM(-?[\d.]+))"), ft(R"(#FT(-?[\d.]+))");
-  while (std::regex_search(t, m, cm)) t = m.prefix().str() + fmtNum(std::stod(m[1].str()) / 100.0) + " m" + m.suffix().str();
-  while (std::regex_search(t, m, ft)) t = m.prefix().str() + fmtNum(std::stod(m[1].str()) * 0.3048) + " m" + m.suffix().str();
+  while (std::regex_search(t, m, cm))
+    t = m.prefix().str() + fmtNum(std::stod(m[1].str()) / 100.0) + " m" + m.suffix().str();
+  while (std::regex_search(t, m, ft))
+    t = m.prefix().str() + fmtNum(std::stod(m[1].str()) * 0.3048) + " m" + m.suffix().str();
   t = replaceAll(t, std::regex(R"(\bthe drone\b|\bdrone\b)"), " ");
   return join(split(t));
 }
@@ -534,7 +580,8 @@ Interpretation interpret(std::string_view text, const WorldInfo& world,
   std::string t = normalizeRequest(text);
   // Protect "between A and B" from the clause split.
   t = replaceAll(t, std::regex(R"(between (.+?) and )"), "between $1 & ");
-  t = replaceAll(t, std::regex(R"(\b(and then|after that|afterwards|and finally|and after that)\b)"), " , ");
+  t = replaceAll(
+      t, std::regex(R"(\b(and then|after that|afterwards|and finally|and after that)\b)"), " , ");
   t = replaceAll(t, std::regex(R"(\b(then|and)\b)"), " , ");
   std::vector<std::string> clauses;
   {

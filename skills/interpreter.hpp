@@ -16,7 +16,7 @@ namespace sf::skills {
 
 struct Interpretation {
   bool understood = false;
-  std::string reply;                    ///< what to tell the user
+  std::string reply;                     ///< what to tell the user
   std::optional<nlohmann::json> script;  ///< a validated script, when there is one
   bool stop = false;                     ///< the user asked to stop / cancel
 };

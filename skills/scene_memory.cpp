@@ -27,8 +27,9 @@ std::vector<SeenObject> SceneMemory::seenBetween(int class_id, double t0, double
   std::vector<SeenObject> in;
   for (const auto& o : objects_)
     if (o.class_id == class_id && o.last_seen_s >= t0 && o.first_seen_s <= t1) in.push_back(o);
-  std::sort(in.begin(), in.end(),
-            [](const SeenObject& a, const SeenObject& b) { return a.first_seen_s < b.first_seen_s; });
+  std::sort(in.begin(), in.end(), [](const SeenObject& a, const SeenObject& b) {
+    return a.first_seen_s < b.first_seen_s;
+  });
   // Greedy chaining: a track that starts after another ended, near where the
   // first object's velocity would have taken it in the gap, continues it.
   std::vector<SeenObject> out;

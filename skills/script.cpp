@@ -13,7 +13,7 @@ using nlohmann::json;
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
-constexpr double kClimbMps = 0.5;    // takeoff and landing speed of the executor
+constexpr double kClimbMps = 0.5;  // takeoff and landing speed of the executor
 constexpr double kYawRateRadps = 0.8;
 
 struct Expander {
@@ -46,15 +46,18 @@ struct Expander {
   void repeat(const json& s, const std::string& path, int depth, int multiplier) {
     for (const auto& [k, v] : s.items())
       if (k != "repeat" && k != "steps")
-        problems.push_back({path + "/" + k, "unknown field in a repeat block (allowed: repeat, steps)"});
+        problems.push_back(
+            {path + "/" + k, "unknown field in a repeat block (allowed: repeat, steps)"});
     if (depth + 1 > limits.max_depth) {
-      problems.push_back({path, "repeat blocks nest deeper than " + std::to_string(limits.max_depth)});
+      problems.push_back(
+          {path, "repeat blocks nest deeper than " + std::to_string(limits.max_depth)});
       return;
     }
     const json& n = s["repeat"];
-    if (!n.is_number_integer() || n.get<long long>() < 1 || n.get<long long>() > limits.max_repeat) {
-      problems.push_back({path + "/repeat", "must be a whole number from 1 to " +
-                                                std::to_string(limits.max_repeat)});
+    if (!n.is_number_integer() || n.get<long long>() < 1 ||
+        n.get<long long>() > limits.max_repeat) {
+      problems.push_back({path + "/repeat",
+                          "must be a whole number from 1 to " + std::to_string(limits.max_repeat)});
       return;
     }
     if (!s.contains("steps")) {
@@ -75,8 +78,8 @@ struct Expander {
     for (int r = 0; r < multiplier; ++r) {
       if (static_cast<int>(steps.size()) >= limits.max_steps) {
         if (!too_many)
-          problems.push_back({"/steps", "expands to more than " + std::to_string(limits.max_steps) +
-                                            " steps"});
+          problems.push_back(
+              {"/steps", "expands to more than " + std::to_string(limits.max_steps) + " steps"});
         too_many = true;
         return;
       }
@@ -112,8 +115,9 @@ Eigen::Vector3d resolvePoint(const json& point, const WorldInfo& world,
     return Eigen::Vector3d::Constant(std::nan(""));
   }
   const double z = point.contains("z_m") && point["z_m"].is_number() ? point["z_m"].get<double>()
-                                                                      : vehicle.position_m.z();
-  return {point["x_m"].get<double>(), point["y_m"].get<double>(), std::isnan(z) ? vehicle.position_m.z() : z};
+                                                                     : vehicle.position_m.z();
+  return {point["x_m"].get<double>(), point["y_m"].get<double>(),
+          std::isnan(z) ? vehicle.position_m.z() : z};
 }
 
 Eigen::Vector3d moveTarget(const json& args, const VehicleSnapshot& vehicle) {
@@ -160,7 +164,9 @@ double expectedDuration(const Step& step, const WorldInfo& world, VehicleSnapsho
                                                 : a["heading_deg"].get<double>() * kDeg;
     const double d = std::abs(std::remainder(target - v.yaw_rad, 2 * std::numbers::pi));
     v.yaw_rad = target;
-    return (a.contains("yaw_deg") ? std::abs(a["yaw_deg"].get<double>()) * kDeg : d) / kYawRateRadps + 1.0;
+    return (a.contains("yaw_deg") ? std::abs(a["yaw_deg"].get<double>()) * kDeg : d) /
+               kYawRateRadps +
+           1.0;
   }
   if (s == "hover") return a["duration_s"].get<double>();
   if (s == "scan") return a["sweep_deg"].get<double>() * kDeg / kYawRateRadps + 2.0;
@@ -228,8 +234,8 @@ ValidationResult validateScript(const json& script, const WorldInfo& world,
       const Eigen::Vector3d p = moveTarget(st.args, v);
       const std::string why = world.checkTarget(p);
       if (!why.empty())
-        once(st.path, "move " + st.args["direction"].get<std::string>() + " " +
-                          fmtPoint(p) + ": " + why);
+        once(st.path,
+             "move " + st.args["direction"].get<std::string>() + " " + fmtPoint(p) + ": " + why);
     }
     if (s == "fly_path" && v.flying) {
       VehicleSnapshot w = v;
@@ -298,7 +304,8 @@ json ValidationResult::toJson() const {
     j["skill"] = s.skill;
     st.push_back({{"path", s.path}, {"call", j}});
   }
-  return {{"ok", ok()}, {"problems", ps}, {"steps", st}, {"expected_duration_s", expected_duration_s}};
+  return {
+      {"ok", ok()}, {"problems", ps}, {"steps", st}, {"expected_duration_s", expected_duration_s}};
 }
 
 }  // namespace sf::skills

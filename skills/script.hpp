@@ -16,10 +16,10 @@
 namespace sf::skills {
 
 struct ScriptLimits {
-  int max_steps = 200;   ///< after expanding repeat blocks
-  int max_repeat = 20;   ///< count of one repeat block
-  int max_depth = 3;     ///< nesting of repeat blocks
-  double max_duration_s = 900.0;  ///< the dry run's expected duration
+  int max_steps = 200;                ///< after expanding repeat blocks
+  int max_repeat = 20;                ///< count of one repeat block
+  int max_depth = 3;                  ///< nesting of repeat blocks
+  double max_duration_s = 900.0;      ///< the dry run's expected duration
   std::size_t max_bytes = 64 * 1024;  ///< script text, for validateScriptText
 };
 
@@ -50,7 +50,8 @@ ValidationResult validateScript(const nlohmann::json& script, const WorldInfo& w
                                 const VehicleSnapshot& vehicle, const ScriptLimits& limits = {});
 /// As validateScript, from text: malformed JSON or oversized text is a problem too.
 ValidationResult validateScriptText(std::string_view text, const WorldInfo& world,
-                                    const VehicleSnapshot& vehicle, const ScriptLimits& limits = {});
+                                    const VehicleSnapshot& vehicle,
+                                    const ScriptLimits& limits = {});
 
 /// The names `{name}` / `{name.field}` that a report text refers to.
 std::vector<std::string> referencedNames(const std::string& text);

@@ -41,11 +41,13 @@ std::string WorldInfo::checkTarget(const Eigen::Vector3d& p) const {
   const Eigen::Vector3d hi = geofence.max - Eigen::Vector3d::Constant(geofence_margin_m);
   if (!p.allFinite()) return "the target is not a finite point";
   if (p.x() < lo.x() || p.x() > hi.x() || p.y() < lo.y() || p.y() > hi.y())
-    return fmt3(p) + " is outside the geofence (x " + fmt(lo.x()) + " to " + fmt(hi.x()) +
-           ", y " + fmt(lo.y()) + " to " + fmt(hi.y()) + " m, " + fmt(geofence_margin_m) +
+    return fmt3(p) + " is outside the geofence (x " + fmt(lo.x()) + " to " + fmt(hi.x()) + ", y " +
+           fmt(lo.y()) + " to " + fmt(hi.y()) + " m, " + fmt(geofence_margin_m) +
            " m inside its edge)";
-  if (p.z() < min_altitude_m) return fmt3(p) + " is below the " + fmt(min_altitude_m) + " m minimum altitude";
-  if (p.z() > maxAltitude()) return fmt3(p) + " is above the " + fmt(maxAltitude()) + " m altitude limit";
+  if (p.z() < min_altitude_m)
+    return fmt3(p) + " is below the " + fmt(min_altitude_m) + " m minimum altitude";
+  if (p.z() > maxAltitude())
+    return fmt3(p) + " is above the " + fmt(maxAltitude()) + " m altitude limit";
   return {};
 }
 
@@ -101,12 +103,12 @@ std::vector<SkillSpec> makeLibrary() {
         number("y_m", "target y, world frame, m", -1000, 1000),
         number("z_m", "target altitude, m (default: the current altitude)", 0, 100),
         text("landmark", "a named place of the world"), speed()}});
-  lib.push_back({"move",
-                 "Move relative to the vehicle (body frame: forward is where it faces), "
-                 "avoiding obstacles.",
-                 {text("direction", "which way", {"forward", "back", "left", "right", "up", "down"},
-                       true),
-                  number("distance_m", "how far, m", 0.1, 50.0, std::nullopt, true), speed()}});
+  lib.push_back(
+      {"move",
+       "Move relative to the vehicle (body frame: forward is where it faces), "
+       "avoiding obstacles.",
+       {text("direction", "which way", {"forward", "back", "left", "right", "up", "down"}, true),
+        number("distance_m", "how far, m", 0.1, 50.0, std::nullopt, true), speed()}});
   lib.push_back({"turn",
                  "Rotate in place: yaw_deg relative (positive is to the left, "
                  "counter-clockwise) or heading_deg absolute (0 = +x, 90 = +y).",
@@ -140,7 +142,8 @@ std::vector<SkillSpec> makeLibrary() {
     w.required = true;
     FieldSpec loop = number("loop", "how many times to fly the path", 1, 20, 1);
     loop.type = FieldType::kInteger;
-    lib.push_back({"fly_path", "Follow waypoints in order (rectangles, patrols).", {w, loop, speed()}});
+    lib.push_back(
+        {"fly_path", "Follow waypoints in order (rectangles, patrols).", {w, loop, speed()}});
   }
   return lib;
 }
@@ -187,7 +190,9 @@ json typeSchema(const FieldSpec& f, const WorldInfo* world) {
   return s;
 }
 
-bool isNumber(const json& v) { return v.is_number() && std::isfinite(v.get<double>()); }
+bool isNumber(const json& v) {
+  return v.is_number() && std::isfinite(v.get<double>());
+}
 
 /// A waypoint object → its point, or problems. `z_default` for points without z.
 std::optional<Eigen::Vector3d> waypointOf(const json& w, const WorldInfo& world,
@@ -212,7 +217,8 @@ std::optional<Eigen::Vector3d> waypointOf(const json& w, const WorldInfo& world,
     if (!l) {
       std::string names;
       for (const auto& x : world.landmarks) names += (names.empty() ? "" : ", ") + x.name;
-      problems.push_back({path + "/landmark", "unknown landmark '" + w["landmark"].get<std::string>() +
+      problems.push_back({path + "/landmark", "unknown landmark '" +
+                                                  w["landmark"].get<std::string>() +
                                                   "' (this world has: " + names + ")"});
       return std::nullopt;
     }
@@ -270,7 +276,8 @@ json argumentSchema(const SkillSpec& skill, const WorldInfo* world) {
 json libraryJson(const WorldInfo* world) {
   json out = json::array();
   for (const auto& s : skillLibrary())
-    out.push_back({{"name", s.name}, {"description", s.description},
+    out.push_back({{"name", s.name},
+                   {"description", s.description},
                    {"parameters", argumentSchema(s, world)}});
   return out;
 }
@@ -295,7 +302,8 @@ json validateCall(const json& step, const WorldInfo& world, const std::string& p
   if (!skill) {
     std::string names;
     for (const auto& s : skillLibrary()) names += (names.empty() ? "" : ", ") + s.name;
-    problems.push_back({path + "/skill", "unknown skill '" + name + "' (the skills are: " + names + ")"});
+    problems.push_back(
+        {path + "/skill", "unknown skill '" + name + "' (the skills are: " + names + ")"});
     return args;
   }
   const std::size_t before = problems.size();
@@ -327,7 +335,8 @@ json validateCall(const json& step, const WorldInfo& world, const std::string& p
       case FieldType::kNumber:
       case FieldType::kInteger: {
         if (!isNumber(v)) {
-          problems.push_back({fp, "must be a number" + std::string(v.is_string() ? " (got a string)" : "")});
+          problems.push_back(
+              {fp, "must be a number" + std::string(v.is_string() ? " (got a string)" : "")});
           break;
         }
         const double x = v.get<double>();
@@ -348,7 +357,8 @@ json validateCall(const json& step, const WorldInfo& world, const std::string& p
         if (f.min && x < *f.min)
           problems.push_back({fp, fmt(x) + " is below the minimum of " + fmt(*f.min)});
         else if (x > hi)
-          problems.push_back({fp, fmt(x) + " is above the " + hi_what + (hi_what == fmt(hi) ? " maximum" : "")});
+          problems.push_back(
+              {fp, fmt(x) + " is above the " + hi_what + (hi_what == fmt(hi) ? " maximum" : "")});
         else
           args[f.name] = f.type == FieldType::kInteger ? json(static_cast<long long>(x)) : json(x);
         break;
@@ -360,7 +370,8 @@ json validateCall(const json& step, const WorldInfo& world, const std::string& p
         }
         const std::string s = v.get<std::string>();
         if (s.size() > f.max_length) {
-          problems.push_back({fp, "is longer than " + std::to_string(f.max_length) + " characters"});
+          problems.push_back(
+              {fp, "is longer than " + std::to_string(f.max_length) + " characters"});
           break;
         }
         if (!f.choices.empty() &&

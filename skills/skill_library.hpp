@@ -52,12 +52,12 @@ struct FieldSpec {
   FieldType type = FieldType::kNumber;
   std::string description;
   bool required = false;
-  std::optional<double> min, max;        ///< numbers
-  std::optional<double> fallback;        ///< default for numbers
+  std::optional<double> min, max;            ///< numbers
+  std::optional<double> fallback;            ///< default for numbers
   std::optional<std::string> text_fallback;  ///< default for strings
-  std::vector<std::string> choices;      ///< strings: allowed values (empty: any, or a name)
-  bool identifier = false;               ///< strings: [a-z_][a-z0-9_]* (result names)
-  std::size_t max_length = 500;          ///< strings
+  std::vector<std::string> choices;          ///< strings: allowed values (empty: any, or a name)
+  bool identifier = false;                   ///< strings: [a-z_][a-z0-9_]* (result names)
+  std::size_t max_length = 500;              ///< strings
 };
 
 struct SkillSpec {

@@ -324,7 +324,9 @@ std::vector<Event> Autopilot::step(const sensor::RgbdFrame& frame, const Vehicle
     int hit = -1;
     if (params_.evade_when_holding && !params_.static_baseline && !pointIsSafe(t, here, &hit) &&
         (trajectory_.empty() || t > trajectory_.endTime() - 0.5 || !trajectoryIsSafe(t, nullptr))) {
-      if (evade(t, state)) events.push_back({EventType::kEvading, t, hit, trajectory_.position(trajectory_.endTime())});
+      if (evade(t, state))
+        events.push_back(
+            {EventType::kEvading, t, hit, trajectory_.position(trajectory_.endTime())});
     }
     if (!goal_ || mode_ == Mode::kIdle) return events;
   }

@@ -73,8 +73,8 @@ struct AutopilotParams {
   bool static_baseline =
       false;  ///< people as static map content, no prediction (EGO-Planner's assumption)
   double threat_distance_m = 2.0;   ///< heading: look at a person predicted to come this close
-  double watch_distance_m = 6.0;  ///< heading: the only person known is watched while this near
-  bool evade_when_holding = true;  ///< hovering, move out of the way of a person coming
+  double watch_distance_m = 6.0;    ///< heading: the only person known is watched while this near
+  bool evade_when_holding = true;   ///< hovering, move out of the way of a person coming
   bool reversal_hypothesis = true;  ///< a person out of view may have turned back: plan around both
   double evade_radius_m =
       1.5;  ///< when no way to the goal is safe, try escape points this far away

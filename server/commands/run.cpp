@@ -48,7 +48,8 @@ int run(const Args& args) {
       .flag("json", "print the events and the report as JSON lines on stdout");
   if (!p.parse(args, std::cout)) return 0;
   const bool has_script = !p.get("script").empty(), has_say = !p.get("say").empty();
-  if (has_script == has_say) throw cli::UsageError("give exactly one of --script FILE or --say TEXT");
+  if (has_script == has_say)
+    throw cli::UsageError("give exactly one of --script FILE or --say TEXT");
   const sim::Scenario scenario = sim::loadScenario(paths::resolve(p.get("scenario")));
   skills::SimFlightOptions fo;
   fo.seed = static_cast<std::uint64_t>(p.getInt("seed"));
@@ -65,9 +66,14 @@ int run(const Args& args) {
 
   nlohmann::json script;
   if (has_say) {
-    const skills::Interpretation in = skills::interpret(p.get("say"), flight.info(), exec.snapshot());
+    const skills::Interpretation in =
+        skills::interpret(p.get("say"), flight.info(), exec.snapshot());
     if (json_out)
-      std::cout << nlohmann::json{{"type", "reply"}, {"message", in.reply}, {"script", in.script ? *in.script : nullptr}}.dump() << "\n";
+      std::cout << nlohmann::json{{"type", "reply"},
+                                  {"message", in.reply},
+                                  {"script", in.script ? *in.script : nullptr}}
+                       .dump()
+                << "\n";
     else
       std::printf("builtin: %s\n", in.reply.c_str());
     if (!in.script) return 1;
@@ -128,9 +134,10 @@ int run(const Args& args) {
   if (json_out) {
     nlohmann::json j = rep.toJson();
     j["type"] = "report";
-    j["simulator"] = {{"collision", flight.collided()},
-                      {"min_person_clearance_m", clearance < 1e8 ? nlohmann::json(clearance) : nullptr},
-                      {"landed", exec.landed()}};
+    j["simulator"] = {
+        {"collision", flight.collided()},
+        {"min_person_clearance_m", clearance < 1e8 ? nlohmann::json(clearance) : nullptr},
+        {"landed", exec.landed()}};
     std::cout << j.dump() << "\n";
   } else {
     std::printf("result: %s%s%s\n", skills::to_string(rep.status), rep.reason.empty() ? "" : ": ",
@@ -182,8 +189,8 @@ int validate(const Args& args) {
   if (p.has("json")) {
     std::cout << r.toJson().dump(2) << "\n";
   } else if (r.ok()) {
-    std::printf("%s: valid, %zu steps after expansion, about %.0f s\n", file.c_str(), r.steps.size(),
-                r.expected_duration_s);
+    std::printf("%s: valid, %zu steps after expansion, about %.0f s\n", file.c_str(),
+                r.steps.size(), r.expected_duration_s);
   } else {
     std::printf("%s: %zu problem%s\n%s", file.c_str(), r.problems.size(),
                 r.problems.size() == 1 ? "" : "s", skills::toString(r.problems).c_str());

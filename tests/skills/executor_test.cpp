@@ -3,8 +3,8 @@
 // collision in the simulator's ground truth; cancel and emergency stop in the
 // middle of a flight; a step that cannot be done fails and the vehicle hovers.
 
-#include "sim/scenario.hpp"
 #include "skills/executor.hpp"
+#include "sim/scenario.hpp"
 
 #include <gtest/gtest.h>
 
@@ -35,7 +35,7 @@ struct MissionRun {
 /// Ticks until the mission ends or `seconds` of simulated time pass; `at` is
 /// called every tick with the time since the start.
 MissionRun runMission(MissionExecutor& exec, SimFlight& flight, double seconds,
-               const std::function<void(double)>& at = {}) {
+                      const std::function<void(double)>& at = {}) {
   MissionRun r;
   const double t0 = flight.time();
   while (flight.time() - t0 < seconds) {
@@ -157,8 +157,10 @@ TEST(Executor, EmergencyStopIsAcceptedWithNoMission) {
 TEST(Executor, OneMissionAtATime) {
   SimFlight flight(emptyCorridor());
   MissionExecutor exec(flight);
-  const auto steps = stepsOf(json::parse(R"({"version": 1, "steps": [{"skill": "takeoff"}, {"skill": "hover", "duration_s": 2}]})"),
-                             flight.info(), exec.snapshot());
+  const auto steps = stepsOf(
+      json::parse(
+          R"({"version": 1, "steps": [{"skill": "takeoff"}, {"skill": "hover", "duration_s": 2}]})"),
+      flight.info(), exec.snapshot());
   ASSERT_TRUE(exec.start("a", steps));
   EXPECT_FALSE(exec.start("b", steps));
   EXPECT_EQ(exec.report().id, "a");
@@ -170,7 +172,8 @@ TEST(Executor, OneMissionAtATime) {
 TEST(Executor, AStepThatCannotBeDoneFailsAndTheVehicleHovers) {
   // A wall across the corridor at x = 7: the end is unreachable.
   sim::Scenario s = emptyCorridor();
-  s.statics.push_back({"blocking_wall", sim::ObjectClass::kWall, {{7.0, -2.0, 0.0}, {7.3, 2.0, 3.0}}});
+  s.statics.push_back(
+      {"blocking_wall", sim::ObjectClass::kWall, {{7.0, -2.0, 0.0}, {7.3, 2.0, 3.0}}});
   SimFlight flight(s);
   ExecutorParams params;
   params.no_safe_timeout_s = 4.0;

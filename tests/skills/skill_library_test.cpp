@@ -23,7 +23,9 @@ std::vector<Problem> problemsOf(const json& step) {
   return p;
 }
 
-bool accepted(const json& step) { return problemsOf(step).empty(); }
+bool accepted(const json& step) {
+  return problemsOf(step).empty();
+}
 
 std::string firstPath(const json& step) {
   const auto p = problemsOf(step);
@@ -31,9 +33,9 @@ std::string firstPath(const json& step) {
 }
 
 TEST(SkillLibrary, HasEverySkillOfTheContractWithASchema) {
-  const std::vector<std::string> names = {"takeoff", "land",   "goto",  "move",   "turn",
-                                          "hover",   "scan",   "detect", "count", "report",
-                                          "return_home", "fly_path"};
+  const std::vector<std::string> names = {"takeoff", "land",   "goto",        "move",
+                                          "turn",    "hover",  "scan",        "detect",
+                                          "count",   "report", "return_home", "fly_path"};
   ASSERT_EQ(skillLibrary().size(), names.size());
   for (const auto& n : names) {
     const SkillSpec* s = findSkill(n);
@@ -48,7 +50,8 @@ TEST(SkillLibrary, HasEverySkillOfTheContractWithASchema) {
   // World-dependent ranges: the landmark enum and the altitude limit.
   const json go = argumentSchema(*findSkill("goto"), &w);
   EXPECT_EQ(go["properties"]["landmark"]["enum"], json({"start", "end_of_corridor"}));
-  EXPECT_DOUBLE_EQ(argumentSchema(*findSkill("takeoff"), &w)["properties"]["altitude_m"]["maximum"], 2.7);
+  EXPECT_DOUBLE_EQ(argumentSchema(*findSkill("takeoff"), &w)["properties"]["altitude_m"]["maximum"],
+                   2.7);
 }
 
 TEST(SkillLibrary, TakeoffAltitudeRangeAndDefault) {
@@ -67,19 +70,23 @@ TEST(SkillLibrary, TakeoffAltitudeRangeAndDefault) {
 TEST(SkillLibrary, GotoNeedsExactlyOneKindOfTarget) {
   EXPECT_TRUE(accepted({{"skill", "goto"}, {"landmark", "end_of_corridor"}}));
   EXPECT_TRUE(accepted({{"skill", "goto"}, {"x_m", 3}, {"y_m", 1}}));
-  EXPECT_TRUE(accepted({{"skill", "goto"}, {"x_m", 3}, {"y_m", 1}, {"z_m", 1.5}, {"speed_mps", 0.8}}));
+  EXPECT_TRUE(
+      accepted({{"skill", "goto"}, {"x_m", 3}, {"y_m", 1}, {"z_m", 1.5}, {"speed_mps", 0.8}}));
   EXPECT_FALSE(accepted({{"skill", "goto"}}));
   EXPECT_FALSE(accepted({{"skill", "goto"}, {"x_m", 3}}));
   EXPECT_FALSE(accepted({{"skill", "goto"}, {"landmark", "start"}, {"x_m", 3}, {"y_m", 1}}));
   EXPECT_EQ(firstPath({{"skill", "goto"}, {"landmark", "the_moon"}}), "/steps/0/landmark");
-  EXPECT_EQ(firstPath({{"skill", "goto"}, {"landmark", "start"}, {"speed_mps", 9}}), "/steps/0/speed_mps");
+  EXPECT_EQ(firstPath({{"skill", "goto"}, {"landmark", "start"}, {"speed_mps", 9}}),
+            "/steps/0/speed_mps");
 }
 
 TEST(SkillLibrary, MoveTurnHoverScan) {
   EXPECT_TRUE(accepted({{"skill", "move"}, {"direction", "left"}, {"distance_m", 1}}));
-  EXPECT_EQ(firstPath({{"skill", "move"}, {"direction", "sideways"}, {"distance_m", 1}}), "/steps/0/direction");
+  EXPECT_EQ(firstPath({{"skill", "move"}, {"direction", "sideways"}, {"distance_m", 1}}),
+            "/steps/0/direction");
   EXPECT_EQ(firstPath({{"skill", "move"}, {"direction", "up"}}), "/steps/0/distance_m");
-  EXPECT_EQ(firstPath({{"skill", "move"}, {"direction", "up"}, {"distance_m", -1}}), "/steps/0/distance_m");
+  EXPECT_EQ(firstPath({{"skill", "move"}, {"direction", "up"}, {"distance_m", -1}}),
+            "/steps/0/distance_m");
   EXPECT_TRUE(accepted({{"skill", "turn"}, {"yaw_deg", -90}}));
   EXPECT_TRUE(accepted({{"skill", "turn"}, {"heading_deg", 180}}));
   EXPECT_FALSE(accepted({{"skill", "turn"}}));
@@ -102,11 +109,13 @@ TEST(SkillLibrary, DetectCountReportFlyPath) {
                         {"waypoints", {{{"x_m", 2}, {"y_m", 0}}, {{"landmark", "start"}}}},
                         {"loop", 2}}));
   EXPECT_EQ(firstPath({{"skill", "fly_path"}, {"waypoints", json::array()}}), "/steps/0/waypoints");
-  EXPECT_EQ(firstPath({{"skill", "fly_path"}, {"waypoints", {{{"x_m", 2}}}}}), "/steps/0/waypoints/0/y_m");
+  EXPECT_EQ(firstPath({{"skill", "fly_path"}, {"waypoints", {{{"x_m", 2}}}}}),
+            "/steps/0/waypoints/0/y_m");
   EXPECT_EQ(firstPath({{"skill", "fly_path"}, {"waypoints", {{{"landmark", "nowhere"}}}}}),
             "/steps/0/waypoints/0/landmark");
-  EXPECT_EQ(firstPath({{"skill", "fly_path"}, {"waypoints", {{{"landmark", "start"}}}}, {"loop", 1.5}}),
-            "/steps/0/loop");
+  EXPECT_EQ(
+      firstPath({{"skill", "fly_path"}, {"waypoints", {{{"landmark", "start"}}}}, {"loop", 1.5}}),
+      "/steps/0/loop");
 }
 
 TEST(SkillLibrary, UnknownSkillsAndFieldsAreErrors) {
