@@ -1,6 +1,7 @@
 // `safeflight run` and `safeflight validate`: a mission headless in lockstep
 // with the simulated world, and a script's validation result.
 
+#include "bench/flight.hpp"
 #include "server/cli.hpp"
 #include "server/commands/commands.hpp"
 #include "server/paths.hpp"
@@ -44,13 +45,17 @@ int run(const Args& args) {
       .option("estop-after", "SECONDS", "press the emergency stop this long after the start", "")
       .option("cancel-after", "SECONDS", "cancel the mission this long after the start", "")
       .flag("estop-lands", "after an emergency stop, land (default: hover)")
+      .flag("vary",
+            "vary the people's start phases and the UAV's start by the seed, as the benchmarks do")
       .flag("start-flying", "start hovering at the scenario's start instead of landed")
       .flag("json", "print the events and the report as JSON lines on stdout");
   if (!p.parse(args, std::cout)) return 0;
   const bool has_script = !p.get("script").empty(), has_say = !p.get("say").empty();
   if (has_script == has_say)
     throw cli::UsageError("give exactly one of --script FILE or --say TEXT");
-  const sim::Scenario scenario = sim::loadScenario(paths::resolve(p.get("scenario")));
+  sim::Scenario scenario = sim::loadScenario(paths::resolve(p.get("scenario")));
+  if (p.has("vary"))
+    scenario = bench::varied(scenario, static_cast<std::uint64_t>(p.getInt("seed")));
   skills::SimFlightOptions fo;
   fo.seed = static_cast<std::uint64_t>(p.getInt("seed"));
   fo.start_landed = !p.has("start-flying");
