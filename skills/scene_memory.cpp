@@ -54,11 +54,4 @@ std::vector<SeenObject> SceneMemory::seenBetween(int class_id, double t0, double
   return out;
 }
 
-std::vector<SeenObject> SceneMemory::visibleNow(int class_id, double t_s, double recent_s) const {
-  std::vector<SeenObject> out;
-  for (const auto& o : objects_)
-    if (o.class_id == class_id && t_s - o.last_seen_s <= recent_s) out.push_back(o);
-  return out;
-}
-
 }  // namespace sf::skills

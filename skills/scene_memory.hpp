@@ -28,8 +28,6 @@ class SceneMemory {
   void update(const std::vector<perception::Track>& tracks, double t_s);
   /// Distinct objects of `class_id` seen within [t0, t1] (tracks of one object merged).
   std::vector<SeenObject> seenBetween(int class_id, double t0_s, double t1_s) const;
-  /// Objects of `class_id` confirmed and in view within `recent_s` before t.
-  std::vector<SeenObject> visibleNow(int class_id, double t_s, double recent_s = 0.5) const;
 
   double same_place_m = 1.0;  ///< a track starting this close to where another's velocity led ...
   double spread_mps = 0.5;    ///< ... (plus this much per second of gap) continues it

@@ -46,7 +46,6 @@ class SimFlight {
 
   /// A reference that overrides the autopilot's (take-off, landing, turning).
   void setManualReference(const std::optional<autopilot::Reference>& ref) { manual_ = ref; }
-  bool manual() const { return manual_.has_value(); }
   /// A heading that overrides the autopilot's while it keeps flying (turn, scan).
   void setYawOverride(const std::optional<double>& yaw_rad) { yaw_override_ = yaw_rad; }
   /// The autopilot's events of the last tick.
