@@ -9,7 +9,7 @@ packages=(
   build-essential cmake pkg-config
   # libraries
   libeigen3-dev nlohmann-json3-dev libcpp-httplib-dev libpng-dev
-  libopencv-dev liboctomap-dev libnlopt-cxx-dev
+  libopencv-dev liboctomap-dev libnlopt-cxx-dev libcurl4-openssl-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
 )

@@ -1,4 +1,7 @@
-# server: the `safeflight` executable, its command-line and file helpers.
+# server: the `safeflight` executable, its command-line and file helpers, and
+# the agent server library (config, providers, event hub, agent, HTTP API).
+
+find_package(CURL REQUIRED)
 
 add_library(sf_cli cli.cpp)
 target_include_directories(sf_cli PUBLIC ${PROJECT_SOURCE_DIR})
@@ -8,6 +11,28 @@ target_link_libraries(sf_cli PRIVATE safeflight_warnings)
 add_library(sf_io png_io.cpp)
 target_link_libraries(sf_io PUBLIC sf_sensor PRIVATE PNG::PNG safeflight_warnings)
 
+# The OpenAPI description is docs/openapi.json, compiled in.
+set(SAFEFLIGHT_OPENAPI_FILE ${PROJECT_SOURCE_DIR}/docs/openapi.json)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${SAFEFLIGHT_OPENAPI_FILE})
+file(READ ${SAFEFLIGHT_OPENAPI_FILE} SAFEFLIGHT_OPENAPI_JSON)
+configure_file(agent/openapi.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/openapi.cpp @ONLY)
+set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/openapi.cpp
+                            PROPERTIES COMPILE_OPTIONS -Wno-overlength-strings)
+
+add_library(sf_server
+  agent/config.cpp
+  agent/log.cpp
+  agent/event_hub.cpp
+  agent/http_client.cpp
+  agent/provider.cpp
+  agent/agent.cpp
+  agent/http_api.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/openapi.cpp)
+target_include_directories(sf_server PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(sf_server
+  PUBLIC sf_skills nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE PkgConfig::HTTPLIB CURL::libcurl safeflight_warnings)
+
 # The subcommands, as a library so that tests run them in-process.
 add_library(sf_commands
   commands/render.cpp
@@ -16,8 +41,8 @@ add_library(sf_commands
   commands/run.cpp)
 target_link_libraries(sf_commands
   PUBLIC sf_cli
-  PRIVATE sf_sim sf_bench sf_skills sf_io PkgConfig::HTTPLIB nlohmann_json::nlohmann_json Threads::Threads
-          safeflight_warnings)
+  PRIVATE sf_server sf_sim sf_bench sf_skills sf_io PkgConfig::HTTPLIB nlohmann_json::nlohmann_json
+          Threads::Threads safeflight_warnings)
 
 add_executable(safeflight main.cpp)
 target_link_libraries(safeflight PRIVATE sf_commands sf_bench sf_sim safeflight_warnings)

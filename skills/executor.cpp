@@ -90,7 +90,7 @@ void MissionExecutor::emit(const std::string& type, const std::string& message, 
   MissionEvent e;
   e.type = type;
   e.t_s = flight_.time();
-  e.mission_id = report_.id;
+  if (running()) e.mission_id = report_.id;  // later events are about no mission
   if (running() && step_ >= 0 && step_ < static_cast<int>(steps_.size())) {
     e.step = step_;
     e.skill = steps_[static_cast<std::size_t>(step_)].skill;
@@ -135,6 +135,12 @@ bool MissionExecutor::start(const std::string& id, const std::vector<Step>& step
     if (running() && phase_ == Phase::kNone) finishStep();
   }
   return true;
+}
+
+std::vector<MissionEvent> MissionExecutor::takeEvents() {
+  std::vector<MissionEvent> out;
+  out.swap(out_);
+  return out;
 }
 
 std::vector<MissionEvent> MissionExecutor::tick() {

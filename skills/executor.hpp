@@ -67,6 +67,9 @@ class MissionExecutor {
   bool start(const std::string& id, const std::vector<Step>& steps);
   /// Advances the world one frame and the mission; returns what happened.
   std::vector<MissionEvent> tick();
+  /// The events emitted since the last tick() by start(), cancel() or
+  /// emergencyStop(), to publish them at once (the next tick() would too).
+  std::vector<MissionEvent> takeEvents();
   /// Stops the mission: brake and hover. No effect when none runs.
   void cancel(const std::string& why = "cancelled by the user");
   /// Always accepted: stops any mission, brakes, then hovers or lands (params).

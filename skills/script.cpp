@@ -308,4 +308,32 @@ json ValidationResult::toJson() const {
       {"ok", ok()}, {"problems", ps}, {"steps", st}, {"expected_duration_s", expected_duration_s}};
 }
 
+json scriptSchema(const WorldInfo* world, const ScriptLimits& limits) {
+  json calls = json::array();
+  for (const auto& skill : skillLibrary()) {
+    json call = argumentSchema(skill, world);
+    call["properties"]["skill"] = {{"const", skill.name}, {"description", skill.description}};
+    json required = call.value("required", json::array());
+    required.insert(required.begin(), "skill");
+    call["required"] = required;
+    calls.push_back(call);
+  }
+  calls.push_back(
+      {{"type", "object"},
+       {"description", "repeat the inner steps `repeat` times"},
+       {"properties",
+        {{"repeat", {{"type", "integer"}, {"minimum", 1}, {"maximum", limits.max_repeat}}},
+         {"steps", {{"type", "array"}, {"minItems", 1}, {"items", {{"$ref", "#/$defs/step"}}}}}}},
+       {"required", {"repeat", "steps"}},
+       {"additionalProperties", false}});
+  return {
+      {"type", "object"},
+      {"properties",
+       {{"version", {{"const", 1}}},
+        {"steps", {{"type", "array"}, {"minItems", 1}, {"items", {{"$ref", "#/$defs/step"}}}}}}},
+      {"required", {"version", "steps"}},
+      {"additionalProperties", false},
+      {"$defs", {{"step", {{"oneOf", calls}}}}}};
+}
+
 }  // namespace sf::skills

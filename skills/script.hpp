@@ -53,6 +53,11 @@ ValidationResult validateScriptText(std::string_view text, const WorldInfo& worl
                                     const VehicleSnapshot& vehicle,
                                     const ScriptLimits& limits = {});
 
+/// A whole script as a JSON Schema: {version: 1, steps: [skill call | repeat
+/// block]}, each skill call's arguments as in argumentSchema(). What an LLM
+/// sees as the parameters of its one tool; validateScript() stays the judge.
+nlohmann::json scriptSchema(const WorldInfo* world = nullptr, const ScriptLimits& limits = {});
+
 /// The names `{name}` / `{name.field}` that a report text refers to.
 std::vector<std::string> referencedNames(const std::string& text);
 

@@ -50,3 +50,9 @@ safeflight_test(skills_tests
   skills/interpreter_test.cpp
   skills/executor_test.cpp)
 target_link_libraries(skills_tests PRIVATE sf_skills)
+
+safeflight_test(agent_server_tests
+  server/config_test.cpp
+  server/http_api_test.cpp
+  server/llm_flow_test.cpp)
+target_link_libraries(agent_server_tests PRIVATE sf_server sf_commands PkgConfig::HTTPLIB Threads::Threads)

@@ -1,0 +1,544 @@
+#include "server/agent/agent.hpp"
+
+#include "server/agent/log.hpp"
+#include "skills/feedback.hpp"
+#include "skills/interpreter.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+
+namespace sf::server {
+
+using nlohmann::json;
+
+namespace {
+
+constexpr std::size_t kMaxEventsPerMission = 20000;
+
+std::string utcNow() {
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+json xyz(const Eigen::Vector3d& p) {
+  return {{"x", p.x()}, {"y", p.y()}, {"z", p.z()}};
+}
+json xy(const Eigen::Vector2d& p) {
+  return {{"x", p.x()}, {"y", p.y()}};
+}
+json box(const geometry::Aabb& b) {
+  return {{"min", {b.min.x(), b.min.y(), b.min.z()}}, {"max", {b.max.x(), b.max.y(), b.max.z()}}};
+}
+double deg(double rad) {
+  return rad * 180.0 / M_PI;
+}
+
+json problemsJson(const std::vector<skills::Problem>& problems) {
+  json d = json::array();
+  for (const auto& p : problems) d.push_back({{"path", p.path}, {"message", p.message}});
+  return d;
+}
+
+}  // namespace
+
+ApiReply errorReply(int status, const std::string& code, const std::string& message, json details) {
+  ApiReply r;
+  r.status = status;
+  r.body = {{"error", {{"code", code}, {"message", message}, {"details", std::move(details)}}}};
+  return r;
+}
+
+json MissionRecord::toJson(bool with_events) const {
+  json j = {{"id", id},
+            {"status", skills::to_string(report.status)},
+            {"source", source},
+            {"created_at", created_at},
+            {"script", script},
+            {"steps_total", report.steps_total},
+            {"steps_done", report.steps_done},
+            {"result", report.toJson()}};
+  if (!request.empty()) j["request"] = request;
+  if (with_events) {
+    j["events"] = events;
+    if (events_dropped) j["events_dropped"] = events_dropped;
+  }
+  return j;
+}
+
+Agent::Agent(const ServerConfig& config, const sim::Scenario& scenario,
+             std::unique_ptr<Provider> provider)
+    : config_(config), scenario_(scenario), provider_(std::move(provider)) {
+  skills::SimFlightOptions fo;
+  fo.seed = config_.seed;
+  fo.start_landed = true;
+  flight_ = std::make_unique<skills::SimFlight>(scenario_, fo);
+  skills::ExecutorParams ep;
+  ep.estop_action =
+      config_.estop_action == "land" ? skills::EstopAction::kLand : skills::EstopAction::kHold;
+  exec_ = std::make_unique<skills::MissionExecutor>(*flight_, ep);
+}
+
+Agent::~Agent() {
+  stop();
+}
+
+void Agent::start() {
+  if (thread_.joinable()) return;
+  {
+    std::lock_guard lk(run_m_);
+    stopping_ = false;
+  }
+  thread_ = std::thread([this] { loop(); });
+}
+
+void Agent::stop() {
+  {
+    std::lock_guard lk(run_m_);
+    stopping_ = true;
+  }
+  run_cv_.notify_all();
+  if (thread_.joinable()) thread_.join();
+  hub_.close();
+}
+
+void Agent::loop() {
+  using clock = std::chrono::steady_clock;
+  const auto period = std::chrono::duration_cast<clock::duration>(
+      std::chrono::duration<double>(flight_->period() / config_.sim_speed));
+  auto next = clock::now();
+  std::unique_lock lk(run_m_);
+  while (!stopping_) {
+    lk.unlock();
+    {
+      std::lock_guard lock(m_);
+      tickLocked();
+    }
+    lk.lock();
+    next += period;
+    const auto now = clock::now();
+    // Behind by more than half a second (a slow machine): do not race to catch
+    // up; the world runs slower than the wall clock instead.
+    if (now - next > std::chrono::milliseconds(500)) next = now;
+    run_cv_.wait_until(lk, next, [&] { return stopping_; });
+  }
+}
+
+void Agent::tickLocked() {
+  publishLocked(exec_->tick());
+}
+
+void Agent::publishLocked(std::vector<skills::MissionEvent> events) {
+  for (auto& e : events) {
+    const bool finished = e.type == "mission_finished";
+    json j = e.toJson();
+    publishLocked(std::move(j));
+    if (finished)
+      if (MissionRecord* r = findLocked(e.mission_id)) finishRecordLocked(*r);
+  }
+}
+
+void Agent::publishLocked(json event) {
+  event["id"] = hub_.publish(event);
+  const std::string mid = event.value("mission_id", "");
+  if (mid.empty()) return;
+  if (MissionRecord* r = findLocked(mid)) {
+    if (r->events.size() < kMaxEventsPerMission)
+      r->events.push_back(std::move(event));
+    else
+      ++r->events_dropped;
+  }
+}
+
+MissionRecord* Agent::findLocked(const std::string& id) {
+  for (auto it = records_.rbegin(); it != records_.rend(); ++it)
+    if (it->id == id) return &*it;
+  return nullptr;
+}
+const MissionRecord* Agent::findLocked(const std::string& id) const {
+  for (auto it = records_.rbegin(); it != records_.rend(); ++it)
+    if (it->id == id) return &*it;
+  return nullptr;
+}
+
+void Agent::finishRecordLocked(MissionRecord& r) {
+  r.report = exec_->report();
+  if (running_id_ == r.id) running_id_.clear();
+  log("mission " + r.id + " " + skills::to_string(r.report.status) +
+      (r.report.reason.empty() ? "" : ": " + r.report.reason));
+  if (config_.data_dir.empty()) return;
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path dir = fs::path(config_.data_dir) / "missions";
+  fs::create_directories(dir, ec);
+  const fs::path path = dir / (r.id + ".json");
+  std::ofstream out(path);
+  out << r.toJson(true).dump(1) << "\n";
+  if (!out) log("cannot write " + path.string());
+}
+
+ChatContext Agent::contextLocked() const {
+  ChatContext c;
+  c.world = &flight_->info();
+  c.vehicle = exec_->snapshot();
+  c.limits = config_.limits.script;
+  c.vehicle_text = vehicleTextLocked();
+  return c;
+}
+
+std::string Agent::vehicleTextLocked() const {
+  const auto v = exec_->snapshot();
+  char heading[32];
+  std::snprintf(heading, sizeof heading, "%.0f", deg(v.yaw_rad));
+  std::string s = std::string(v.flying ? "Flying (hovering) at " : "Landed at ") +
+                  skills::pointText(v.position_m) + ", heading " + heading +
+                  "° (0° is +x, 90° is +y). Take-off point " + skills::pointText(v.home_m) + ".";
+  if (exec_->running()) s += " A mission is running.";
+  return s;
+}
+
+json Agent::missionBriefLocked() const {
+  if (running_id_.empty()) return nullptr;
+  json j = {{"id", running_id_}, {"status", skills::to_string(exec_->status())}};
+  const int step = exec_->currentStep();
+  const auto& steps = exec_->steps();
+  j["steps_total"] = steps.size();
+  if (step >= 0 && step < static_cast<int>(steps.size())) {
+    j["step"] = step;
+    j["skill"] = steps[static_cast<std::size_t>(step)].skill;
+  }
+  return j;
+}
+
+json Agent::tracksLocked() const {
+  json out = json::array();
+  const double t = flight_->time();
+  for (const auto& tr : flight_->pilot().perception().tracker().tracks()) {
+    if (tr.status != perception::TrackStatus::kConfirmed) continue;
+    out.push_back({{"id", tr.id},
+                   {"class", tr.class_id == perception::kClassPerson ? "person" : "unknown"},
+                   {"position_m", xy(tr.positionAt(t))},
+                   {"velocity_mps", xy(tr.kf.velocity())},
+                   {"moving", tr.isMoving()},
+                   {"width_m", tr.width_m},
+                   {"height_m", tr.height_m}});
+  }
+  return out;
+}
+
+json Agent::telemetry() const {
+  std::lock_guard lock(m_);
+  const auto s = flight_->state();
+  const bool landed = exec_->landed();
+  return {{"type", "telemetry"},
+          {"t_s", flight_->time()},
+          {"mode", exec_->running() ? "mission"
+                   : landed         ? "landed"
+                                    : "hovering"},
+          {"position_m", xyz(s.position_m)},
+          {"velocity_mps", xyz(s.velocity_mps)},
+          {"yaw_deg", deg(s.yaw_rad)},
+          {"autopilot", autopilot::to_string(flight_->pilot().mode())},
+          {"mission", missionBriefLocked()},
+          {"tracks", tracksLocked()}};
+}
+
+json Agent::state() const {
+  json j = telemetry();
+  j.erase("type");
+  std::lock_guard lock(m_);
+  j["time_s"] = flight_->time();
+  j["speed_mps"] = flight_->state().velocity_mps.norm();
+  j["battery"] = nullptr;  // no battery model yet
+  j["provider"] = provider_->name();
+  j["scenario"] = scenario_.name;
+  j["sim_speed"] = config_.sim_speed;
+  j["last_event_id"] = hub_.lastId();
+  j["busy"] = exec_->running();
+  return j;
+}
+
+json Agent::world() const {
+  json obstacles = json::array();
+  for (const auto& o : scenario_.statics)
+    obstacles.push_back({{"name", o.name}, {"class", sim::to_string(o.cls)}, {"box", box(o.box)}});
+  json landmarks = json::array();
+  for (const auto& l : scenario_.landmarks)
+    landmarks.push_back(
+        {{"name", l.name}, {"position_m", xyz(l.position_m)}, {"description", l.description}});
+  std::lock_guard lock(m_);
+  const auto& info = flight_->info();
+  json people = json::array();
+  for (const auto& p : flight_->world().people())
+    people.push_back({{"position_m", xy(p.position_m)},
+                      {"velocity_mps", xy(p.velocity_mps)},
+                      {"heading_deg", deg(p.heading_rad)}});
+  return {{"scenario", scenario_.name},
+          {"description", scenario_.description},
+          {"t_s", flight_->time()},
+          {"floor", box(scenario_.floor)},
+          {"geofence", box(info.geofence)},
+          {"geofence_margin_m", info.geofence_margin_m},
+          {"min_altitude_m", info.min_altitude_m},
+          {"max_altitude_m", info.maxAltitude()},
+          {"max_speed_mps", info.max_speed_mps},
+          {"home_m", xyz(exec_->snapshot().home_m)},
+          {"obstacles", obstacles},
+          {"landmarks", landmarks},
+          {"tracks", tracksLocked()},
+          {"simulated_people",
+           {{"note", "ground truth of the simulator, for drawing; the planner never sees it"},
+            {"people", people}}}};
+}
+
+json Agent::skills() const {
+  std::lock_guard lock(m_);
+  return {{"skills", skills::libraryJson(&flight_->info())},
+          {"script_schema", skills::scriptSchema(&flight_->info(), config_.limits.script)}};
+}
+
+ApiReply Agent::chat(const std::string& text) {
+  ChatContext ctx;
+  {
+    std::lock_guard lock(m_);
+    publishLocked(json{{"type", "user_message"}, {"t_s", flight_->time()}, {"text", text}});
+    ctx = contextLocked();
+    // A stop request never waits for (or depends on) a language model.
+    const skills::Interpretation in =
+        skills::interpret(text, flight_->info(), ctx.vehicle, ctx.limits);
+    if (in.stop) {
+      ApiReply r;
+      const json brief = missionBriefLocked();
+      std::string reply;
+      if (exec_->running()) {
+        exec_->cancel("stopped by the user");
+        reply = "Stopping: braking and hovering.";
+      } else {
+        reply = exec_->landed() ? "Nothing is running; I am on the ground."
+                                : "Nothing is running; I am hovering.";
+      }
+      publishLocked(json{{"type", "reply"},
+                         {"t_s", flight_->time()},
+                         {"message", reply},
+                         {"provider", "builtin"}});
+      publishLocked(exec_->takeEvents());
+      r.body = {{"reply", reply}, {"stopped", true}};
+      if (!brief.is_null()) r.body["mission"] = {{"id", brief["id"]}, {"status", "cancelled"}};
+      return r;
+    }
+    if (exec_->running()) {
+      const std::string reply = "I am busy with mission " + running_id_ +
+                                "; say stop to end it, or wait until it is done.";
+      publishLocked(
+          json{{"type", "reply"}, {"t_s", flight_->time()}, {"message", reply}, {"error", "busy"}});
+      ApiReply r = errorReply(409, "busy", reply);
+      r.body["reply"] = reply;
+      r.body["mission"] = {{"id", running_id_}, {"status", "running"}};
+      return r;
+    }
+  }
+  // The provider may take seconds: the world keeps flying meanwhile.
+  ChatOutcome out;
+  try {
+    out = provider_->chat(text, ctx);
+  } catch (const ProviderError& e) {
+    std::lock_guard lock(m_);
+    log(std::string("chat: ") + e.what());
+    publishLocked(json{{"type", "reply"},
+                       {"t_s", flight_->time()},
+                       {"message", e.what()},
+                       {"error", "llm_unavailable"},
+                       {"provider", provider_->name()}});
+    ApiReply r = errorReply(503, "llm_unavailable", e.what());
+    r.body["reply"] = e.what();
+    return r;
+  }
+  std::lock_guard lock(m_);
+  if (out.stop) {
+    std::string reply = out.reply;
+    if (exec_->running()) exec_->cancel("stopped by the user");
+    publishLocked(json{{"type", "reply"},
+                       {"t_s", flight_->time()},
+                       {"message", reply},
+                       {"provider", provider_->name()}});
+    publishLocked(exec_->takeEvents());
+    ApiReply r;
+    r.body = {{"reply", reply}, {"stopped", true}};
+    return r;
+  }
+  if (!out.script) {
+    json ev = {{"type", "reply"},
+               {"t_s", flight_->time()},
+               {"message", out.reply},
+               {"provider", provider_->name()},
+               {"repairs", out.repairs}};
+    if (!out.problems.empty()) {
+      ev["error"] = "validation_failed";
+      publishLocked(ev);
+      ApiReply r =
+          errorReply(422, "validation_failed", "the language model did not produce a valid script",
+                     problemsJson(out.problems));
+      r.body["reply"] = out.reply;
+      r.body["repairs"] = out.repairs;
+      return r;
+    }
+    publishLocked(ev);
+    ApiReply r;
+    r.body = {{"reply", out.reply}, {"repairs", out.repairs}};
+    return r;
+  }
+  ApiReply r = startLocked(*out.script, "chat", text, out.reply);
+  r.body["reply"] = out.reply;
+  r.body["repairs"] = out.repairs;
+  if (r.status == 201) r.status = 200;
+  return r;
+}
+
+ApiReply Agent::submitMission(const json& script) {
+  std::lock_guard lock(m_);
+  return startLocked(script, "api", "", "");
+}
+
+ApiReply Agent::startLocked(const json& script, const std::string& source,
+                            const std::string& request, const std::string& reply) {
+  auto refuse = [&](ApiReply r) {
+    if (!reply.empty() || source == "chat")
+      publishLocked(json{{"type", "reply"},
+                         {"t_s", flight_->time()},
+                         {"message", r.body["error"]["message"]},
+                         {"error", r.body["error"]["code"]}});
+    return r;
+  };
+  if (exec_->running())
+    return refuse(
+        errorReply(409, "busy", "mission " + running_id_ + " is running; cancel it first or wait"));
+  const auto v =
+      skills::validateScript(script, flight_->info(), exec_->snapshot(), config_.limits.script);
+  if (!v.ok())
+    return refuse(errorReply(422, "validation_failed",
+                             "the script is invalid (" + std::to_string(v.problems.size()) +
+                                 " problem" + (v.problems.size() == 1 ? "" : "s") +
+                                 "); nothing moved",
+                             problemsJson(v.problems)));
+  const std::string id = "m-" + std::to_string(next_mission_);
+  MissionRecord rec;
+  rec.id = id;
+  rec.source = source;
+  rec.request = request;
+  rec.created_at = utcNow();
+  rec.script = script;
+  records_.push_back(std::move(rec));
+  if (!exec_->start(id, v.steps)) {
+    records_.pop_back();
+    return refuse(errorReply(409, "wrong_state",
+                             "the vehicle cannot start a mission now (landing after an "
+                             "emergency stop)"));
+  }
+  ++next_mission_;
+  running_id_ = id;
+  while (records_.size() > static_cast<std::size_t>(config_.limits.max_missions_kept) &&
+         records_.front().id != id)
+    records_.pop_front();
+  if (!reply.empty())
+    publishLocked(json{{"type", "reply"},
+                       {"t_s", flight_->time()},
+                       {"message", reply},
+                       {"provider", provider_->name()},
+                       {"mission_id", id}});
+  publishLocked(json{{"type", "mission_created"},
+                     {"t_s", flight_->time()},
+                     {"mission_id", id},
+                     {"message", ""},
+                     {"data", {{"script", script}, {"source", source}}}});
+  publishLocked(exec_->takeEvents());
+  log("mission " + id + " started (" + source + ", " + std::to_string(v.steps.size()) + " steps)");
+  ApiReply r;
+  r.status = 201;
+  r.body = {{"script", script},
+            {"mission",
+             {{"id", id},
+              {"status", skills::to_string(exec_->running() ? skills::MissionStatus::kRunning
+                                                            : exec_->status())},
+              {"steps_total", v.steps.size()},
+              {"expected_duration_s", v.expected_duration_s}}}};
+  return r;
+}
+
+ApiReply Agent::cancelMission(const std::string& id) {
+  std::lock_guard lock(m_);
+  MissionRecord* rec = findLocked(id);
+  if (!rec) return errorReply(404, "not_found", "no mission " + id);
+  if (running_id_ != id || !exec_->running())
+    return errorReply(
+        409, "not_running",
+        "mission " + id + " is not running (" + skills::to_string(rec->report.status) + ")");
+  exec_->cancel("cancelled by the user");
+  publishLocked(exec_->takeEvents());
+  ApiReply r;
+  r.body = {{"mission", {{"id", id}, {"status", skills::to_string(rec->report.status)}}}};
+  return r;
+}
+
+ApiReply Agent::emergencyStop() {
+  std::lock_guard lock(m_);
+  const std::string id = running_id_;
+  exec_->emergencyStop();
+  publishLocked(exec_->takeEvents());
+  log("emergency stop" + (id.empty() ? std::string() : " (mission " + id + ")"));
+  ApiReply r;
+  r.body = {{"stopped", true},
+            {"action", config_.estop_action},
+            {"mission", id.empty() ? json(nullptr) : json{{"id", id}, {"status", "stopped"}}}};
+  return r;
+}
+
+ApiReply Agent::missions() const {
+  std::lock_guard lock(m_);
+  json list = json::array();
+  for (auto it = records_.rbegin(); it != records_.rend(); ++it) {
+    json j = it->toJson(false);
+    if (it->id == running_id_) {
+      j["status"] = "running";
+      j["step"] = exec_->currentStep();
+    }
+    list.push_back(std::move(j));
+  }
+  ApiReply r;
+  r.body = {{"missions", list}};
+  return r;
+}
+
+ApiReply Agent::mission(const std::string& id) const {
+  std::lock_guard lock(m_);
+  const MissionRecord* rec = findLocked(id);
+  if (!rec) return errorReply(404, "not_found", "no mission " + id);
+  ApiReply r;
+  r.body = rec->toJson(true);
+  if (rec->id == running_id_) {
+    r.body["status"] = "running";
+    r.body["step"] = exec_->currentStep();
+    r.body["result"] = nullptr;
+  }
+  return r;
+}
+
+Agent::Truth Agent::truth() const {
+  std::lock_guard lock(m_);
+  Truth t;
+  t.position_m = flight_->world().uav().position_m;
+  t.landed = exec_->landed();
+  t.collided = flight_->collided();
+  t.min_person_clearance_m = flight_->minPersonClearance();
+  t.time_s = flight_->time();
+  t.distance_m = flight_->distanceFlown();
+  t.mission_running = exec_->running();
+  return t;
+}
+
+}  // namespace sf::server

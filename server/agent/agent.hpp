@@ -1,0 +1,126 @@
+#pragma once
+// The agent: the simulated vehicle (world, camera, perception, autopilot),
+// the mission executor over it, the LLM provider and the mission history,
+// behind one lock, with the world advancing on its own thread paced to the
+// wall clock. Every REST operation is a method here returning the status and
+// JSON body the HTTP layer sends; every event goes to the EventHub in order.
+//
+// Whatever a provider proposes, the executor decides: a script is validated
+// again against the vehicle as it is when the mission starts, one mission runs
+// at a time, and the emergency stop is always accepted.
+
+#include "server/agent/config.hpp"
+#include "server/agent/event_hub.hpp"
+#include "server/agent/provider.hpp"
+#include "sim/scenario.hpp"
+#include "skills/executor.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <condition_variable>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+
+namespace sf::server {
+
+/// A REST answer: status and JSON body.
+struct ApiReply {
+  int status = 200;
+  nlohmann::json body = nlohmann::json::object();
+};
+/// {"error": {"code", "message", "details"}} with its status.
+ApiReply errorReply(int status, const std::string& code, const std::string& message,
+                    nlohmann::json details = nlohmann::json::array());
+
+/// One mission, from its request to its result.
+struct MissionRecord {
+  std::string id;
+  std::string source;      ///< "chat" or "api"
+  std::string request;     ///< the user's text (chat)
+  std::string created_at;  ///< UTC, ISO 8601
+  nlohmann::json script;
+  std::vector<nlohmann::json> events;  ///< as streamed, with ids
+  std::size_t events_dropped = 0;
+  skills::MissionReport report;
+  nlohmann::json toJson(bool with_events) const;
+};
+
+class Agent {
+ public:
+  Agent(const ServerConfig& config, const sim::Scenario& scenario,
+        std::unique_ptr<Provider> provider);
+  ~Agent();
+  Agent(const Agent&) = delete;
+  Agent& operator=(const Agent&) = delete;
+
+  /// Starts and stops the world's thread (stop also closes the event hub).
+  void start();
+  void stop();
+
+  ApiReply chat(const std::string& text);
+  ApiReply submitMission(const nlohmann::json& script);
+  ApiReply cancelMission(const std::string& id);
+  ApiReply emergencyStop();
+  ApiReply missions() const;
+  ApiReply mission(const std::string& id) const;
+  nlohmann::json state() const;
+  nlohmann::json world() const;
+  nlohmann::json skills() const;
+  /// Small and frequent: pose, velocity, mode, mission, tracks.
+  nlohmann::json telemetry() const;
+
+  EventHub& hub() { return hub_; }
+  const ServerConfig& config() const { return config_; }
+  std::string providerName() const { return provider_->name(); }
+
+  /// Ground truth of the simulated world, for tests and the report (never used
+  /// to fly).
+  struct Truth {
+    Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
+    bool landed = true;
+    bool collided = false;
+    double min_person_clearance_m = 1e9;
+    double time_s = 0.0;
+    double distance_m = 0.0;
+    bool mission_running = false;
+  };
+  Truth truth() const;
+
+ private:
+  void loop();
+  void tickLocked();
+  void publishLocked(std::vector<skills::MissionEvent> events);
+  void publishLocked(nlohmann::json event);
+  ApiReply startLocked(const nlohmann::json& script, const std::string& source,
+                       const std::string& request, const std::string& reply);
+  MissionRecord* findLocked(const std::string& id);
+  const MissionRecord* findLocked(const std::string& id) const;
+  void finishRecordLocked(MissionRecord& r);
+  ChatContext contextLocked() const;
+  std::string vehicleTextLocked() const;
+  nlohmann::json missionBriefLocked() const;
+  nlohmann::json tracksLocked() const;
+
+  const ServerConfig config_;
+  const sim::Scenario scenario_;
+  std::unique_ptr<Provider> provider_;
+  EventHub hub_;
+
+  mutable std::mutex m_;
+  std::unique_ptr<skills::SimFlight> flight_;
+  std::unique_ptr<skills::MissionExecutor> exec_;
+  std::deque<MissionRecord> records_;  ///< oldest first
+  std::string running_id_;             ///< the record the executor's mission writes to
+  int next_mission_ = 1;
+
+  std::thread thread_;
+  std::mutex run_m_;
+  std::condition_variable run_cv_;
+  bool stopping_ = false;
+};
+
+}  // namespace sf::server

@@ -1,0 +1,79 @@
+#pragma once
+// The server's configuration: defaults, then a JSON file, then the
+// environment, then command-line flags, each overriding the one before
+// (docs/server.md lists every key). check() refuses what must not run: a
+// listener beyond loopback without a bearer token, an LLM provider without its
+// endpoint.
+
+#include "skills/script.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <functional>
+#include <stdexcept>
+#include <string>
+
+namespace sf::server {
+
+struct LlmConfig {
+  std::string provider = "builtin";  ///< builtin | openai
+  std::string base_url;  ///< e.g. https://api.openai.com/v1 (…/chat/completions is appended)
+  std::string model;
+  std::string api_key;  ///< never logged; also from $SAFEFLIGHT_LLM_API_KEY or $OPENAI_API_KEY
+  std::string mode = "tools";  ///< tools (one run_script tool) | json (JSON object output)
+  double timeout_s = 30.0;     ///< per attempt, whole request
+  double connect_timeout_s = 5.0;
+  int retries = 2;         ///< further attempts after a timeout, a connection error, 429 or 5xx
+  double backoff_s = 0.5;  ///< wait before retry k: backoff_s * 2^k
+  int max_repairs = 2;     ///< invalid scripts sent back with their problems at most this often
+  double temperature = 0.0;
+  std::string prompts_dir = "prompts";
+};
+
+struct LimitsConfig {
+  std::size_t max_body_bytes = 256 * 1024;  ///< larger request bodies get 413
+  int max_sse_clients = 16;                 ///< more get 503 too_many_clients
+  std::size_t max_text_chars = 2000;        ///< a chat request's text
+  int max_missions_kept = 200;              ///< history in memory
+  skills::ScriptLimits script;
+};
+
+struct ServerConfig {
+  std::string host = "127.0.0.1";
+  int port = 8080;
+  std::string token;  ///< bearer token; required when host is not loopback
+  std::string scenario = "scenarios/corridor.json";
+  std::uint64_t seed = 1;
+  double sim_speed = 1.0;             ///< simulated seconds per wall-clock second
+  std::string data_dir;               ///< where finished missions are written (none when empty)
+  std::string estop_action = "hold";  ///< hold | land
+  LlmConfig llm;
+  LimitsConfig limits;
+};
+
+/// A configuration that cannot be used: where (file and key) and why.
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Applies a JSON config file's keys over `config`. Unknown keys, wrong types
+/// and out-of-range values are errors that name the file and the key.
+void applyConfigFile(ServerConfig& config, const std::string& path);
+void applyConfigJson(ServerConfig& config, const nlohmann::json& j, const std::string& source);
+
+/// Applies SAFEFLIGHT_* variables (and OPENAI_API_KEY when no key is set).
+using GetEnv = std::function<const char*(const char*)>;
+void applyEnvironment(ServerConfig& config, const GetEnv& getenv);
+
+/// Empty when the configuration can run, else why not.
+std::string check(const ServerConfig& config);
+
+/// 127.0.0.1, ::1, localhost and the rest of 127.0.0.0/8.
+bool isLoopback(const std::string& host);
+
+/// The configuration for logs and /state: secrets replaced by "(set)".
+nlohmann::json redacted(const ServerConfig& config);
+
+}  // namespace sf::server

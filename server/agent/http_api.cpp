@@ -1,0 +1,392 @@
+#include "server/agent/http_api.hpp"
+
+#include "server/agent/log.hpp"
+
+#include <httplib.h>
+
+#include <chrono>
+#include <cstdio>
+
+namespace sf::server {
+
+using httplib::Request;
+using httplib::Response;
+using nlohmann::json;
+
+namespace {
+
+constexpr auto kTelemetryPeriod = std::chrono::milliseconds(200);
+constexpr auto kKeepAlivePeriod = std::chrono::seconds(15);
+
+void send(Response& res, const ApiReply& r) {
+  res.status = r.status;
+  res.set_content(r.body.dump(-1, ' ', false, json::error_handler_t::replace), "application/json");
+}
+
+void sendError(Response& res, int status, const std::string& code, const std::string& message,
+               json details = json::array()) {
+  send(res, errorReply(status, code, message, std::move(details)));
+}
+
+/// The request body as a JSON object with only `allowed` keys; sends the
+/// error and returns nullopt when it is not one.
+std::optional<json> jsonBody(const Request& req, Response& res,
+                             std::initializer_list<const char*> allowed) {
+  if (req.body.empty()) {
+    sendError(res, 400, "malformed_json", "the body must be a JSON object; it is empty");
+    return std::nullopt;
+  }
+  json j;
+  try {
+    j = json::parse(req.body);
+  } catch (const json::parse_error& e) {
+    sendError(res, 400, "malformed_json",
+              "the body is not valid JSON (at byte " + std::to_string(e.byte) + ")");
+    return std::nullopt;
+  }
+  if (!j.is_object()) {
+    sendError(res, 400, "invalid_request", "the body must be a JSON object");
+    return std::nullopt;
+  }
+  json unknown = json::array();
+  for (const auto& [k, v] : j.items()) {
+    bool ok = false;
+    for (const char* a : allowed) ok = ok || k == a;
+    if (!ok) unknown.push_back({{"path", "/" + k}, {"message", "is not a known field"}});
+  }
+  if (!unknown.empty()) {
+    std::string known;
+    for (const char* a : allowed) known += (known.empty() ? "" : ", ") + std::string(a);
+    sendError(res, 400, "invalid_request", "unknown field(s); this request takes: " + known,
+              unknown);
+    return std::nullopt;
+  }
+  return j;
+}
+
+const char* defaultCode(int status) {
+  switch (status) {
+    case 400:
+      return "bad_request";
+    case 401:
+      return "unauthenticated";
+    case 404:
+      return "not_found";
+    case 405:
+      return "method_not_allowed";
+    case 408:
+      return "timeout";
+    case 413:
+      return "payload_too_large";
+    case 414:
+      return "uri_too_long";
+    case 416:
+      return "range_not_satisfiable";
+    case 503:
+      return "unavailable";
+    default:
+      return status >= 500 ? "internal" : "bad_request";
+  }
+}
+
+}  // namespace
+
+bool constantTimeEquals(const std::string& a, const std::string& b) {
+  // Every byte of the longer string is looked at, whatever matches.
+  const std::size_t n = std::max(a.size(), b.size());
+  unsigned diff = static_cast<unsigned>(a.size() ^ b.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    const unsigned char x = i < a.size() ? static_cast<unsigned char>(a[i]) : 0;
+    const unsigned char y = i < b.size() ? static_cast<unsigned char>(b[i]) : 0;
+    diff |= static_cast<unsigned>(x ^ y);
+  }
+  return diff == 0;
+}
+
+const std::vector<Route>& HttpApi::routes() {
+  static const std::vector<Route> r = {
+      {"GET", "/"},
+      {"GET", "/healthz"},
+      {"GET", "/api/v1/openapi.json"},
+      {"GET", "/api/v1/state"},
+      {"GET", "/api/v1/world"},
+      {"GET", "/api/v1/skills"},
+      {"POST", "/api/v1/chat"},
+      {"POST", "/api/v1/missions"},
+      {"GET", "/api/v1/missions"},
+      {"GET", "/api/v1/missions/{id}"},
+      {"POST", "/api/v1/missions/{id}/cancel"},
+      {"POST", "/api/v1/estop"},
+      {"GET", "/api/v1/events"},
+  };
+  return r;
+}
+
+HttpApi::HttpApi(Agent& agent, const ServerConfig& config)
+    : agent_(agent), config_(config), server_(std::make_unique<httplib::Server>()) {
+  // Each event stream holds a worker while open: room for all of them and for
+  // the requests that come meanwhile.
+  const std::size_t workers = static_cast<std::size_t>(config_.limits.max_sse_clients) + 8;
+  server_->new_task_queue = [workers] { return new httplib::ThreadPool(workers); };
+  server_->set_payload_max_length(config_.limits.max_body_bytes);
+  server_->set_keep_alive_timeout(5);
+  server_->set_read_timeout(10, 0);
+  server_->set_write_timeout(10, 0);
+  registerRoutes();
+}
+
+HttpApi::~HttpApi() {
+  stop();
+}
+
+int HttpApi::bind() {
+  if (config_.port == 0) return server_->bind_to_any_port(config_.host);
+  return server_->bind_to_port(config_.host, config_.port) ? config_.port : -1;
+}
+
+bool HttpApi::listen() {
+  return server_->listen_after_bind();
+}
+
+void HttpApi::stop() {
+  stopping_->store(true);
+  if (server_) server_->stop();
+}
+
+void HttpApi::registerRoutes() {
+  httplib::Server& s = *server_;
+
+  s.set_pre_routing_handler([this](const Request& req, Response& res) {
+    if (config_.token.empty() || req.path == "/healthz")
+      return httplib::Server::HandlerResponse::Unhandled;
+    std::string given;
+    const std::string auth = req.get_header_value("Authorization");
+    if (auth.rfind("Bearer ", 0) == 0)
+      given = auth.substr(7);
+    else if (req.has_param("access_token"))  // EventSource cannot set headers
+      given = req.get_param_value("access_token");
+    if (!given.empty() && constantTimeEquals(given, config_.token))
+      return httplib::Server::HandlerResponse::Unhandled;
+    res.set_header("WWW-Authenticate", "Bearer realm=\"safeflight\"");
+    sendError(res, 401, "unauthenticated",
+              given.empty() ? "this server needs a bearer token: send 'Authorization: Bearer TOKEN'"
+                            : "the bearer token is not valid");
+    return httplib::Server::HandlerResponse::Handled;
+  });
+
+  s.set_error_handler(httplib::Server::HandlerWithResponse(
+      [](const Request& req, Response& res) -> httplib::Server::HandlerResponse {
+        if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
+        std::string message;
+        switch (res.status) {
+          case 404:
+            message = "no route " + req.method + " " + req.path;
+            break;
+          case 413:
+            message = "the request body is larger than the server's limit";
+            break;
+          case 400:
+            message = "the request could not be read";
+            break;
+          default:
+            message = "HTTP " + std::to_string(res.status);
+            break;
+        }
+        sendError(res, res.status, defaultCode(res.status), message);
+        return httplib::Server::HandlerResponse::Handled;
+      }));
+
+  s.set_exception_handler([](const Request& req, Response& res, std::exception_ptr ep) {
+    std::string what = "unknown";
+    try {
+      if (ep) std::rethrow_exception(ep);
+    } catch (const std::exception& e) {
+      what = e.what();
+    } catch (...) {
+    }
+    log("error: " + req.method + " " + req.path + ": " + what);
+    sendError(res, 500, "internal", "the server failed on this request; it was not carried out");
+  });
+
+  s.set_logger([](const Request& req, const Response& res) {
+    // The path without its query (which may hold an access token).
+    log(req.method + " " + req.path + " " + std::to_string(res.status));
+  });
+
+  s.Get("/", [this](const Request&, Response& res) {
+    send(res, {200,
+               {{"name", "safeflight"},
+                {"scenario", agent_.state().value("scenario", "")},
+                {"api", "/api/v1/openapi.json"},
+                {"events", "/api/v1/events"},
+                {"docs", "docs/api.md in the source tree"}}});
+  });
+
+  s.Get("/healthz", [this](const Request&, Response& res) {
+    send(res, {200, {{"status", "ok"}, {"provider", agent_.providerName()}}});
+  });
+
+  s.Get("/api/v1/openapi.json",
+        [](const Request&, Response& res) { res.set_content(openApiJson(), "application/json"); });
+
+  s.Get("/api/v1/state", [this](const Request&, Response& res) {
+    send(res, {200, agent_.state()});
+  });
+  s.Get("/api/v1/world", [this](const Request&, Response& res) {
+    send(res, {200, agent_.world()});
+  });
+  s.Get("/api/v1/skills", [this](const Request&, Response& res) {
+    send(res, {200, agent_.skills()});
+  });
+
+  s.Post("/api/v1/chat", [this](const Request& req, Response& res) {
+    const auto body = jsonBody(req, res, {"text"});
+    if (!body) return;
+    if (!body->contains("text") || !(*body)["text"].is_string()) {
+      sendError(
+          res, 400, "invalid_request", "\"text\" must be a string",
+          json::array({{{"path", "/text"}, {"message", "is required and must be a string"}}}));
+      return;
+    }
+    const std::string text = (*body)["text"].get<std::string>();
+    if (text.find_first_not_of(" \t\r\n") == std::string::npos) {
+      sendError(res, 400, "invalid_request", "\"text\" is empty: say what the drone should do");
+      return;
+    }
+    if (text.size() > config_.limits.max_text_chars) {
+      sendError(res, 400, "invalid_request",
+                "\"text\" is longer than " + std::to_string(config_.limits.max_text_chars) +
+                    " characters");
+      return;
+    }
+    send(res, agent_.chat(text));
+  });
+
+  s.Post("/api/v1/missions", [this](const Request& req, Response& res) {
+    const auto body = jsonBody(req, res, {"script"});
+    if (!body) return;
+    if (!body->contains("script") || !(*body)["script"].is_object()) {
+      sendError(
+          res, 400, "invalid_request", "\"script\" must be a skill script object",
+          json::array({{{"path", "/script"}, {"message", "is required and must be an object"}}}));
+      return;
+    }
+    const json& script = (*body)["script"];
+    if (script.dump().size() > config_.limits.script.max_bytes) {
+      sendError(res, 413, "payload_too_large",
+                "the script is larger than " + std::to_string(config_.limits.script.max_bytes) +
+                    " bytes");
+      return;
+    }
+    send(res, agent_.submitMission(script));
+  });
+
+  s.Get("/api/v1/missions",
+        [this](const Request&, Response& res) { send(res, agent_.missions()); });
+  s.Get(R"(/api/v1/missions/([A-Za-z0-9_.-]{1,64}))",
+        [this](const Request& req, Response& res) { send(res, agent_.mission(req.matches[1])); });
+  s.Post(R"(/api/v1/missions/([A-Za-z0-9_.-]{1,64})/cancel)",
+         [this](const Request& req, Response& res) {
+           send(res, agent_.cancelMission(req.matches[1]));
+         });
+  // The emergency stop takes no body and is never refused.
+  s.Post("/api/v1/estop",
+         [this](const Request&, Response& res) { send(res, agent_.emergencyStop()); });
+
+  s.Get("/api/v1/events", [this](const Request& req, Response& res) {
+    // Resume point: the Last-Event-ID header (EventSource sends it when it
+    // reconnects), else ?last_event_id=N; none means new events only.
+    std::string resume = req.get_header_value("Last-Event-ID");
+    if (resume.empty() && req.has_param("last_event_id"))
+      resume = req.get_param_value("last_event_id");
+    std::int64_t after = agent_.hub().lastId();
+    if (!resume.empty()) {
+      try {
+        std::size_t used = 0;
+        after = std::stoll(resume, &used);
+        if (used != resume.size() || after < 0) throw std::invalid_argument(resume);
+      } catch (const std::exception&) {
+        sendError(res, 400, "invalid_request",
+                  "Last-Event-ID must be a non-negative whole number (got \"" + resume + "\")");
+        return;
+      }
+    }
+    const bool telemetry = req.get_param_value("telemetry") != "0";
+    const int cap = config_.limits.max_sse_clients;
+    if (sse_clients_->fetch_add(1) >= cap) {
+      sse_clients_->fetch_sub(1);
+      res.set_header("Retry-After", "5");
+      sendError(res, 503, "too_many_clients",
+                "the server already streams to " + std::to_string(cap) +
+                    " clients (its limit); try again later");
+      return;
+    }
+    // Held by the stream's provider: the count drops when httplib lets go of
+    // it, whether the stream ended or the client vanished.
+    std::shared_ptr<void> slot(nullptr, [count = sse_clients_](void*) { count->fetch_sub(1); });
+    struct Stream {
+      std::int64_t after = 0;
+      bool started = false;
+      std::chrono::steady_clock::time_point last_write, last_telemetry;
+    };
+    auto st = std::make_shared<Stream>();
+    st->after = after;
+    res.set_header("Cache-Control", "no-cache");
+    res.set_header("X-Accel-Buffering", "no");
+    res.set_chunked_content_provider(
+        "text/event-stream", [this, st, slot, telemetry](std::size_t, httplib::DataSink& sink) {
+          using clock = std::chrono::steady_clock;
+          auto write = [&](const std::string& frame) {
+            if (!sink.write(frame.data(), frame.size())) return false;
+            st->last_write = clock::now();
+            return true;
+          };
+          if (!st->started) {
+            st->started = true;
+            const std::int64_t last = agent_.hub().lastId();
+            if (!write("retry: 2000\n: connected; last event id " + std::to_string(last) + "\n\n"))
+              return false;
+            if (st->after > last) {
+              // An id from before a restart, or made up: say so, go on from now.
+              const json lost = {{"type", "events_lost"},
+                                 {"message", "event " + std::to_string(st->after) +
+                                                 " is newer than this server's last event " +
+                                                 std::to_string(last) + "; continuing from there"}};
+              if (!write("event: events_lost\ndata: " + lost.dump() + "\n\n")) return false;
+              st->after = last;
+            }
+          }
+          if (stopping_->load()) {
+            sink.done();
+            return true;
+          }
+          const auto batch = agent_.hub().waitAfter(st->after, kTelemetryPeriod);
+          if (batch.closed) {
+            sink.done();
+            return true;
+          }
+          if (batch.gap) {
+            const json lost = {{"type", "events_lost"},
+                               {"message", "some events after " + std::to_string(st->after) +
+                                               " are no longer kept; GET /api/v1/missions/{id} "
+                                               "has every event of a mission"}};
+            if (!write("event: events_lost\ndata: " + lost.dump() + "\n\n")) return false;
+          }
+          for (const auto& e : batch.events) {
+            if (!write("id: " + std::to_string(e.id) + "\ndata: " + e.data + "\n\n")) return false;
+            st->after = e.id;
+          }
+          const auto now = clock::now();
+          if (telemetry && now - st->last_telemetry >= kTelemetryPeriod) {
+            st->last_telemetry = now;
+            if (!write("event: telemetry\ndata: " + agent_.telemetry().dump() + "\n\n"))
+              return false;
+          } else if (now - st->last_write >= kKeepAlivePeriod) {
+            if (!write(": keep-alive\n\n")) return false;
+          }
+          return true;
+        });
+  });
+}
+
+}  // namespace sf::server
