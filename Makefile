@@ -35,6 +35,7 @@ bench: build
 	@$(BUILD_DIR)/safeflight bench max-speed --plot $(BUILD_DIR)/max-speed.svg
 	@$(BUILD_DIR)/safeflight bench scenes --plot $(BUILD_DIR)/scenes.svg
 	@$(BUILD_DIR)/safeflight bench cycle
+	@$(BUILD_DIR)/safeflight bench chat-latency
 
 format:
 	@clang-format -i $$(git ls-files '*.cpp' '*.hpp')

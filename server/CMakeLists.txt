@@ -38,6 +38,7 @@ add_library(sf_commands
   commands/render.cpp
   commands/serve.cpp
   commands/bench.cpp
+  commands/chat_bench.cpp
   commands/run.cpp)
 target_link_libraries(sf_commands
   PUBLIC sf_cli

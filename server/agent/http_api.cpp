@@ -285,13 +285,16 @@ void HttpApi::registerRoutes() {
         [this](const Request&, Response& res) { send(res, agent_.missions()); });
   s.Get(R"(/api/v1/missions/([A-Za-z0-9_.-]{1,64}))",
         [this](const Request& req, Response& res) { send(res, agent_.mission(req.matches[1])); });
+  // Cancel and the emergency stop take no body. They are content-reader
+  // routes so that a POST without Content-Length (`curl -X POST`) is not
+  // refused for its missing body: the emergency stop is never refused.
   s.Post(R"(/api/v1/missions/([A-Za-z0-9_.-]{1,64})/cancel)",
-         [this](const Request& req, Response& res) {
+         [this](const Request& req, Response& res, const httplib::ContentReader&) {
            send(res, agent_.cancelMission(req.matches[1]));
          });
-  // The emergency stop takes no body and is never refused.
-  s.Post("/api/v1/estop",
-         [this](const Request&, Response& res) { send(res, agent_.emergencyStop()); });
+  s.Post("/api/v1/estop", [this](const Request&, Response& res, const httplib::ContentReader&) {
+    send(res, agent_.emergencyStop());
+  });
 
   s.Get("/api/v1/events", [this](const Request& req, Response& res) {
     // Resume point: the Last-Event-ID header (EventSource sends it when it

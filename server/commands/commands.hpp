@@ -14,6 +14,8 @@ int serve(const Args& args);
 /// Asks a running serve() to return (as SIGINT does). Safe from any thread.
 void stopServing();
 int bench(const Args& args);
+/// `safeflight bench chat-latency` (here, not in bench/: it needs the server).
+int chatLatencyBench(const Args& args);
 /// A mission headless in lockstep (skills issue).
 int run(const Args& args);
 /// A skill script's validation result.

@@ -4,6 +4,11 @@
 
 #include "server_fixture.hpp"
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
 #include <fstream>
 #include <sstream>
 
@@ -101,6 +106,27 @@ TEST(HttpApi, MissionsAreValidatedStartedListedAndOneRunsAtATime) {
   ASSERT_EQ(list.size(), 2u);
   EXPECT_EQ(list[0]["id"], second["mission"]["id"]);
   EXPECT_EQ(list[1]["id"], id);
+}
+
+// `curl -X POST $SF/api/v1/estop` sends no Content-Length; it must still stop.
+TEST(HttpApi, TheEmergencyStopNeedsNoBody) {
+  TestServer s(testConfig(), builtin());
+  ASSERT_EQ(s.post("/api/v1/missions", {{"script", kHover}}).first, 201);
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(static_cast<std::uint16_t>(s.port()));
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+  const std::string request = "POST /api/v1/estop HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n";
+  ASSERT_EQ(::send(fd, request.data(), request.size(), 0), static_cast<ssize_t>(request.size()));
+  std::string answer;
+  char buf[4096];
+  for (ssize_t n; (n = ::recv(fd, buf, sizeof buf, 0)) > 0;) answer.append(buf, static_cast<std::size_t>(n));
+  ::close(fd);
+  EXPECT_EQ(answer.rfind("HTTP/1.1 200", 0), 0u) << answer;
+  EXPECT_NE(answer.find("\"stopped\":true"), std::string::npos) << answer;
+  EXPECT_FALSE(s.agent().truth().mission_running);
 }
 
 TEST(HttpApi, CancelBrakesAndHovers) {
