@@ -16,7 +16,7 @@ using nlohmann::json;
 namespace {
 
 constexpr auto kTelemetryPeriod = std::chrono::milliseconds(200);
-constexpr auto kKeepAlivePeriod = std::chrono::seconds(15);
+constexpr auto kKeepAlivePeriod = std::chrono::seconds(5);  // also finds vanished clients
 
 void send(Response& res, const ApiReply& r) {
   res.status = r.status;

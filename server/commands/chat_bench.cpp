@@ -94,7 +94,9 @@ class Listener {
   std::thread thread_;
 };
 
-double ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
+double ms(Clock::duration d) {
+  return std::chrono::duration<double, std::milli>(d).count();
+}
 
 }  // namespace
 
@@ -151,11 +153,18 @@ int chatLatencyBench(const Args& args) {
       }
       const json body = json::parse(r->body);
       const std::string id = body["mission"]["id"];
-      const auto reply = events.waitFor([](const json& e) { return e.value("type", "") == "reply"; }, 5);
+      const auto reply =
+          events.waitFor([](const json& e) { return e.value("type", "") == "reply"; }, 5);
       const auto started = events.waitFor(
-          [&](const json& e) { return e.value("type", "") == "mission_started" && e.value("mission_id", "") == id; }, 5);
+          [&](const json& e) {
+            return e.value("type", "") == "mission_started" && e.value("mission_id", "") == id;
+          },
+          5);
       const auto done = events.waitFor(
-          [&](const json& e) { return e.value("type", "") == "mission_finished" && e.value("mission_id", "") == id; }, 60);
+          [&](const json& e) {
+            return e.value("type", "") == "mission_finished" && e.value("mission_id", "") == id;
+          },
+          60);
       if (!reply || !started || !done) {
         ++failures;
         continue;
@@ -194,9 +203,10 @@ int chatLatencyBench(const Args& args) {
                      .dump(2)
               << "\n";
   } else {
-    std::printf("chat latency, builtin provider, %zu of %lld requests measured (%d failed), "
-                "world at %.1fx wall clock\n\n",
-                to_reply.size(), n, failures, config.sim_speed);
+    std::printf(
+        "chat latency, builtin provider, %zu of %lld requests measured (%d failed), "
+        "world at %.1fx wall clock\n\n",
+        to_reply.size(), n, failures, config.sim_speed);
     std::printf("%-38s %8s %8s %8s\n", "from POST /api/v1/chat to", "median", "p90", "max");
     row("first streamed feedback (reply), ms", to_reply);
     row("mission_started event, ms", to_mission);

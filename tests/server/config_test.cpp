@@ -4,6 +4,8 @@
 #include "server/agent/config.hpp"
 #include "server/agent/provider.hpp"
 #include "server/commands/commands.hpp"
+#include "sim/scenario.hpp"
+#include "skills/sim_flight.hpp"
 
 #include <gtest/gtest.h>
 
@@ -117,6 +119,42 @@ TEST(ServerConfig, RedactedHidesSecrets) {
   EXPECT_EQ(text.find("secret-token"), std::string::npos);
   EXPECT_EQ(text.find("sk-secret"), std::string::npos);
   EXPECT_NE(text.find("(set)"), std::string::npos);
+}
+
+// The few-shot examples teach the model the script format: each must be valid
+// in any world, from landed when it takes off, else from flying.
+TEST(Prompts, TheExamplesAreValidScripts) {
+  const Prompts p = loadPrompts(std::string(SAFEFLIGHT_SOURCE_DIR) + "/prompts");
+  for (const char* scenario : {"corridor", "scene2"}) {
+    const auto world = skills::worldInfo(
+        sim::loadScenario(std::string(SAFEFLIGHT_SOURCE_DIR) + "/scenarios/" + scenario + ".json"));
+    for (const auto& ex : p.examples) {
+      if (!ex.contains("script")) continue;
+      skills::VehicleSnapshot v;
+      v.position_m =
+          world.landmarks.empty() ? Eigen::Vector3d(1, 0, 1.2) : world.landmarks[0].position_m;
+      v.flying = ex["script"]["steps"][0]["skill"] != "takeoff";
+      if (!v.flying) v.position_m.z() = 0;
+      const auto r = skills::validateScript(ex["script"], world, v);
+      EXPECT_TRUE(r.ok()) << scenario << ": " << ex["user"] << "\n" << skills::toString(r.problems);
+    }
+  }
+}
+
+TEST(Prompts, TheSystemPromptIsFilledIn) {
+  const Prompts p = loadPrompts(std::string(SAFEFLIGHT_SOURCE_DIR) + "/prompts");
+  const auto world = skills::worldInfo(
+      sim::loadScenario(std::string(SAFEFLIGHT_SOURCE_DIR) + "/scenarios/scene2.json"));
+  ChatContext ctx;
+  ctx.world = &world;
+  ctx.vehicle_text = "Landed at (0.0, 0.0, 0.0).";
+  const std::string s = renderSystemPrompt(p, ctx);
+  EXPECT_EQ(s.find("{{"), std::string::npos);
+  EXPECT_NE(s.find("behind_wall"), std::string::npos);
+  EXPECT_NE(s.find("altitude_m (number, optional"), std::string::npos);
+  EXPECT_NE(s.find("Landed at (0.0, 0.0, 0.0)."), std::string::npos);
+  for (const auto& skill : skills::skillLibrary())
+    EXPECT_NE(s.find("- " + skill.name + ":"), std::string::npos) << skill.name;
 }
 
 TEST(Prompts, MissingOrBrokenPromptFilesAreConfigErrors) {

@@ -9,6 +9,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -122,7 +123,8 @@ TEST(HttpApi, TheEmergencyStopNeedsNoBody) {
   ASSERT_EQ(::send(fd, request.data(), request.size(), 0), static_cast<ssize_t>(request.size()));
   std::string answer;
   char buf[4096];
-  for (ssize_t n; (n = ::recv(fd, buf, sizeof buf, 0)) > 0;) answer.append(buf, static_cast<std::size_t>(n));
+  for (ssize_t n; (n = ::recv(fd, buf, sizeof buf, 0)) > 0;)
+    answer.append(buf, static_cast<std::size_t>(n));
   ::close(fd);
   EXPECT_EQ(answer.rfind("HTTP/1.1 200", 0), 0u) << answer;
   EXPECT_NE(answer.find("\"stopped\":true"), std::string::npos) << answer;
@@ -231,9 +233,9 @@ TEST(HttpApi, ATokenIsRequiredOnEveryRouteButHealthz) {
   EXPECT_EQ(s.get("/api/v1/missions").second["missions"].size(), 0u);
   EXPECT_EQ(s.get("/api/v1/state").first, 200);  // the right token
   // The event stream takes it as a query parameter (browsers cannot set headers).
-  EventStream ok(s.port(), "?telemetry=0&access_token=a-long-enough-test-token");
+  EventStream ok(s.port(), "?access_token=a-long-enough-test-token");
   ASSERT_TRUE(ok.waitConnected());
-  EventStream refused(s.port(), "?telemetry=0");
+  EventStream refused(s.port(), "");
   ASSERT_TRUE(waitFor([&] { return refused.finished(); }, 5));
   EXPECT_EQ(refused.status(), 401);
 }
@@ -269,16 +271,51 @@ TEST(HttpApi, EventStreamsBeyondTheCapAreRefusedAndTheServerStillAnswers) {
   EXPECT_EQ(s.api().sseClients(), 3);
 }
 
+std::size_t threadCount() {
+  std::size_t n = 0;
+  for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator("/proc/self/task")) ++n;
+  return n;
+}
+
 TEST(HttpApi, AClientThatVanishesMidStreamIsLetGo) {
   TestServer s(testConfig(), builtin());
-  for (int round = 0; round < 5; ++round) {
+  // Warm the pool up, then count the process's threads.
+  {
+    EventStream warm(s.port());
+    warm.waitConnected();
+  }
+  ASSERT_TRUE(waitFor([&] { return s.api().sseClients() == 0; }, 5));
+  const std::size_t threads = threadCount();
+  for (int round = 0; round < 10; ++round) {
     // A raw socket that reads the start of the stream and then just closes.
     httplib::Client c("127.0.0.1", s.port());
     int chunks = 0;
-    c.Get("/api/v1/events", [&](const char*, std::size_t) { return ++chunks < 3; });
+    c.Get("/api/v1/events", [&](const char*, std::size_t) { return ++chunks < 2; });
   }
   ASSERT_TRUE(waitFor([&] { return s.api().sseClients() == 0; }, 5));
   EXPECT_EQ(s.get("/healthz").first, 200);
+  EXPECT_EQ(threadCount(), threads);
+}
+
+TEST(HttpApi, FinishedMissionsAreWrittenToTheDataDir) {
+  ServerConfig config = testConfig();
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("safeflight_data_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  config.data_dir = dir.string();
+  TestServer s(config, builtin());
+  const auto [st, body] = s.post("/api/v1/missions", {{"script", kTakeoff}});
+  ASSERT_EQ(st, 201);
+  const std::string id = body["mission"]["id"];
+  const auto file = dir / "missions" / (id + ".json");
+  ASSERT_TRUE(waitFor([&] { return std::filesystem::exists(file); }, 20));
+  std::ifstream in(file);
+  const json record = json::parse(in);
+  EXPECT_EQ(record["id"], id);
+  EXPECT_EQ(record["status"], "succeeded");
+  EXPECT_EQ(record["script"], kTakeoff);
+  EXPECT_EQ(record["events"].back()["type"], "mission_finished");
+  std::filesystem::remove_all(dir);
 }
 
 TEST(HttpApi, LastEventIdResumesWhereTheClientLeftOff) {
@@ -286,19 +323,23 @@ TEST(HttpApi, LastEventIdResumesWhereTheClientLeftOff) {
   for (int i = 0; i < 3; ++i) s.post("/api/v1/chat", {{"text", "fly to the moon"}});
   const std::int64_t last = s.get("/api/v1/state").second["last_event_id"];
   ASSERT_GE(last, 6);
-  EventStream resumed(s.port(), "?telemetry=0", {{"Last-Event-ID", std::to_string(last - 3)}});
+  EventStream resumed(s.port(), "", {{"Last-Event-ID", std::to_string(last - 3)}});
   ASSERT_TRUE(waitFor([&] { return resumed.events().size() >= 3; }, 5));
   const auto got = resumed.events();
   EXPECT_EQ(got[0]["id"], last - 2);
   EXPECT_EQ(got[2]["id"], last);
   // The frames carry the ids, for the browser's EventSource to resume by.
-  EXPECT_EQ(resumed.frames()[0].id, std::to_string(last - 2));
+  for (const auto& f : resumed.frames())
+    if (f.event.empty()) {
+      EXPECT_EQ(f.id, std::to_string(last - 2));
+      break;
+    }
   // The query form, from the start of what the server keeps.
-  EventStream all(s.port(), "?telemetry=0&last_event_id=0");
+  EventStream all(s.port(), "?last_event_id=0");
   ASSERT_TRUE(waitFor([&] { return all.events().size() >= static_cast<std::size_t>(last); }, 5));
   EXPECT_EQ(all.events()[0]["id"], 1);
   // An id from the future is said to be lost, and the stream goes on.
-  EventStream future(s.port(), "?telemetry=0&last_event_id=999999");
+  EventStream future(s.port(), "?last_event_id=999999");
   ASSERT_TRUE(waitFor([&] { return !future.frames().empty(); }, 5));
   EXPECT_EQ(future.frames()[0].event, "events_lost");
   auto c = s.client();

@@ -96,15 +96,15 @@ class TestServer {
   std::thread thread_;
 };
 
-/// Reads /api/v1/events on its own thread and keeps what arrives.
+/// Reads /api/v1/events on its own thread and keeps what arrives. With telemetry
+/// on (the default) data comes every 200 ms, so close() ends it that quickly.
 class EventStream {
  public:
   struct Frame {
     std::string id, event, data;
   };
 
-  EventStream(int port, const std::string& query = "?telemetry=0",
-              const httplib::Headers& headers = {}) {
+  EventStream(int port, const std::string& query = "", const httplib::Headers& headers = {}) {
     thread_ = std::thread([=, this] {
       httplib::Client c("127.0.0.1", port);
       c.set_read_timeout(60, 0);
