@@ -134,7 +134,7 @@ void Agent::tickLocked() {
   publishLocked(exec_->tick());
 }
 
-void Agent::publishLocked(std::vector<skills::MissionEvent> events) {
+void Agent::publishLocked(const std::vector<skills::MissionEvent>& events) {
   for (auto& e : events) {
     const bool finished = e.type == "mission_finished";
     json j = e.toJson();

@@ -93,7 +93,7 @@ class Agent {
  private:
   void loop();
   void tickLocked();
-  void publishLocked(std::vector<skills::MissionEvent> events);
+  void publishLocked(const std::vector<skills::MissionEvent>& events);
   void publishLocked(nlohmann::json event);
   ApiReply startLocked(const nlohmann::json& script, const std::string& source,
                        const std::string& request, const std::string& reply);

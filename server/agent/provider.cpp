@@ -355,7 +355,7 @@ class OpenAiProvider final : public Provider {
       if (j.contains("error") && j["error"].is_object() && j["error"].contains("message") &&
           j["error"]["message"].is_string()) {
         std::string m = scrub(j["error"]["message"].get<std::string>(), c_.api_key);
-        if (m.size() > 200) m = m.substr(0, 200) + "...";
+        if (m.size() > 200) m.replace(200, std::string::npos, "...");
         return " (" + m + ")";
       }
     } catch (const json::exception&) {
