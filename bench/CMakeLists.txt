@@ -10,4 +10,4 @@ add_library(sf_bench
   fly_command.cpp)
 target_link_libraries(sf_bench
   PUBLIC sf_sim sf_perception sf_autopilot
-  PRIVATE sf_cli sf_io nlohmann_json::nlohmann_json safeflight_warnings)
+  PRIVATE sf_cli sf_io sf_skills nlohmann_json::nlohmann_json safeflight_warnings)

@@ -6,6 +6,7 @@
 #include "bench/flight.hpp"
 #include "server/cli.hpp"
 #include "server/paths.hpp"
+#include "skills/drawing.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -104,6 +105,7 @@ int flyCommand(const std::vector<std::string>& args) {
                .dump()
         << "\n";
   }
+  long frames = 0;
   const FlightResult r =
       fly(scenario, o,
           [&](const sim::World& w, const autopilot::Autopilot& a,
@@ -135,6 +137,10 @@ int flyCommand(const std::vector<std::string>& args) {
             if (!a.trajectory().empty()) frame["trajectory"] = curve(a.trajectory());
             if (a.lastTimings().planned && a.lastPlan().status != planning::PlanStatus::kNoPath)
               frame["search"] = curve(a.lastPlan().search_trajectory);
+            if (!a.lastObstacles().empty())
+              frame["predictions"] = skills::predictionsJson(a.lastObstacles());
+            if (frames++ % 15 == 0)  // the static map twice a second
+              frame["map"] = skills::occupiedCellsJson(a.perception().localMap());
             frame["clearance_m"] = w.clearance().to_people_m;
             nlohmann::json ev = nlohmann::json::array();
             for (const auto& e : events)

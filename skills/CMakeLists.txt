@@ -7,7 +7,8 @@ add_library(sf_skills
   feedback.cpp
   sim_flight.cpp
   executor.cpp
-  interpreter.cpp)
+  interpreter.cpp
+  drawing.cpp)
 target_link_libraries(sf_skills
   PUBLIC sf_autopilot sf_sim nlohmann_json::nlohmann_json
   PRIVATE safeflight_warnings)

@@ -45,7 +45,11 @@ class SimFlight {
   const WorldInfo& info() const { return info_; }
 
   /// A reference that overrides the autopilot's (take-off, landing, turning).
-  void setManualReference(const std::optional<autopilot::Reference>& ref) { manual_ = ref; }
+  /// While it is set the autopilot is not in control and does not evade.
+  void setManualReference(const std::optional<autopilot::Reference>& ref) {
+    manual_ = ref;
+    pilot_->setEvasionEnabled(!ref);
+  }
   /// A heading that overrides the autopilot's while it keeps flying (turn, scan).
   void setYawOverride(const std::optional<double>& yaw_rad) { yaw_override_ = yaw_rad; }
   /// The autopilot's events of the last tick.

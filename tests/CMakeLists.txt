@@ -56,3 +56,9 @@ safeflight_test(agent_server_tests
   server/http_api_test.cpp
   server/llm_flow_test.cpp)
 target_link_libraries(agent_server_tests PRIVATE sf_server sf_commands PkgConfig::HTTPLIB Threads::Threads)
+
+# The page in Debian's Chromium, driven by Playwright (tests/web; node and the
+# npm package are installed by scripts/install-deps.sh).
+add_test(NAME web_browser_tests
+         COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/web-tests.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(web_browser_tests PROPERTIES TIMEOUT 300 LABELS browser)

@@ -322,7 +322,8 @@ std::vector<Event> Autopilot::step(const sensor::RgbdFrame& frame, const Vehicle
     // when their prediction comes near where it holds, it moves out of the way.
     const Eigen::Vector3d here = reference(t).position_m;
     int hit = -1;
-    if (params_.evade_when_holding && !params_.static_baseline && !pointIsSafe(t, here, &hit) &&
+    if (params_.evade_when_holding && evasion_enabled_ && !params_.static_baseline &&
+        !pointIsSafe(t, here, &hit) &&
         (trajectory_.empty() || t > trajectory_.endTime() - 0.5 || !trajectoryIsSafe(t, nullptr))) {
       if (evade(t, state))
         events.push_back(

@@ -97,6 +97,10 @@ class Autopilot {
   void setHeading(double yaw_rad);
   /// Stop where it is: brake and hold.
   void hold(const VehicleState& state, double t_s);
+  /// Whether holding still moves out of a person's way (params.evade_when_holding).
+  /// Off while something else flies the vehicle (take-off, landing) or it is on
+  /// the ground: the autopilot is not in control then.
+  void setEvasionEnabled(bool on) { evasion_enabled_ = on; }
 
   /// Processes one frame; returns what happened.
   std::vector<Event> step(const sensor::RgbdFrame& frame, const VehicleState& state);
@@ -131,6 +135,7 @@ class Autopilot {
   geometry::Aabb geofence_;
   std::optional<Eigen::Vector3d> goal_;
   Mode mode_ = Mode::kIdle;
+  bool evasion_enabled_ = true;
   geometry::UniformBspline trajectory_;
   planning::PlanResult last_plan_;
   std::vector<planning::MovingObstacle> obstacles_;

@@ -1,6 +1,7 @@
 #include "server/agent/agent.hpp"
 
 #include "server/agent/log.hpp"
+#include "skills/drawing.hpp"
 #include "skills/feedback.hpp"
 #include "skills/interpreter.hpp"
 
@@ -236,6 +237,10 @@ json Agent::telemetry() const {
   std::lock_guard lock(m_);
   const auto s = flight_->state();
   const bool landed = exec_->landed();
+  const auto& pilot = flight_->pilot();
+  const auto goal = pilot.mode() == autopilot::Mode::kIdle ? std::nullopt : pilot.goal();
+  const sim::Clearance clearance = flight_->clearance();
+  auto finite = [](double v) { return v < 1e8 ? json(v) : json(nullptr); };
   return {{"type", "telemetry"},
           {"t_s", flight_->time()},
           {"mode", exec_->running() ? "mission"
@@ -246,7 +251,22 @@ json Agent::telemetry() const {
           {"yaw_deg", deg(s.yaw_rad)},
           {"autopilot", autopilot::to_string(flight_->pilot().mode())},
           {"mission", missionBriefLocked()},
-          {"tracks", tracksLocked()}};
+          {"tracks", tracksLocked()},
+          {"goal_m", goal ? xyz(*goal) : json(nullptr)},
+          {"plan",
+           {{"trajectory", skills::curveJson(pilot.trajectory())},
+            {"search", skills::curveJson(pilot.lastPlan().search_trajectory)}}},
+          {"predictions", skills::predictionsJson(pilot.lastObstacles())},
+          {"sim",
+           {{"note", "ground truth of the simulator"},
+            {"clearance_to_people_m", finite(clearance.to_people_m)},
+            {"min_clearance_to_people_m", finite(flight_->minPersonClearance())},
+            {"collided", flight_->collided()}}}};
+}
+
+json Agent::map() const {
+  std::lock_guard lock(m_);
+  return skills::occupiedCellsJson(flight_->pilot().perception().localMap());
 }
 
 json Agent::state() const {

@@ -70,8 +70,11 @@ class Agent {
   nlohmann::json state() const;
   nlohmann::json world() const;
   nlohmann::json skills() const;
-  /// Small and frequent: pose, velocity, mode, mission, tracks.
+  /// Frequent: pose, velocity, mode, mission, tracks, the plan and the
+  /// predictions (for drawing), the simulator's clearance.
   nlohmann::json telemetry() const;
+  /// The static map's occupied cells near flight altitude (for drawing).
+  nlohmann::json map() const;
 
   EventHub& hub() { return hub_; }
   const ServerConfig& config() const { return config_; }

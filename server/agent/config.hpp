@@ -48,6 +48,7 @@ struct ServerConfig {
   double sim_speed = 1.0;             ///< simulated seconds per wall-clock second
   std::string data_dir;               ///< where finished missions are written (none when empty)
   std::string estop_action = "hold";  ///< hold | land
+  std::string web_dir = "web";        ///< the page served at / (none when empty)
   LlmConfig llm;
   LimitsConfig limits;
 };

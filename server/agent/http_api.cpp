@@ -110,6 +110,7 @@ const std::vector<Route>& HttpApi::routes() {
       {"GET", "/api/v1/openapi.json"},
       {"GET", "/api/v1/state"},
       {"GET", "/api/v1/world"},
+      {"GET", "/api/v1/map"},
       {"GET", "/api/v1/skills"},
       {"POST", "/api/v1/chat"},
       {"POST", "/api/v1/missions"},
@@ -157,7 +158,10 @@ void HttpApi::registerRoutes() {
   httplib::Server& s = *server_;
 
   s.set_pre_routing_handler([this](const Request& req, Response& res) {
-    if (config_.token.empty() || req.path == "/healthz")
+    // The page's own files hold no data: a browser loads them, then asks for
+    // the token and sends it with every API call.
+    const bool page_file = req.method == "GET" && req.path.rfind("/api/", 0) != 0;
+    if (config_.token.empty() || req.path == "/healthz" || page_file)
       return httplib::Server::HandlerResponse::Unhandled;
     std::string given;
     const std::string auth = req.get_header_value("Authorization");
@@ -213,14 +217,11 @@ void HttpApi::registerRoutes() {
     log(req.method + " " + req.path + " " + std::to_string(res.status));
   });
 
-  s.Get("/", [this](const Request&, Response& res) {
-    send(res, {200,
-               {{"name", "safeflight"},
-                {"scenario", agent_.state().value("scenario", "")},
-                {"api", "/api/v1/openapi.json"},
-                {"events", "/api/v1/events"},
-                {"docs", "docs/api.md in the source tree"}}});
-  });
+  if (!config_.web_dir.empty() && !s.set_mount_point("/", config_.web_dir))
+    log("no web page: " + config_.web_dir + " is not a folder");
+  s.set_file_extension_and_mimetype_mapping("js", "text/javascript; charset=utf-8");
+  s.set_file_extension_and_mimetype_mapping("html", "text/html; charset=utf-8");
+  s.set_file_extension_and_mimetype_mapping("css", "text/css; charset=utf-8");
 
   s.Get("/healthz", [this](const Request&, Response& res) {
     send(res, {200, {{"status", "ok"}, {"provider", agent_.providerName()}}});
@@ -235,6 +236,7 @@ void HttpApi::registerRoutes() {
   s.Get("/api/v1/world", [this](const Request&, Response& res) {
     send(res, {200, agent_.world()});
   });
+  s.Get("/api/v1/map", [this](const Request&, Response& res) { send(res, {200, agent_.map()}); });
   s.Get("/api/v1/skills", [this](const Request&, Response& res) {
     send(res, {200, agent_.skills()});
   });

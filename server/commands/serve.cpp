@@ -74,6 +74,7 @@ int serve(const Args& args) {
     return 1;
   }
   c.llm.prompts_dir = paths::resolve(c.llm.prompts_dir);
+  if (!c.web_dir.empty()) c.web_dir = paths::resolve(c.web_dir);
   const sim::Scenario scenario = sim::loadScenario(paths::resolve(c.scenario));
   std::unique_ptr<server::Provider> provider;
   try {

@@ -215,8 +215,10 @@ TEST(HttpApi, ATokenIsRequiredOnEveryRouteButHealthz) {
   TestServer s(config, builtin());
   httplib::Client anon("127.0.0.1", s.port());
   EXPECT_EQ(anon.Get("/healthz")->status, 200);
+  // The page's files are public (they hold no data); the API is not.
+  EXPECT_EQ(anon.Get("/")->status, 200);
   for (const auto& route : HttpApi::routes()) {
-    if (std::string(route.path) == "/healthz") continue;
+    if (std::string(route.path).rfind("/api/", 0) != 0) continue;
     std::string path = route.path;
     if (const auto at = path.find("{id}"); at != std::string::npos) path.replace(at, 4, "m-1");
     auto r = std::string(route.method) == "GET" ? anon.Get(path.c_str())

@@ -41,6 +41,7 @@ inline ServerConfig testConfig() {
   c.port = 0;
   c.sim_speed = 5.0;
   c.llm.prompts_dir = kSource + "/prompts";
+  c.web_dir = kSource + "/web";
   return c;
 }
 

@@ -93,6 +93,32 @@ sim::Scenario emptyCorridor() {
   return s;
 }
 
+// Found on the web page: a landed drone "moved out of the way" of a walker.
+// On the ground (and while climbing or descending) the autopilot is not in
+// control, so it must not evade; the vehicle stays where it landed.
+TEST(Executor, ALandedVehicleDoesNotEvade) {
+  const sim::Scenario s = corridor();
+  SimFlight flight(s);
+  MissionExecutor exec(flight);
+  // Land on the walker's line (y = 0, x 3..12), then let them walk by.
+  const auto steps = stepsOf(json::parse(R"({"version": 1, "steps": [
+      {"skill": "takeoff", "altitude_m": 1.0},
+      {"skill": "goto", "x_m": 2.5, "y_m": 0.0},
+      {"skill": "land"}]})"),
+                             flight.info(), exec.snapshot());
+  ASSERT_TRUE(exec.start("m-1", steps));
+  const MissionRun run = runMission(exec, flight, 60.0);
+  ASSERT_EQ(exec.status(), MissionStatus::kSucceeded);
+  ASSERT_TRUE(exec.landed());
+  const Eigen::Vector3d landed_at = flight.world().uav().position_m;
+  std::vector<std::string> after;
+  for (double t0 = flight.time(); flight.time() - t0 < 25.0;)
+    for (const auto& e : exec.tick()) after.push_back(e.type);
+  EXPECT_EQ(std::count(after.begin(), after.end(), "evading"), 0);
+  EXPECT_LT((flight.world().uav().position_m - landed_at).norm(), 0.05);
+  EXPECT_LT(flight.world().uav().position_m.z(), 0.05);
+}
+
 TEST(Executor, CancelMidFlightBrakesAndHovers) {
   SimFlight flight(emptyCorridor());
   MissionExecutor exec(flight);

@@ -1,0 +1,186 @@
+// The page in a real browser: Playwright (playwright-core) driving Debian's
+// Chromium against `safeflight serve` started here on a free port. Screenshots
+// go to build/web-artifacts/ (or $SAFEFLIGHT_ARTIFACTS).
+
+import { test, before, after } from "node:test";
+import assert from "node:assert/strict";
+import { spawn, execFileSync } from "node:child_process";
+import { mkdirSync, existsSync } from "node:fs";
+import { dirname, join, resolve } from "node:path";
+import { fileURLToPath } from "node:url";
+import { chromium } from "playwright-core";
+
+const here = dirname(fileURLToPath(import.meta.url));
+const root = resolve(here, "../..");
+const bin = process.env.SAFEFLIGHT_BIN || join(root, "build/safeflight");
+const artifacts = process.env.SAFEFLIGHT_ARTIFACTS || join(root, "build/web-artifacts");
+const browserPath = process.env.CHROMIUM || "/usr/bin/chromium";
+mkdirSync(artifacts, { recursive: true });
+
+let server, base, browser;
+const serverLog = [];
+
+/// Starts the server on a free port; resolves with its base URL.
+function startServer() {
+  return new Promise((ok, fail) => {
+    server = spawn(bin, ["serve", "--port", "0", "--sim-speed", "2",
+                         "--scenario", join(root, "scenarios/corridor.json")],
+                   { stdio: ["ignore", "ignore", "pipe"] });
+    const timer = setTimeout(() => fail(new Error("the server did not start:\n" + serverLog.join(""))), 15000);
+    server.stderr.on("data", (d) => {
+      serverLog.push(String(d));
+      const m = String(d).match(/on (http:\/\/127\.0\.0\.1:\d+)/);
+      if (m) { clearTimeout(timer); ok(m[1]); }
+    });
+    server.on("exit", (code) => fail(new Error(`the server exited (${code}):\n${serverLog.join("")}`)));
+  });
+}
+
+before(async () => {
+  assert.ok(existsSync(bin), `build the project first: ${bin} is missing`);
+  assert.ok(existsSync(browserPath), `${browserPath} is missing: scripts/install-deps.sh installs Debian's chromium`);
+  base = await startServer();
+  browser = await chromium.launch({
+    executablePath: browserPath,
+    headless: true,
+    args: ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+           "--disable-background-networking", "--disable-component-update", "--disable-sync"],
+  });
+});
+
+after(async () => {
+  await browser?.close();
+  server?.kill("SIGTERM");
+});
+
+async function openPage(viewport, extra = {}) {
+  const context = await browser.newContext({ viewport, ...extra });
+  const page = await context.newPage();
+  const foreign = [];
+  page.on("request", (r) => { if (!r.url().startsWith(base)) foreign.push(r.url()); });
+  const errors = [];
+  page.on("pageerror", (e) => errors.push(String(e)));
+  await page.goto(base + "/");
+  await page.waitForSelector("#conn.on", { timeout: 10000 });
+  await page.waitForFunction(() => Number(document.querySelector("#map").dataset.draws || 0) > 3);
+  return { page, context, foreign, errors };
+}
+
+const uavX = (page) => page.$eval("#map", (c) => Number(c.dataset.uavX));
+
+async function api(path, body) {
+  const res = await fetch(base + path, body === undefined ? {} : { method: "POST", body: JSON.stringify(body) });
+  return res.json();
+}
+
+/// Waits until the vehicle is idle on the ground again (a previous test may
+/// have left it hovering after its emergency stop).
+async function landed() {
+  const s = await api("/api/v1/state");
+  if (s.mode === "landed") return;
+  if (s.mode === "hovering") await api("/api/v1/missions", { script: { version: 1, steps: [{ skill: "land" }] } });
+  for (let i = 0; i < 100; i++) {
+    if ((await api("/api/v1/state")).mode === "landed") return;
+    await new Promise((r) => setTimeout(r, 100));
+  }
+  throw new Error("the vehicle did not land");
+}
+
+test("chat: the request streams feedback, the UAV moves on the map, STOP stops it", async () => {
+  await landed();
+  const { page, context, foreign, errors } = await openPage({ width: 1280, height: 800 });
+  const x0 = await uavX(page);
+  await page.fill("#text", "take off and fly to the end of the corridor");
+  await page.press("#text", "Enter");
+  // The conversation: the user's words, the reply, then the mission's feedback.
+  await page.waitForSelector("#log li.ev-user >> text=take off and fly to the end of the corridor");
+  await page.waitForSelector("#log li.ev-reply >> text=Taking off");
+  await page.waitForSelector("#log li.ev-step_finished >> text=Airborne", { timeout: 20000 });
+  await page.waitForSelector("#log li.ev-step_started >> text=Flying to the end of corridor");
+  assert.match(await page.textContent("#mission-text"), /Mission m-\d+: step 2 of 2 \(goto\)/);
+  // The marker moves along the corridor.
+  await page.waitForFunction((x) => Number(document.querySelector("#map").dataset.uavX) > x + 3, x0, { timeout: 20000 });
+  await page.screenshot({ path: join(artifacts, "desktop-flying.png") });
+  // Emergency stop: the mission ends, the vehicle stays where it is.
+  await page.click("#estop");
+  await page.waitForSelector("#log li.ev-estop >> text=Emergency stop");
+  await page.waitForSelector('#mission-text[data-status="stopped"]');
+  const missions = await api("/api/v1/missions");
+  assert.equal(missions.missions[0].status, "stopped");
+  await page.waitForTimeout(800);
+  const xStop = await uavX(page);
+  await page.waitForTimeout(1000);
+  assert.ok(Math.abs((await uavX(page)) - xStop) < 0.3, "the UAV kept moving after STOP");
+  await page.screenshot({ path: join(artifacts, "desktop-stopped.png") });
+  assert.deepEqual(foreign, [], "the page fetched something from elsewhere");
+  assert.deepEqual(errors, []);
+  await context.close();
+});
+
+test("text from the user or the LLM is shown as text, never run as HTML", async () => {
+  const { page, context, errors } = await openPage({ width: 1280, height: 800 });
+  const attacks = [`<img src=x onerror="window.__pwned=1">`, `<script>window.__pwned=2</script><b>bold</b>`];
+  for (const a of attacks) {
+    await page.fill("#text", a);
+    await page.press("#text", "Enter");
+  }
+  // (The page replays the stream from its start, so wait for these very texts.)
+  await page.waitForFunction((want) => {
+    const shown = [...document.querySelectorAll("#log li.ev-user")].map((e) => e.textContent);
+    return want.every((a) => shown.some((t) => t.includes(a)));
+  }, attacks, { timeout: 10000 });
+  const users = await page.$$eval("#log li.ev-user", (els) => els.map((e) => e.textContent));
+  for (const a of attacks) assert.ok(users.some((t) => t.includes(a)), `not shown as text: ${a}`);
+  assert.equal(await page.$$eval("#log img, #log script, #log b", (els) => els.length), 0);
+  assert.equal(await page.evaluate(() => window.__pwned), undefined);
+  await page.screenshot({ path: join(artifacts, "desktop-injection.png") });
+  assert.deepEqual(errors, []);
+  await context.close();
+});
+
+test("phone width: nothing scrolls sideways, STOP is in view, the map draws", async () => {
+  await landed();
+  const { page, context, errors } = await openPage({ width: 390, height: 844 },
+                                                   { isMobile: true, hasTouch: true, deviceScaleFactor: 2 });
+  const overflow = await page.evaluate(() => document.documentElement.scrollWidth - window.innerWidth);
+  assert.ok(overflow <= 0, `the page is ${overflow} px wider than the phone`);
+  const stop = await page.$("#estop");
+  const box = await stop.boundingBox();
+  assert.ok(box && box.y >= 0 && box.x + box.width <= 390, "STOP is not on screen");
+  await page.fill("#text", "take off to one metre");
+  await page.tap("#send");
+  await page.waitForSelector("#log li.ev-step_finished >> text=Airborne", { timeout: 20000 });
+  await page.screenshot({ path: join(artifacts, "phone.png") });
+  // STOP stays on screen when the page is scrolled to the chat.
+  await page.evaluate(() => window.scrollTo(0, document.body.scrollHeight));
+  const after = await (await page.$("#estop")).boundingBox();
+  assert.ok(after.y >= 0 && after.y < 844, "STOP scrolled away");
+  await page.screenshot({ path: join(artifacts, "phone-chat.png") });
+  assert.deepEqual(errors, []);
+  await context.close();
+});
+
+test("replay: a log from `safeflight fly --record` opens and scrubs", async () => {
+  const log = join(artifacts, "corridor-flight.jsonl");
+  execFileSync(bin, ["fly", "--scenario", join(root, "scenarios/corridor.json"), "--record", log], { stdio: "ignore" });
+  const { page, context, errors } = await openPage({ width: 1280, height: 800 });
+  await page.click('.tabs button[data-tab="replay"]');
+  await page.setInputFiles("#replay-file", log);
+  await page.waitForSelector("#scrub:not([disabled])");
+  const frames = Number(await page.$eval("#scrub", (s) => s.max)) + 1;
+  assert.ok(frames > 100, `only ${frames} frames`);
+  const at = async (i) => {
+    await page.$eval("#scrub", (s, v) => { s.value = String(v); s.dispatchEvent(new Event("input")); }, i);
+    return uavX(page);
+  };
+  const start = await at(0), middle = await at(Math.floor(frames / 2)), end = await at(frames - 1);
+  assert.ok(start < middle && middle < end, `the UAV does not move along the log: ${start} ${middle} ${end}`);
+  await at(Math.floor(frames * 0.45));
+  assert.match(await page.textContent("#replay-time"), /\d+\.\d\d s \/ \d+\.\d\d s/);
+  await page.screenshot({ path: join(artifacts, "replay.png") });
+  // A file that is not a flight log says so.
+  await page.setInputFiles("#replay-file", { name: "x.jsonl", mimeType: "text/plain", buffer: Buffer.from("{\"a\": 1}\n") });
+  await page.waitForSelector("#replay-time >> text=not a safeflight flight log");
+  assert.deepEqual(errors, []);
+  await context.close();
+});
