@@ -101,7 +101,10 @@ int flyCommand(const std::vector<std::string>& args) {
                           {"geofence",
                            {{"min", vec(scenario.geofence.min)},
                             {"max", vec(scenario.geofence.max)}}},
-                          {"static", statics}}
+                          {"static", statics},
+                          {"camera",
+                           {{"hfov_deg", scenario.camera.hfov_deg},
+                            {"max_range_m", scenario.camera.max_range_m}}}}
                .dump()
         << "\n";
   }

@@ -325,6 +325,19 @@ function render(scene) {
     g.beginPath(); g.moveTo(x - 6, y - 6); g.lineTo(x + 6, y + 6); g.moveTo(x + 6, y - 6); g.lineTo(x - 6, y + 6); g.stroke();
   }
 
+  // What the camera sees: its horizontal field of view out to its range.
+  if (scene.uav && world.camera) {
+    const half = (world.camera.hfov_deg * Math.PI) / 360, r = world.camera.max_range_m * s;
+    const x = X(scene.uav.p[0]), y = Y(scene.uav.p[1]), a = -scene.uav.yaw;
+    g.save();
+    g.beginPath();
+    g.rect(X(fence.min[0]), Y(fence.max[1]), (fence.max[0] - fence.min[0]) * s, (fence.max[1] - fence.min[1]) * s);
+    g.clip();
+    g.fillStyle = "rgba(255,196,0,0.07)"; g.strokeStyle = "rgba(200,150,0,0.35)"; g.lineWidth = 1;
+    g.beginPath(); g.moveTo(x, y); g.arc(x, y, r, a - half, a + half); g.closePath(); g.fill(); g.stroke();
+    g.restore();
+  }
+
   // The UAV: where it has been, where it is, which way it looks.
   polyline(g, scene.trail || state.trail, X, Y, "rgba(11,42,102,0.25)", 2);
   if (scene.uav) {
@@ -424,11 +437,7 @@ function loadReplay(text) {
   let cells = [];
   for (const f of frames) { if (f.map) cells = f.map.cells; f.cellsNow = cells; }
   state.replay = { header, frames, index: 0, playing: false };
-  state.world = {
-    geofence: header.geofence,
-    obstacles: header.static.map((o) => ({ name: o.name, box: { min: o.min, max: o.max } })),
-    landmarks: [],
-  };
+  state.world = replayWorld();
   const scrub = $("scrub");
   scrub.max = String(frames.length - 1);
   scrub.value = "0";
@@ -514,7 +523,7 @@ for (const b of document.querySelectorAll(".tabs button")) {
       state.world = state.liveWorld;
       render(liveScene());
     } else if (state.replay) {
-      state.world = { ...state.world, ...replayWorld() };
+      state.world = replayWorld();
       showReplayFrame(state.replay.index);
     } else {
       render({});
@@ -524,7 +533,8 @@ for (const b of document.querySelectorAll(".tabs button")) {
 
 function replayWorld() {
   const h = state.replay.header;
-  return { geofence: h.geofence, obstacles: h.static.map((o) => ({ name: o.name, box: { min: o.min, max: o.max } })), landmarks: [] };
+  return { geofence: h.geofence, camera: h.camera,
+           obstacles: h.static.map((o) => ({ name: o.name, box: { min: o.min, max: o.max } })), landmarks: [] };
 }
 
 window.addEventListener("resize", () => {

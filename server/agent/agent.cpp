@@ -309,6 +309,8 @@ json Agent::world() const {
           {"max_altitude_m", info.maxAltitude()},
           {"max_speed_mps", info.max_speed_mps},
           {"home_m", xyz(exec_->snapshot().home_m)},
+          {"camera",
+           {{"hfov_deg", scenario_.camera.hfov_deg}, {"max_range_m", scenario_.camera.max_range_m}}},
           {"obstacles", obstacles},
           {"landmarks", landmarks},
           {"tracks", tracksLocked()},
