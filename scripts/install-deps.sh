@@ -13,6 +13,8 @@ packages=(
   # libraries
   libeigen3-dev nlohmann-json3-dev libcpp-httplib-dev libpng-dev
   libopencv-dev liboctomap-dev libnlopt-cxx-dev libcurl4-openssl-dev
+  # offline speech recognition, and speech synthesis for its tests
+  libpocketsphinx-dev libsphinxbase-dev pocketsphinx-en-us espeak-ng
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
   # browser tests: Debian's Chromium, driven by Playwright

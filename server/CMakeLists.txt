@@ -2,6 +2,16 @@
 # the agent server library (config, providers, event hub, agent, HTTP API).
 
 find_package(CURL REQUIRED)
+# Debian's sphinxbase.pc names an include folder that does not exist
+# (/usr/include/sphinxbase), so the imported target is made by hand.
+pkg_check_modules(POCKETSPHINX REQUIRED pocketsphinx sphinxbase)
+add_library(sf_pocketsphinx INTERFACE)
+foreach(dir ${POCKETSPHINX_INCLUDE_DIRS})
+  if(EXISTS ${dir})
+    target_include_directories(sf_pocketsphinx SYSTEM INTERFACE ${dir})
+  endif()
+endforeach()
+target_link_libraries(sf_pocketsphinx INTERFACE ${POCKETSPHINX_LINK_LIBRARIES})
 
 add_library(sf_cli cli.cpp)
 target_include_directories(sf_cli PUBLIC ${PROJECT_SOURCE_DIR})
@@ -24,6 +34,8 @@ add_library(sf_server
   agent/log.cpp
   agent/event_hub.cpp
   agent/http_client.cpp
+  agent/audio.cpp
+  agent/transcriber.cpp
   agent/provider.cpp
   agent/agent.cpp
   agent/http_api.cpp
@@ -31,7 +43,7 @@ add_library(sf_server
 target_include_directories(sf_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sf_server
   PUBLIC sf_skills nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE PkgConfig::HTTPLIB CURL::libcurl safeflight_warnings)
+  PRIVATE PkgConfig::HTTPLIB CURL::libcurl sf_pocketsphinx safeflight_warnings)
 
 # The subcommands, as a library so that tests run them in-process.
 add_library(sf_commands

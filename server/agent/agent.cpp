@@ -5,6 +5,7 @@
 #include "skills/feedback.hpp"
 #include "skills/interpreter.hpp"
 
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <ctime>
@@ -84,6 +85,12 @@ Agent::Agent(const ServerConfig& config, const sim::Scenario& scenario,
   ep.estop_action =
       config_.estop_action == "land" ? skills::EstopAction::kLand : skills::EstopAction::kHold;
   exec_ = std::make_unique<skills::MissionExecutor>(*flight_, ep);
+  try {
+    transcriber_ = makeTranscriber(config_.voice, flight_->info());
+  } catch (const TranscriberError& e) {
+    transcriber_error_ = e.what();
+    log(std::string("voice is off: ") + e.what());
+  }
 }
 
 Agent::~Agent() {
@@ -325,11 +332,49 @@ json Agent::skills() const {
           {"script_schema", skills::scriptSchema(&flight_->info(), config_.limits.script)}};
 }
 
-ApiReply Agent::chat(const std::string& text) {
+ApiReply Agent::voice(std::string_view wav) {
+  if (!transcriber_)
+    return errorReply(503, "transcriber_unavailable",
+                      transcriber_error_.empty() ? "voice is off on this server (voice.transcriber is none)"
+                                                 : "voice is off: " + transcriber_error_);
+  Audio audio;
+  try {
+    audio = decodeWav(wav, config_.voice.max_audio_s);
+  } catch (const AudioError& e) {
+    return errorReply(400, "invalid_audio", e.what());
+  }
+  std::string transcript;
+  const auto t0 = std::chrono::steady_clock::now();
+  try {
+    transcript = transcriber_->transcribe(audio);
+  } catch (const TranscriberError& e) {
+    log(std::string("voice: ") + e.what());
+    return errorReply(503, "transcriber_unavailable", std::string(e.what()) + ". Nothing moved.");
+  }
+  const double ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  // Trim what a recognizer may add around the words.
+  while (!transcript.empty() && std::isspace(static_cast<unsigned char>(transcript.back()))) transcript.pop_back();
+  while (!transcript.empty() && std::isspace(static_cast<unsigned char>(transcript.front()))) transcript.erase(0, 1);
+  ApiReply r;
+  if (transcript.empty()) {
+    r.body = {{"reply", "I didn't catch that; please say it again."}};
+  } else {
+    r = chat(transcript.substr(0, config_.limits.max_text_chars), "voice");
+  }
+  r.body["transcript"] = transcript;
+  r.body["transcriber"] = transcriber_->name();
+  r.body["audio_s"] = audio.seconds();
+  r.body["transcription_ms"] = ms;
+  return r;
+}
+
+ApiReply Agent::chat(const std::string& text, const std::string& source) {
   ChatContext ctx;
   {
     std::lock_guard lock(m_);
-    publishLocked(json{{"type", "user_message"}, {"t_s", flight_->time()}, {"text", text}});
+    publishLocked(json{{"type", "user_message"}, {"t_s", flight_->time()}, {"text", text},
+                       {"source", source}});
     ctx = contextLocked();
     // A stop request never waits for (or depends on) a language model.
     const skills::Interpretation in =
@@ -415,7 +460,7 @@ ApiReply Agent::chat(const std::string& text) {
     r.body = {{"reply", out.reply}, {"repairs", out.repairs}};
     return r;
   }
-  ApiReply r = startLocked(*out.script, "chat", text, out.reply);
+  ApiReply r = startLocked(*out.script, source, text, out.reply);
   r.body["reply"] = out.reply;
   r.body["repairs"] = out.repairs;
   if (r.status == 201) r.status = 200;
@@ -430,7 +475,7 @@ ApiReply Agent::submitMission(const json& script) {
 ApiReply Agent::startLocked(const json& script, const std::string& source,
                             const std::string& request, const std::string& reply) {
   auto refuse = [&](ApiReply r) {
-    if (!reply.empty() || source == "chat")
+    if (!reply.empty() || source != "api")
       publishLocked(json{{"type", "reply"},
                          {"t_s", flight_->time()},
                          {"message", r.body["error"]["message"]},

@@ -12,6 +12,7 @@
 #include "server/agent/config.hpp"
 #include "server/agent/event_hub.hpp"
 #include "server/agent/provider.hpp"
+#include "server/agent/transcriber.hpp"
 #include "sim/scenario.hpp"
 #include "skills/executor.hpp"
 
@@ -61,7 +62,10 @@ class Agent {
   void start();
   void stop();
 
-  ApiReply chat(const std::string& text);
+  /// `source` is "chat" or "voice" (said in the user_message event).
+  ApiReply chat(const std::string& text, const std::string& source = "chat");
+  /// WAV bytes: transcribed, then handled as chat() with the transcript.
+  ApiReply voice(std::string_view wav);
   ApiReply submitMission(const nlohmann::json& script);
   ApiReply cancelMission(const std::string& id);
   ApiReply emergencyStop();
@@ -111,6 +115,8 @@ class Agent {
   const ServerConfig config_;
   const sim::Scenario scenario_;
   std::unique_ptr<Provider> provider_;
+  std::unique_ptr<Transcriber> transcriber_;  ///< nullptr: voice is off
+  std::string transcriber_error_;             ///< why it is off, when it failed to load
   EventHub hub_;
 
   mutable std::mutex m_;

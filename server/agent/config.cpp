@@ -107,6 +107,22 @@ void applyConfigJson(ServerConfig& c, const json& j, const std::string& source) 
     q.str("prompts_dir", m.prompts_dir);
     q.finish();
   }
+  if (const json* l = r.object("voice")) {
+    Reader q = r.nested(*l, "voice");
+    VoiceConfig& m = c.voice;
+    q.str("transcriber", m.transcriber, {"pocketsphinx", "whisper", "none"});
+    q.str("whisper_url", m.whisper_url);
+    q.str("whisper_api", m.whisper_api, {"openai", "whisper.cpp"});
+    q.str("whisper_model", m.whisper_model);
+    q.str("whisper_key", m.whisper_key);
+    q.num("timeout_s", m.timeout_s, 0.05, 600.0);
+    q.str("model_dir", m.model_dir);
+    q.str("dictionary", m.dictionary);
+    q.str("pocketsphinx_options", m.pocketsphinx_options);
+    q.num("max_audio_s", m.max_audio_s, 1.0, 600.0);
+    q.num("max_audio_bytes", m.max_audio_bytes, 1024, 256.0 * 1024 * 1024);
+    q.finish();
+  }
   if (const json* l = r.object("limits")) {
     Reader q = r.nested(*l, "limits");
     LimitsConfig& m = c.limits;
@@ -166,6 +182,11 @@ void applyEnvironment(ServerConfig& c, const GetEnv& getenv) {
   text("SAFEFLIGHT_LLM_MODEL", llm, "model");
   text("SAFEFLIGHT_LLM_API_KEY", llm, "api_key");
   if (!llm.empty()) j["llm"] = llm;
+  json voice = json::object();
+  text("SAFEFLIGHT_TRANSCRIBER", voice, "transcriber");
+  text("SAFEFLIGHT_WHISPER_URL", voice, "whisper_url");
+  text("SAFEFLIGHT_WHISPER_API_KEY", voice, "whisper_key");
+  if (!voice.empty()) j["voice"] = voice;
   applyConfigJson(c, j, "environment");
   if (c.llm.api_key.empty())
     if (const char* v = getenv("OPENAI_API_KEY"); v && *v) c.llm.api_key = v;
@@ -191,6 +212,11 @@ std::string check(const ServerConfig& c) {
     if (c.llm.model.empty())
       return "the openai provider needs llm.model (or $SAFEFLIGHT_LLM_MODEL)";
   }
+  if (c.voice.transcriber == "whisper") {
+    if (c.voice.whisper_url.rfind("http://", 0) != 0 && c.voice.whisper_url.rfind("https://", 0) != 0)
+      return "the whisper transcriber needs voice.whisper_url (or $SAFEFLIGHT_WHISPER_URL), "
+             "http:// or https://";
+  }
   return {};
 }
 
@@ -214,6 +240,13 @@ json redacted(const ServerConfig& c) {
             {"timeout_s", c.llm.timeout_s},
             {"retries", c.llm.retries},
             {"max_repairs", c.llm.max_repairs}}},
+          {"voice",
+           {{"transcriber", c.voice.transcriber},
+            {"whisper_url", c.voice.whisper_url},
+            {"whisper_api", c.voice.whisper_api},
+            {"whisper_key", secret(c.voice.whisper_key)},
+            {"max_audio_s", c.voice.max_audio_s},
+            {"max_audio_bytes", c.voice.max_audio_bytes}}},
           {"limits",
            {{"max_body_bytes", c.limits.max_body_bytes},
             {"max_sse_clients", c.limits.max_sse_clients},

@@ -31,6 +31,25 @@ struct LlmConfig {
   std::string prompts_dir = "prompts";
 };
 
+/// Speech to text for POST /api/v1/voice (docs/voice.md).
+struct VoiceConfig {
+  std::string transcriber = "pocketsphinx";  ///< pocketsphinx | whisper | none
+  std::string whisper_url;                   ///< e.g. http://127.0.0.1:9000/v1 or http://host:8080
+  std::string whisper_api = "openai";        ///< openai (/audio/transcriptions) | whisper.cpp (/inference)
+  std::string whisper_model = "whisper-1";
+  std::string whisper_key;  ///< never logged; also $SAFEFLIGHT_WHISPER_API_KEY
+  double timeout_s = 30.0;
+  std::string model_dir = "/usr/share/pocketsphinx/model/en-us/en-us";
+  std::string dictionary = "/usr/share/pocketsphinx/model/en-us/cmudict-en-us.dict";
+  /// Wider beams than pocketsphinx's defaults (a small grammar is cheap to
+  /// search, and narrow beams lose whole commands), no noise removal (it eats
+  /// quiet words), a lower word insertion probability (fewer made-up words).
+  std::string pocketsphinx_options =
+      "-beam 1e-80 -wbeam 1e-60 -pbeam 1e-80 -remove_noise no -wip 0.1";
+  double max_audio_s = 30.0;
+  std::size_t max_audio_bytes = 8u << 20;
+};
+
 struct LimitsConfig {
   std::size_t max_body_bytes = 256 * 1024;  ///< larger request bodies get 413
   int max_sse_clients = 16;                 ///< more get 503 too_many_clients
@@ -50,6 +69,7 @@ struct ServerConfig {
   std::string estop_action = "hold";  ///< hold | land
   std::string web_dir = "web";        ///< the page served at / (none when empty)
   LlmConfig llm;
+  VoiceConfig voice;
   LimitsConfig limits;
 };
 

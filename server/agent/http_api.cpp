@@ -30,8 +30,14 @@ void sendError(Response& res, int status, const std::string& code, const std::st
 
 /// The request body as a JSON object with only `allowed` keys; sends the
 /// error and returns nullopt when it is not one.
-std::optional<json> jsonBody(const Request& req, Response& res,
+std::optional<json> jsonBody(const Request& req, Response& res, std::size_t limit,
                              std::initializer_list<const char*> allowed) {
+  if (req.body.size() > limit) {
+    sendError(res, 413, "payload_too_large",
+              "the request body is larger than the server's limit (" + std::to_string(limit) +
+                  " bytes)");
+    return std::nullopt;
+  }
   if (req.body.empty()) {
     sendError(res, 400, "malformed_json", "the body must be a JSON object; it is empty");
     return std::nullopt;
@@ -113,6 +119,7 @@ const std::vector<Route>& HttpApi::routes() {
       {"GET", "/api/v1/map"},
       {"GET", "/api/v1/skills"},
       {"POST", "/api/v1/chat"},
+      {"POST", "/api/v1/voice"},
       {"POST", "/api/v1/missions"},
       {"GET", "/api/v1/missions"},
       {"GET", "/api/v1/missions/{id}"},
@@ -129,7 +136,9 @@ HttpApi::HttpApi(Agent& agent, const ServerConfig& config)
   // the requests that come meanwhile.
   const std::size_t workers = static_cast<std::size_t>(config_.limits.max_sse_clients) + 8;
   server_->new_task_queue = [workers] { return new httplib::ThreadPool(workers); };
-  server_->set_payload_max_length(config_.limits.max_body_bytes);
+  // The largest body any route takes (audio); JSON routes check their own limit.
+  server_->set_payload_max_length(
+      std::max(config_.limits.max_body_bytes, config_.voice.max_audio_bytes));
   server_->set_keep_alive_timeout(5);
   server_->set_read_timeout(10, 0);
   server_->set_write_timeout(10, 0);
@@ -242,7 +251,7 @@ void HttpApi::registerRoutes() {
   });
 
   s.Post("/api/v1/chat", [this](const Request& req, Response& res) {
-    const auto body = jsonBody(req, res, {"text"});
+    const auto body = jsonBody(req, res, config_.limits.max_body_bytes, {"text"});
     if (!body) return;
     if (!body->contains("text") || !(*body)["text"].is_string()) {
       sendError(
@@ -265,7 +274,7 @@ void HttpApi::registerRoutes() {
   });
 
   s.Post("/api/v1/missions", [this](const Request& req, Response& res) {
-    const auto body = jsonBody(req, res, {"script"});
+    const auto body = jsonBody(req, res, config_.limits.max_body_bytes, {"script"});
     if (!body) return;
     if (!body->contains("script") || !(*body)["script"].is_object()) {
       sendError(
@@ -281,6 +290,27 @@ void HttpApi::registerRoutes() {
       return;
     }
     send(res, agent_.submitMission(script));
+  });
+
+  // Audio: a WAV body, or multipart/form-data with the WAV as `file`.
+  s.Post("/api/v1/voice", [this](const Request& req, Response& res) {
+    std::string_view wav = req.body;
+    std::string part;  // get_file_value() returns a copy: keep it alive
+    if (req.is_multipart_form_data()) {
+      if (!req.has_file("file")) {
+        sendError(res, 400, "invalid_request", "the multipart form has no \"file\" part");
+        return;
+      }
+      part = req.get_file_value("file").content;
+      wav = part;
+    }
+    if (wav.size() > config_.voice.max_audio_bytes) {
+      sendError(res, 413, "payload_too_large",
+                "the audio is larger than " + std::to_string(config_.voice.max_audio_bytes) +
+                    " bytes");
+      return;
+    }
+    send(res, agent_.voice(wav));
   });
 
   s.Get("/api/v1/missions",

@@ -1,0 +1,266 @@
+#include "server/agent/transcriber.hpp"
+
+#include "server/agent/log.hpp"
+
+#include <curl/curl.h>
+#include <nlohmann/json.hpp>
+#include <pocketsphinx.h>
+
+#include <algorithm>
+#include <cctype>
+#include <fstream>
+#include <functional>
+#include <set>
+#include <sstream>
+
+namespace sf::server {
+
+namespace {
+
+std::vector<std::string> words(const std::string& text) {
+  std::vector<std::string> out;
+  std::string w;
+  for (char c : text) {
+    const auto u = static_cast<unsigned char>(c);
+    if (std::isalnum(u) || c == '\'') {
+      w.push_back(static_cast<char>(std::tolower(u)));
+    } else if (!w.empty()) {
+      out.push_back(w);
+      w.clear();
+    }
+  }
+  if (!w.empty()) out.push_back(w);
+  return out;
+}
+
+/// "a | b | c" of the alternatives whose every word is known.
+std::string alternatives(const std::vector<std::string>& options,
+                         const std::function<bool(const std::string&)>& known) {
+  std::string out;
+  for (const auto& o : options) {
+    // Keep the JSGF syntax of the option; check only its plain words.
+    std::string plain;
+    for (char c : o)
+      if (c != '[' && c != ']' && c != '(' && c != ')' && c != '|') plain.push_back(c);
+    bool ok = true;
+    std::istringstream in(plain);
+    for (std::string w; in >> w;)
+      if (w[0] != '<' && !known(w)) ok = false;
+    if (ok) out += (out.empty() ? "" : " | ") + o;
+  }
+  return out.empty() ? "<NULL>" : out;
+}
+
+// ------------------------------------------------------------------ pocketsphinx
+
+class Pocketsphinx final : public Transcriber {
+ public:
+  Pocketsphinx(const VoiceConfig& c, const skills::WorldInfo& world) {
+    std::ifstream dict(c.dictionary);
+    if (!dict) throw TranscriberError("the pocketsphinx dictionary " + c.dictionary + " is missing (Debian package pocketsphinx-en-us)");
+    for (std::string line; std::getline(dict, line);) {
+      const std::size_t sp = line.find(' ');
+      std::string w = line.substr(0, sp);
+      if (const std::size_t paren = w.find('('); paren != std::string::npos) w.resize(paren);
+      known_.insert(w);
+    }
+    std::ifstream mdef(c.model_dir + "/mdef");
+    if (!mdef) throw TranscriberError("the pocketsphinx model " + c.model_dir + " is missing (Debian package pocketsphinx-en-us)");
+    grammar_ = commandGrammar(world, [&](const std::string& w) { return known_.count(w) > 0; });
+    // The decoder's options: the model, the dictionary, then voice.pocketsphinx_options
+    // (docs/voice.md says why the defaults are what they are).
+    std::vector<std::string> args = {"-hmm", c.model_dir, "-dict", c.dictionary, "-logfn", "/dev/null"};
+    std::istringstream extra(c.pocketsphinx_options);
+    for (std::string a; extra >> a;) args.push_back(a);
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    cmd_ln_t* config =
+        cmd_ln_parse_r(nullptr, ps_args(), static_cast<int32>(argv.size()), argv.data(), FALSE);
+    if (!config) throw TranscriberError("pocketsphinx refused its configuration");
+    ps_ = ps_init(config);
+    cmd_ln_free_r(config);
+    if (!ps_) throw TranscriberError("pocketsphinx could not load " + c.model_dir);
+    if (ps_set_jsgf_string(ps_, "commands", grammar_.c_str()) < 0 || ps_set_search(ps_, "commands") < 0)
+      throw TranscriberError("pocketsphinx refused the command grammar");
+  }
+  ~Pocketsphinx() override {
+    if (ps_) ps_free(ps_);
+  }
+  std::string name() const override { return "pocketsphinx"; }
+  std::string transcribe(const Audio& audio) override {
+    std::lock_guard lock(m_);  // one decoder, one utterance at a time
+    if (ps_start_utt(ps_) < 0) throw TranscriberError("pocketsphinx could not start decoding");
+    ps_process_raw(ps_, audio.samples.data(), audio.samples.size(), FALSE, TRUE);
+    ps_end_utt(ps_);
+    int32 score = 0;
+    const char* hyp = ps_get_hyp(ps_, &score);
+    return hyp ? std::string(hyp) : std::string();
+  }
+  const std::string& grammar() const { return grammar_; }
+
+ private:
+  std::set<std::string> known_;
+  std::string grammar_;
+  ps_decoder_t* ps_ = nullptr;
+  std::mutex m_;
+};
+
+// ------------------------------------------------------------------ whisper
+
+extern "C" std::size_t collect(char* data, std::size_t size, std::size_t n, void* user) {
+  auto* out = static_cast<std::string*>(user);
+  if (out->size() + size * n > (4u << 20)) return 0;
+  out->append(data, size * n);
+  return size * n;
+}
+
+class Whisper final : public Transcriber {
+ public:
+  explicit Whisper(const VoiceConfig& c) : c_(c) {
+    url_ = c.whisper_url;
+    while (!url_.empty() && url_.back() == '/') url_.pop_back();
+    url_ += c.whisper_api == "whisper.cpp" ? "/inference" : "/audio/transcriptions";
+    curl_global_init(CURL_GLOBAL_DEFAULT);
+  }
+  std::string name() const override { return "whisper"; }
+  std::string transcribe(const Audio& audio) override {
+    const std::string wav = encodeWav(audio.samples, audio.rate_hz);
+    std::unique_ptr<CURL, decltype(&curl_easy_cleanup)> curl(curl_easy_init(), curl_easy_cleanup);
+    if (!curl) throw TranscriberError("cannot create an HTTP client");
+    CURL* h = curl.get();
+    curl_mime* mime = curl_mime_init(h);
+    std::unique_ptr<curl_mime, decltype(&curl_mime_free)> mime_guard(mime, curl_mime_free);
+    curl_mimepart* part = curl_mime_addpart(mime);
+    curl_mime_name(part, "file");
+    curl_mime_filename(part, "speech.wav");
+    curl_mime_type(part, "audio/wav");
+    curl_mime_data(part, wav.data(), wav.size());
+    auto field = [&](const char* name, const std::string& value) {
+      curl_mimepart* p = curl_mime_addpart(mime);
+      curl_mime_name(p, name);
+      curl_mime_data(p, value.c_str(), CURL_ZERO_TERMINATED);
+    };
+    if (c_.whisper_api != "whisper.cpp") field("model", c_.whisper_model);
+    field("response_format", "json");
+    field("language", "en");
+    curl_slist* headers = nullptr;
+    if (!c_.whisper_key.empty())
+      headers = curl_slist_append(headers, ("Authorization: Bearer " + c_.whisper_key).c_str());
+    std::unique_ptr<curl_slist, decltype(&curl_slist_free_all)> header_guard(headers, curl_slist_free_all);
+    std::string body;
+    char errbuf[CURL_ERROR_SIZE] = {0};
+    curl_easy_setopt(h, CURLOPT_URL, url_.c_str());
+    curl_easy_setopt(h, CURLOPT_MIMEPOST, mime);
+    if (headers) curl_easy_setopt(h, CURLOPT_HTTPHEADER, headers);
+    curl_easy_setopt(h, CURLOPT_WRITEFUNCTION, collect);
+    curl_easy_setopt(h, CURLOPT_WRITEDATA, &body);
+    curl_easy_setopt(h, CURLOPT_ERRORBUFFER, errbuf);
+    curl_easy_setopt(h, CURLOPT_NOSIGNAL, 1L);
+    curl_easy_setopt(h, CURLOPT_TIMEOUT_MS, static_cast<long>(c_.timeout_s * 1000));
+    curl_easy_setopt(h, CURLOPT_CONNECTTIMEOUT_MS, 5000L);
+    const CURLcode rc = curl_easy_perform(h);
+    if (rc != CURLE_OK)
+      throw TranscriberError("the transcription service (" + c_.whisper_url + ") is unavailable: " +
+                             (rc == CURLE_OPERATION_TIMEDOUT ? "no answer within " + std::to_string(static_cast<int>(c_.timeout_s)) + " s"
+                                                             : std::string(errbuf[0] ? errbuf : curl_easy_strerror(rc))));
+    long status = 0;
+    curl_easy_getinfo(h, CURLINFO_RESPONSE_CODE, &status);
+    if (status != 200)
+      throw TranscriberError("the transcription service (" + c_.whisper_url + ") answered HTTP " + std::to_string(status));
+    const auto j = nlohmann::json::parse(body, nullptr, false);
+    if (!j.is_object() || !j.contains("text") || !j["text"].is_string())
+      throw TranscriberError("the transcription service's answer has no \"text\"");
+    return j["text"].get<std::string>();
+  }
+
+ private:
+  VoiceConfig c_;
+  std::string url_;
+};
+
+}  // namespace
+
+std::string commandGrammar(const skills::WorldInfo& world,
+                           const std::function<bool(const std::string&)>& known) {
+  std::vector<std::string> places;
+  for (const auto& l : world.landmarks) {
+    std::string name = l.name;
+    std::replace(name.begin(), name.end(), '_', ' ');
+    // "end of corridor" is also said "end of the corridor".
+    std::string with_the = name;
+    if (const std::size_t of = with_the.find(" of "); of != std::string::npos) with_the.insert(of + 4, "[the] ");
+    places.push_back(with_the);
+  }
+  auto alt = [&](const std::vector<std::string>& o) { return alternatives(o, known); };
+  std::ostringstream g;
+  g << "#JSGF V1.0;\ngrammar safeflight;\n"
+    << "public <request> = <clause> ( [<joiner>] <clause> )* ;\n"
+    << "<joiner> = " << alt({"and", "then", "and then", "after that"}) << ";\n"
+    << "<clause> = <takeoff> | <land> | <goto> | <move> | <turn> | <hover> | <scan> | <count> | <home> | <stop> | <rect> | <check> | <see>;\n"
+    << "<takeoff> = take off [to <number> <meters>] | " << alt({"launch"}) << ";\n"
+    << "<land> = land [now] [please];\n"
+    << "<goto> = (fly | go | head) to [the] <place> [slowly];\n"
+    << "<place> = " << alt(places.empty() ? std::vector<std::string>{"start"} : places) << ";\n"
+    << "<move> = (go | move | fly) <direction> <number> <meters> | (go | move | fly) <number> <meters> [to the] <direction> | (climb | descend) <number> <meters>;\n"
+    << "<direction> = " << alt({"forward", "forwards", "back", "backward", "backwards", "left", "right", "up", "down"}) << ";\n"
+    << "<turn> = turn (left | right | around) [<number> degrees] | rotate <number> degrees [" << alt({"clockwise", "counterclockwise", "anticlockwise"}) << "];\n"
+    << "<hover> = hover [for <number> (seconds | minutes)] | wait <number> (seconds | minutes);\n"
+    << "<scan> = scan | look around;\n"
+    << "<count> = how many people (can you see | are there) | count the people;\n"
+    << "<see> = what do you see;\n"
+    << "<home> = come back | return home | go home;\n"
+    << "<stop> = stop | cancel [the mission] | abort | emergency stop;\n"
+    << "<rect> = fly a <number> by <number> (meter | metre) rectangle [to the (left | right)];\n"
+    << "<check> = check if there are people behind the wall;\n"
+    << "<meters> = " << alt({"meter", "meters", "metre", "metres"}) << ";\n"
+    << "<digit> = one | two | three | four | five | six | seven | eight | nine;\n"
+    << "<teen> = ten | eleven | twelve | thirteen | fourteen | fifteen | sixteen | seventeen | eighteen | nineteen;\n"
+    << "<tens> = twenty | thirty | forty | fifty | sixty | seventy | eighty | ninety;\n"
+    << "<number> = <digit> | <teen> | <tens> [<digit>] | <digit> point <digit> | <digit> and a half | half a | a | zero point <digit> | one hundred [and] (twenty | eighty) | three hundred [and] sixty;\n";
+  return g.str();
+}
+
+WordErrors wordErrors(const std::string& reference, const std::string& hypothesis) {
+  const auto r = words(reference), h = words(hypothesis);
+  // Levenshtein over words, remembering the kind of each edit.
+  struct Cell {
+    int cost = 0, s = 0, d = 0, i = 0;
+  };
+  std::vector<std::vector<Cell>> t(r.size() + 1, std::vector<Cell>(h.size() + 1));
+  for (std::size_t a = 1; a <= r.size(); ++a) t[a][0] = {static_cast<int>(a), 0, static_cast<int>(a), 0};
+  for (std::size_t b = 1; b <= h.size(); ++b) t[0][b] = {static_cast<int>(b), 0, 0, static_cast<int>(b)};
+  for (std::size_t a = 1; a <= r.size(); ++a)
+    for (std::size_t b = 1; b <= h.size(); ++b) {
+      Cell best = t[a - 1][b - 1];
+      if (r[a - 1] != h[b - 1]) {
+        ++best.cost;
+        ++best.s;
+      }
+      Cell del = t[a - 1][b];
+      ++del.cost;
+      ++del.d;
+      Cell ins = t[a][b - 1];
+      ++ins.cost;
+      ++ins.i;
+      if (del.cost < best.cost) best = del;
+      if (ins.cost < best.cost) best = ins;
+      t[a][b] = best;
+    }
+  const Cell& c = t[r.size()][h.size()];
+  return {c.s, c.d, c.i, static_cast<int>(r.size())};
+}
+
+std::unique_ptr<Transcriber> makePocketsphinx(const VoiceConfig& config, const skills::WorldInfo& world) {
+  return std::make_unique<Pocketsphinx>(config, world);
+}
+std::unique_ptr<Transcriber> makeWhisper(const VoiceConfig& config) {
+  if (config.whisper_url.empty()) throw TranscriberError("the whisper transcriber needs voice.whisper_url");
+  return std::make_unique<Whisper>(config);
+}
+std::unique_ptr<Transcriber> makeTranscriber(const VoiceConfig& config, const skills::WorldInfo& world) {
+  if (config.transcriber == "none") return nullptr;
+  if (config.transcriber == "whisper") return makeWhisper(config);
+  return makePocketsphinx(config, world);
+}
+
+}  // namespace sf::server

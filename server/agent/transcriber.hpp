@@ -1,0 +1,60 @@
+#pragma once
+// Speech to text for POST /api/v1/voice. `pocketsphinx` (offline, the default)
+// decodes with a grammar generated from the skill vocabulary, numbers and the
+// world's landmarks, i.e. the phrasings the builtin interpreter reads
+// (docs/voice.md); `whisper` posts the audio to an OpenAI-compatible
+// /v1/audio/transcriptions or to whisper.cpp's /inference.
+
+#include "server/agent/audio.hpp"
+#include "server/agent/config.hpp"
+#include "skills/skill_library.hpp"
+
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace sf::server {
+
+
+/// The transcriber could not work (service down, model missing): 503.
+class TranscriberError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+class Transcriber {
+ public:
+  virtual ~Transcriber() = default;
+  virtual std::string name() const = 0;
+  /// The words heard (lower case); empty when nothing was understood.
+  virtual std::string transcribe(const Audio& audio) = 0;
+};
+
+/// Throws TranscriberError when the model or dictionary cannot be loaded.
+std::unique_ptr<Transcriber> makePocketsphinx(const VoiceConfig& config,
+                                              const skills::WorldInfo& world);
+std::unique_ptr<Transcriber> makeWhisper(const VoiceConfig& config);
+/// nullptr for "none".
+std::unique_ptr<Transcriber> makeTranscriber(const VoiceConfig& config,
+                                             const skills::WorldInfo& world);
+
+/// The JSGF grammar of the commands, with only the words `known` holds
+/// (alternatives with other words are left out). Exposed for tests.
+std::string commandGrammar(const skills::WorldInfo& world,
+                           const std::function<bool(const std::string&)>& known);
+
+/// Word error rate of a hypothesis against a reference (words split on
+/// spaces, lower case): (substitutions + deletions + insertions) / reference words.
+struct WordErrors {
+  int substitutions = 0, deletions = 0, insertions = 0, reference_words = 0;
+  double rate() const {
+    return reference_words ? static_cast<double>(substitutions + deletions + insertions) / reference_words
+                           : 0.0;
+  }
+};
+WordErrors wordErrors(const std::string& reference, const std::string& hypothesis);
+
+}  // namespace sf::server
