@@ -36,6 +36,7 @@ bench: build
 	@$(BUILD_DIR)/safeflight bench scenes --plot $(BUILD_DIR)/scenes.svg
 	@$(BUILD_DIR)/safeflight bench cycle
 	@$(BUILD_DIR)/safeflight bench chat-latency
+	@$(BUILD_DIR)/safeflight bench voice
 
 format:
 	@clang-format -i $$(git ls-files '*.cpp' '*.hpp')

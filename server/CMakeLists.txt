@@ -36,6 +36,7 @@ add_library(sf_server
   agent/http_client.cpp
   agent/audio.cpp
   agent/transcriber.cpp
+  agent/spoken_commands.cpp
   agent/provider.cpp
   agent/agent.cpp
   agent/http_api.cpp
@@ -51,6 +52,7 @@ add_library(sf_commands
   commands/serve.cpp
   commands/bench.cpp
   commands/chat_bench.cpp
+  commands/voice_bench.cpp
   commands/run.cpp)
 target_link_libraries(sf_commands
   PUBLIC sf_cli

@@ -54,7 +54,8 @@ target_link_libraries(skills_tests PRIVATE sf_skills)
 safeflight_test(agent_server_tests
   server/config_test.cpp
   server/http_api_test.cpp
-  server/llm_flow_test.cpp)
+  server/llm_flow_test.cpp
+  server/voice_test.cpp)
 target_link_libraries(agent_server_tests PRIVATE sf_server sf_commands PkgConfig::HTTPLIB Threads::Threads)
 
 # The page in Debian's Chromium, driven by Playwright (tests/web; node and the

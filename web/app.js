@@ -97,7 +97,6 @@ $("say").addEventListener("submit", async (e) => {
   const text = $("text").value.trim();
   if (!text) return;
   $("text").value = "";
-  $("send").disabled = true;
   try {
     const { status, body } = await api("/api/v1/chat", { method: "POST", body: JSON.stringify({ text }) });
     // The reply itself arrives on the event stream; only failures the stream
@@ -108,7 +107,6 @@ $("say").addEventListener("submit", async (e) => {
   } catch (err) {
     say("error", "The server cannot be reached.");
   } finally {
-    $("send").disabled = false;
     $("text").focus();
   }
 });

@@ -306,24 +306,25 @@ json Agent::world() const {
     people.push_back({{"position_m", xy(p.position_m)},
                       {"velocity_mps", xy(p.velocity_mps)},
                       {"heading_deg", deg(p.heading_rad)}});
-  return {{"scenario", scenario_.name},
-          {"description", scenario_.description},
-          {"t_s", flight_->time()},
-          {"floor", box(scenario_.floor)},
-          {"geofence", box(info.geofence)},
-          {"geofence_margin_m", info.geofence_margin_m},
-          {"min_altitude_m", info.min_altitude_m},
-          {"max_altitude_m", info.maxAltitude()},
-          {"max_speed_mps", info.max_speed_mps},
-          {"home_m", xyz(exec_->snapshot().home_m)},
-          {"camera",
-           {{"hfov_deg", scenario_.camera.hfov_deg}, {"max_range_m", scenario_.camera.max_range_m}}},
-          {"obstacles", obstacles},
-          {"landmarks", landmarks},
-          {"tracks", tracksLocked()},
-          {"simulated_people",
-           {{"note", "ground truth of the simulator, for drawing; the planner never sees it"},
-            {"people", people}}}};
+  return {
+      {"scenario", scenario_.name},
+      {"description", scenario_.description},
+      {"t_s", flight_->time()},
+      {"floor", box(scenario_.floor)},
+      {"geofence", box(info.geofence)},
+      {"geofence_margin_m", info.geofence_margin_m},
+      {"min_altitude_m", info.min_altitude_m},
+      {"max_altitude_m", info.maxAltitude()},
+      {"max_speed_mps", info.max_speed_mps},
+      {"home_m", xyz(exec_->snapshot().home_m)},
+      {"camera",
+       {{"hfov_deg", scenario_.camera.hfov_deg}, {"max_range_m", scenario_.camera.max_range_m}}},
+      {"obstacles", obstacles},
+      {"landmarks", landmarks},
+      {"tracks", tracksLocked()},
+      {"simulated_people",
+       {{"note", "ground truth of the simulator, for drawing; the planner never sees it"},
+        {"people", people}}}};
 }
 
 json Agent::skills() const {
@@ -335,8 +336,9 @@ json Agent::skills() const {
 ApiReply Agent::voice(std::string_view wav) {
   if (!transcriber_)
     return errorReply(503, "transcriber_unavailable",
-                      transcriber_error_.empty() ? "voice is off on this server (voice.transcriber is none)"
-                                                 : "voice is off: " + transcriber_error_);
+                      transcriber_error_.empty()
+                          ? "voice is off on this server (voice.transcriber is none)"
+                          : "voice is off: " + transcriber_error_);
   Audio audio;
   try {
     audio = decodeWav(wav, config_.voice.max_audio_s);
@@ -354,8 +356,10 @@ ApiReply Agent::voice(std::string_view wav) {
   const double ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   // Trim what a recognizer may add around the words.
-  while (!transcript.empty() && std::isspace(static_cast<unsigned char>(transcript.back()))) transcript.pop_back();
-  while (!transcript.empty() && std::isspace(static_cast<unsigned char>(transcript.front()))) transcript.erase(0, 1);
+  while (!transcript.empty() && std::isspace(static_cast<unsigned char>(transcript.back())))
+    transcript.pop_back();
+  while (!transcript.empty() && std::isspace(static_cast<unsigned char>(transcript.front())))
+    transcript.erase(0, 1);
   ApiReply r;
   if (transcript.empty()) {
     r.body = {{"reply", "I didn't catch that; please say it again."}};
@@ -373,8 +377,8 @@ ApiReply Agent::chat(const std::string& text, const std::string& source) {
   ChatContext ctx;
   {
     std::lock_guard lock(m_);
-    publishLocked(json{{"type", "user_message"}, {"t_s", flight_->time()}, {"text", text},
-                       {"source", source}});
+    publishLocked(json{
+        {"type", "user_message"}, {"t_s", flight_->time()}, {"text", text}, {"source", source}});
     ctx = contextLocked();
     // A stop request never waits for (or depends on) a language model.
     const skills::Interpretation in =

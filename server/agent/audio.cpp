@@ -27,8 +27,10 @@ double sampleAt(const unsigned char* p, int bits, bool is_float) {
     return std::isfinite(f) ? std::clamp(static_cast<double>(f), -1.0, 1.0) : 0.0;
   }
   switch (bits) {
-    case 8: return (static_cast<int>(p[0]) - 128) / 128.0;
-    case 16: return static_cast<std::int16_t>(p[0] | p[1] << 8) / 32768.0;
+    case 8:
+      return (static_cast<int>(p[0]) - 128) / 128.0;
+    case 16:
+      return static_cast<std::int16_t>(p[0] | p[1] << 8) / 32768.0;
     case 24: {
       std::int32_t v = p[0] | p[1] << 8 | p[2] << 16;
       if (v & 0x800000) v -= 0x1000000;
@@ -51,7 +53,8 @@ std::int16_t toPcm(double v) {
 Audio decodeWav(std::string_view b, double max_seconds) {
   if (b.empty()) throw AudioError("the audio is empty");
   if (b.size() < 12 || b.substr(0, 4) != "RIFF" || b.substr(8, 4) != "WAVE")
-    throw AudioError("the audio is not a WAV file (RIFF/WAVE); send 16-bit PCM WAV, 16 kHz mono preferred");
+    throw AudioError(
+        "the audio is not a WAV file (RIFF/WAVE); send 16-bit PCM WAV, 16 kHz mono preferred");
   int format = 0, channels = 0, rate = 0, bits = 0;
   std::string_view data;
   bool have_fmt = false, have_data = false;
@@ -83,9 +86,11 @@ Audio decodeWav(std::string_view b, double max_seconds) {
     throw AudioError("the WAV file is compressed or has " + std::to_string(bits) +
                      "-bit samples (format " + std::to_string(format) +
                      "); send PCM (8/16/24/32-bit) or 32-bit float");
-  if (channels < 1 || channels > 8) throw AudioError("the WAV file has " + std::to_string(channels) + " channels");
+  if (channels < 1 || channels > 8)
+    throw AudioError("the WAV file has " + std::to_string(channels) + " channels");
   if (rate < 4000 || rate > 192000)
-    throw AudioError("the WAV file's rate is " + std::to_string(rate) + " Hz (4 to 192 kHz are read)");
+    throw AudioError("the WAV file's rate is " + std::to_string(rate) +
+                     " Hz (4 to 192 kHz are read)");
   const std::size_t frame = static_cast<std::size_t>(channels) * static_cast<std::size_t>(bits / 8);
   const std::size_t frames = data.size() / frame;
   if (frames == 0) throw AudioError("the WAV file holds no samples");

@@ -213,7 +213,8 @@ std::string check(const ServerConfig& c) {
       return "the openai provider needs llm.model (or $SAFEFLIGHT_LLM_MODEL)";
   }
   if (c.voice.transcriber == "whisper") {
-    if (c.voice.whisper_url.rfind("http://", 0) != 0 && c.voice.whisper_url.rfind("https://", 0) != 0)
+    if (c.voice.whisper_url.rfind("http://", 0) != 0 &&
+        c.voice.whisper_url.rfind("https://", 0) != 0)
       return "the whisper transcriber needs voice.whisper_url (or $SAFEFLIGHT_WHISPER_URL), "
              "http:// or https://";
   }

@@ -35,7 +35,8 @@ struct LlmConfig {
 struct VoiceConfig {
   std::string transcriber = "pocketsphinx";  ///< pocketsphinx | whisper | none
   std::string whisper_url;                   ///< e.g. http://127.0.0.1:9000/v1 or http://host:8080
-  std::string whisper_api = "openai";        ///< openai (/audio/transcriptions) | whisper.cpp (/inference)
+  std::string whisper_api =
+      "openai";  ///< openai (/audio/transcriptions) | whisper.cpp (/inference)
   std::string whisper_model = "whisper-1";
   std::string whisper_key;  ///< never logged; also $SAFEFLIGHT_WHISPER_API_KEY
   double timeout_s = 30.0;

@@ -33,9 +33,9 @@ void sendError(Response& res, int status, const std::string& code, const std::st
 std::optional<json> jsonBody(const Request& req, Response& res, std::size_t limit,
                              std::initializer_list<const char*> allowed) {
   if (req.body.size() > limit) {
-    sendError(res, 413, "payload_too_large",
-              "the request body is larger than the server's limit (" + std::to_string(limit) +
-                  " bytes)");
+    sendError(
+        res, 413, "payload_too_large",
+        "the request body is larger than the server's limit (" + std::to_string(limit) + " bytes)");
     return std::nullopt;
   }
   if (req.body.empty()) {
@@ -305,9 +305,9 @@ void HttpApi::registerRoutes() {
       wav = part;
     }
     if (wav.size() > config_.voice.max_audio_bytes) {
-      sendError(res, 413, "payload_too_large",
-                "the audio is larger than " + std::to_string(config_.voice.max_audio_bytes) +
-                    " bytes");
+      sendError(
+          res, 413, "payload_too_large",
+          "the audio is larger than " + std::to_string(config_.voice.max_audio_bytes) + " bytes");
       return;
     }
     send(res, agent_.voice(wav));

@@ -3,8 +3,8 @@
 #include "server/agent/log.hpp"
 
 #include <curl/curl.h>
-#include <nlohmann/json.hpp>
 #include <pocketsphinx.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cctype>
@@ -57,7 +57,9 @@ class Pocketsphinx final : public Transcriber {
  public:
   Pocketsphinx(const VoiceConfig& c, const skills::WorldInfo& world) {
     std::ifstream dict(c.dictionary);
-    if (!dict) throw TranscriberError("the pocketsphinx dictionary " + c.dictionary + " is missing (Debian package pocketsphinx-en-us)");
+    if (!dict)
+      throw TranscriberError("the pocketsphinx dictionary " + c.dictionary +
+                             " is missing (Debian package pocketsphinx-en-us)");
     for (std::string line; std::getline(dict, line);) {
       const std::size_t sp = line.find(' ');
       std::string w = line.substr(0, sp);
@@ -65,11 +67,14 @@ class Pocketsphinx final : public Transcriber {
       known_.insert(w);
     }
     std::ifstream mdef(c.model_dir + "/mdef");
-    if (!mdef) throw TranscriberError("the pocketsphinx model " + c.model_dir + " is missing (Debian package pocketsphinx-en-us)");
+    if (!mdef)
+      throw TranscriberError("the pocketsphinx model " + c.model_dir +
+                             " is missing (Debian package pocketsphinx-en-us)");
     grammar_ = commandGrammar(world, [&](const std::string& w) { return known_.count(w) > 0; });
     // The decoder's options: the model, the dictionary, then voice.pocketsphinx_options
     // (docs/voice.md says why the defaults are what they are).
-    std::vector<std::string> args = {"-hmm", c.model_dir, "-dict", c.dictionary, "-logfn", "/dev/null"};
+    std::vector<std::string> args = {"-hmm",       c.model_dir, "-dict",
+                                     c.dictionary, "-logfn",    "/dev/null"};
     std::istringstream extra(c.pocketsphinx_options);
     for (std::string a; extra >> a;) args.push_back(a);
     std::vector<char*> argv;
@@ -80,7 +85,8 @@ class Pocketsphinx final : public Transcriber {
     ps_ = ps_init(config);
     cmd_ln_free_r(config);
     if (!ps_) throw TranscriberError("pocketsphinx could not load " + c.model_dir);
-    if (ps_set_jsgf_string(ps_, "commands", grammar_.c_str()) < 0 || ps_set_search(ps_, "commands") < 0)
+    if (ps_set_jsgf_string(ps_, "commands", grammar_.c_str()) < 0 ||
+        ps_set_search(ps_, "commands") < 0)
       throw TranscriberError("pocketsphinx refused the command grammar");
   }
   ~Pocketsphinx() override {
@@ -146,7 +152,8 @@ class Whisper final : public Transcriber {
     curl_slist* headers = nullptr;
     if (!c_.whisper_key.empty())
       headers = curl_slist_append(headers, ("Authorization: Bearer " + c_.whisper_key).c_str());
-    std::unique_ptr<curl_slist, decltype(&curl_slist_free_all)> header_guard(headers, curl_slist_free_all);
+    std::unique_ptr<curl_slist, decltype(&curl_slist_free_all)> header_guard(headers,
+                                                                             curl_slist_free_all);
     std::string body;
     char errbuf[CURL_ERROR_SIZE] = {0};
     curl_easy_setopt(h, CURLOPT_URL, url_.c_str());
@@ -160,13 +167,16 @@ class Whisper final : public Transcriber {
     curl_easy_setopt(h, CURLOPT_CONNECTTIMEOUT_MS, 5000L);
     const CURLcode rc = curl_easy_perform(h);
     if (rc != CURLE_OK)
-      throw TranscriberError("the transcription service (" + c_.whisper_url + ") is unavailable: " +
-                             (rc == CURLE_OPERATION_TIMEDOUT ? "no answer within " + std::to_string(static_cast<int>(c_.timeout_s)) + " s"
-                                                             : std::string(errbuf[0] ? errbuf : curl_easy_strerror(rc))));
+      throw TranscriberError(
+          "the transcription service (" + c_.whisper_url + ") is unavailable: " +
+          (rc == CURLE_OPERATION_TIMEDOUT
+               ? "no answer within " + std::to_string(static_cast<int>(c_.timeout_s)) + " s"
+               : std::string(errbuf[0] ? errbuf : curl_easy_strerror(rc))));
     long status = 0;
     curl_easy_getinfo(h, CURLINFO_RESPONSE_CODE, &status);
     if (status != 200)
-      throw TranscriberError("the transcription service (" + c_.whisper_url + ") answered HTTP " + std::to_string(status));
+      throw TranscriberError("the transcription service (" + c_.whisper_url + ") answered HTTP " +
+                             std::to_string(status));
     const auto j = nlohmann::json::parse(body, nullptr, false);
     if (!j.is_object() || !j.contains("text") || !j["text"].is_string())
       throw TranscriberError("the transcription service's answer has no \"text\"");
@@ -188,7 +198,8 @@ std::string commandGrammar(const skills::WorldInfo& world,
     std::replace(name.begin(), name.end(), '_', ' ');
     // "end of corridor" is also said "end of the corridor".
     std::string with_the = name;
-    if (const std::size_t of = with_the.find(" of "); of != std::string::npos) with_the.insert(of + 4, "[the] ");
+    if (const std::size_t of = with_the.find(" of "); of != std::string::npos)
+      with_the.insert(of + 4, "[the] ");
     places.push_back(with_the);
   }
   auto alt = [&](const std::vector<std::string>& o) { return alternatives(o, known); };
@@ -196,14 +207,19 @@ std::string commandGrammar(const skills::WorldInfo& world,
   g << "#JSGF V1.0;\ngrammar safeflight;\n"
     << "public <request> = <clause> ( [<joiner>] <clause> )* ;\n"
     << "<joiner> = " << alt({"and", "then", "and then", "after that"}) << ";\n"
-    << "<clause> = <takeoff> | <land> | <goto> | <move> | <turn> | <hover> | <scan> | <count> | <home> | <stop> | <rect> | <check> | <see>;\n"
+    << "<clause> = <takeoff> | <land> | <goto> | <move> | <turn> | <hover> | <scan> | <count> | "
+       "<home> | <stop> | <rect> | <check> | <see>;\n"
     << "<takeoff> = take off [to <number> <meters>] | " << alt({"launch"}) << ";\n"
     << "<land> = land [now] [please];\n"
     << "<goto> = (fly | go | head) to [the] <place> [slowly];\n"
     << "<place> = " << alt(places.empty() ? std::vector<std::string>{"start"} : places) << ";\n"
-    << "<move> = (go | move | fly) <direction> <number> <meters> | (go | move | fly) <number> <meters> [to the] <direction> | (climb | descend) <number> <meters>;\n"
-    << "<direction> = " << alt({"forward", "forwards", "back", "backward", "backwards", "left", "right", "up", "down"}) << ";\n"
-    << "<turn> = turn (left | right | around) [<number> degrees] | rotate <number> degrees [" << alt({"clockwise", "counterclockwise", "anticlockwise"}) << "];\n"
+    << "<move> = (go | move | fly) <direction> <number> <meters> | (go | move | fly) <number> "
+       "<meters> [to the] <direction> | (climb | descend) <number> <meters>;\n"
+    << "<direction> = "
+    << alt({"forward", "forwards", "back", "backward", "backwards", "left", "right", "up", "down"})
+    << ";\n"
+    << "<turn> = turn (left | right | around) [<number> degrees] | rotate <number> degrees ["
+    << alt({"clockwise", "counterclockwise", "anticlockwise"}) << "];\n"
     << "<hover> = hover [for <number> (seconds | minutes)] | wait <number> (seconds | minutes);\n"
     << "<scan> = scan | look around;\n"
     << "<count> = how many people (can you see | are there) | count the people;\n"
@@ -214,9 +230,12 @@ std::string commandGrammar(const skills::WorldInfo& world,
     << "<check> = check if there are people behind the wall;\n"
     << "<meters> = " << alt({"meter", "meters", "metre", "metres"}) << ";\n"
     << "<digit> = one | two | three | four | five | six | seven | eight | nine;\n"
-    << "<teen> = ten | eleven | twelve | thirteen | fourteen | fifteen | sixteen | seventeen | eighteen | nineteen;\n"
+    << "<teen> = ten | eleven | twelve | thirteen | fourteen | fifteen | sixteen | seventeen | "
+       "eighteen | nineteen;\n"
     << "<tens> = twenty | thirty | forty | fifty | sixty | seventy | eighty | ninety;\n"
-    << "<number> = <digit> | <teen> | <tens> [<digit>] | <digit> point <digit> | <digit> and a half | half a | a | zero point <digit> | one hundred [and] (twenty | eighty) | three hundred [and] sixty;\n";
+    << "<number> = <digit> | <teen> | <tens> [<digit>] | <digit> point <digit> | <digit> and a "
+       "half | half a | a | zero point <digit> | one hundred [and] (twenty | eighty) | three "
+       "hundred [and] sixty;\n";
   return g.str();
 }
 
@@ -227,8 +246,10 @@ WordErrors wordErrors(const std::string& reference, const std::string& hypothesi
     int cost = 0, s = 0, d = 0, i = 0;
   };
   std::vector<std::vector<Cell>> t(r.size() + 1, std::vector<Cell>(h.size() + 1));
-  for (std::size_t a = 1; a <= r.size(); ++a) t[a][0] = {static_cast<int>(a), 0, static_cast<int>(a), 0};
-  for (std::size_t b = 1; b <= h.size(); ++b) t[0][b] = {static_cast<int>(b), 0, 0, static_cast<int>(b)};
+  for (std::size_t a = 1; a <= r.size(); ++a)
+    t[a][0] = {static_cast<int>(a), 0, static_cast<int>(a), 0};
+  for (std::size_t b = 1; b <= h.size(); ++b)
+    t[0][b] = {static_cast<int>(b), 0, 0, static_cast<int>(b)};
   for (std::size_t a = 1; a <= r.size(); ++a)
     for (std::size_t b = 1; b <= h.size(); ++b) {
       Cell best = t[a - 1][b - 1];
@@ -250,14 +271,17 @@ WordErrors wordErrors(const std::string& reference, const std::string& hypothesi
   return {c.s, c.d, c.i, static_cast<int>(r.size())};
 }
 
-std::unique_ptr<Transcriber> makePocketsphinx(const VoiceConfig& config, const skills::WorldInfo& world) {
+std::unique_ptr<Transcriber> makePocketsphinx(const VoiceConfig& config,
+                                              const skills::WorldInfo& world) {
   return std::make_unique<Pocketsphinx>(config, world);
 }
 std::unique_ptr<Transcriber> makeWhisper(const VoiceConfig& config) {
-  if (config.whisper_url.empty()) throw TranscriberError("the whisper transcriber needs voice.whisper_url");
+  if (config.whisper_url.empty())
+    throw TranscriberError("the whisper transcriber needs voice.whisper_url");
   return std::make_unique<Whisper>(config);
 }
-std::unique_ptr<Transcriber> makeTranscriber(const VoiceConfig& config, const skills::WorldInfo& world) {
+std::unique_ptr<Transcriber> makeTranscriber(const VoiceConfig& config,
+                                             const skills::WorldInfo& world) {
   if (config.transcriber == "none") return nullptr;
   if (config.transcriber == "whisper") return makeWhisper(config);
   return makePocketsphinx(config, world);

@@ -18,7 +18,6 @@
 
 namespace sf::server {
 
-
 /// The transcriber could not work (service down, model missing): 503.
 class TranscriberError : public std::runtime_error {
  public:
@@ -51,8 +50,9 @@ std::string commandGrammar(const skills::WorldInfo& world,
 struct WordErrors {
   int substitutions = 0, deletions = 0, insertions = 0, reference_words = 0;
   double rate() const {
-    return reference_words ? static_cast<double>(substitutions + deletions + insertions) / reference_words
-                           : 0.0;
+    return reference_words
+               ? static_cast<double>(substitutions + deletions + insertions) / reference_words
+               : 0.0;
   }
 };
 WordErrors wordErrors(const std::string& reference, const std::string& hypothesis);

@@ -19,7 +19,8 @@ int bench(const Args& args) {
       "  max-speed   paper Table 2: fastest pedestrian avoided, full planner vs static baseline\n"
       "  scenes      paper Table 3: collision / freezing / success in Scenes I and II\n"
       "  cycle       time of one perception step and one planning cycle\n"
-      "  chat-latency  POST /api/v1/chat to the first streamed feedback, builtin provider\n\n"
+      "  chat-latency  POST /api/v1/chat to the first streamed feedback, builtin provider\n"
+      "  voice       offline speech recognition: word error rate, intended scripts, speed\n\n"
       "Run 'safeflight bench NAME --help' for a benchmark's options.\n";
   if (args.empty() || args[0] == "--help" || args[0] == "-h") {
     std::cout << kHelp;
@@ -32,6 +33,7 @@ int bench(const Args& args) {
   if (args[0] == "scenes") return sf::bench::scenesBench(rest);
   if (args[0] == "cycle") return sf::bench::cycleBench(rest);
   if (args[0] == "chat-latency") return chatLatencyBench(rest);
+  if (args[0] == "voice") return voiceBench(rest);
   throw cli::UsageError("unknown benchmark '" + args[0] + "' (see 'safeflight bench --help')");
 }
 

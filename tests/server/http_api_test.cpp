@@ -413,9 +413,10 @@ TEST(HttpApi, OpenApiDescribesEveryRouteAndOnlyThose) {
   for (const auto& c :
        file["components"]["schemas"]["Error"]["properties"]["error"]["properties"]["code"]["enum"])
     codes.insert(c);
-  for (const char* c : {"malformed_json", "invalid_request", "unauthenticated", "not_found", "busy",
-                        "wrong_state", "not_running", "payload_too_large", "validation_failed",
-                        "llm_unavailable", "too_many_clients", "internal"})
+  for (const char* c :
+       {"malformed_json", "invalid_request", "unauthenticated", "not_found", "busy", "wrong_state",
+        "not_running", "payload_too_large", "validation_failed", "llm_unavailable",
+        "too_many_clients", "invalid_audio", "transcriber_unavailable", "internal"})
     EXPECT_TRUE(codes.count(c)) << c;
 }
 

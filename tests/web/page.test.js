@@ -123,6 +123,8 @@ test("text from the user or the LLM is shown as text, never run as HTML", async 
   for (const a of attacks) {
     await page.fill("#text", a);
     await page.press("#text", "Enter");
+    await page.waitForFunction((want) => [...document.querySelectorAll("#log li.ev-user")]
+      .some((e) => e.textContent.includes(want)), a, { timeout: 15000 });
   }
   // (The page replays the stream from its start, so wait for these very texts.)
   await page.waitForFunction((want) => {

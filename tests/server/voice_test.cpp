@@ -1,0 +1,378 @@
+// Voice: WAV decoding and resampling, word error rate, the command grammar,
+// spoken commands (espeak-ng -> pocketsphinx -> transcript -> script), the
+// whisper path against a mock transcription server, and bad audio over HTTP.
+
+#include "server/agent/spoken_commands.hpp"
+#include "server/agent/transcriber.hpp"
+#include "server_fixture.hpp"
+#include "skills/interpreter.hpp"
+#include "skills/sim_flight.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <set>
+
+namespace sf::server::testing {
+namespace {
+
+std::vector<std::int16_t> sine(double hz, int rate, double seconds, double amp = 0.5) {
+  std::vector<std::int16_t> s(static_cast<std::size_t>(rate * seconds));
+  for (std::size_t i = 0; i < s.size(); ++i)
+    s[i] = static_cast<std::int16_t>(std::lround(amp * 32767 * std::sin(2 * M_PI * hz * i / rate)));
+  return s;
+}
+
+double frequency(const std::vector<std::int16_t>& s, int rate) {
+  int crossings = 0;
+  for (std::size_t i = 1; i < s.size(); ++i) crossings += (s[i - 1] < 0) != (s[i] < 0);
+  return crossings / 2.0 / (static_cast<double>(s.size()) / rate);
+}
+
+TEST(Audio, ResamplingKeepsPitchAndLevel) {
+  for (int rate : {8000, 22050, 44100, 48000}) {
+    const Audio a = decodeWav(encodeWav(sine(440, rate, 1.0), rate));
+    EXPECT_EQ(a.rate_hz, 16000);
+    EXPECT_EQ(a.source_rate_hz, rate);
+    EXPECT_NEAR(a.seconds(), 1.0, 0.001);
+    EXPECT_NEAR(frequency(a.samples, 16000), 440.0, 2.0) << rate;
+    int peak = 0;
+    for (std::size_t i = 200; i + 200 < a.samples.size(); ++i)
+      peak = std::max(peak, std::abs(int{a.samples[i]}));
+    EXPECT_NEAR(peak, 16384, 300) << rate;
+  }
+  // Above the new Nyquist (8 kHz) is filtered out, not folded back.
+  const Audio high = decodeWav(encodeWav(sine(10000, 44100, 0.5), 44100));
+  int peak = 0;
+  for (std::size_t i = 200; i + 200 < high.samples.size(); ++i)
+    peak = std::max(peak, std::abs(int{high.samples[i]}));
+  EXPECT_LT(peak, 1000);
+}
+
+/// A WAV header + data for other sample formats, written by hand.
+std::string wav(int format, int channels, int rate, int bits, const std::string& data) {
+  std::string o = "RIFF";
+  auto p32 = [&](std::uint32_t v) {
+    for (int i = 0; i < 4; ++i) o.push_back(static_cast<char>(v >> (8 * i)));
+  };
+  auto p16 = [&](std::uint16_t v) {
+    o.push_back(static_cast<char>(v));
+    o.push_back(static_cast<char>(v >> 8));
+  };
+  p32(static_cast<std::uint32_t>(36 + data.size()));
+  o += "WAVEfmt ";
+  p32(16);
+  p16(static_cast<std::uint16_t>(format));
+  p16(static_cast<std::uint16_t>(channels));
+  p32(static_cast<std::uint32_t>(rate));
+  p32(static_cast<std::uint32_t>(rate * channels * bits / 8));
+  p16(static_cast<std::uint16_t>(channels * bits / 8));
+  p16(static_cast<std::uint16_t>(bits));
+  o += "data";
+  p32(static_cast<std::uint32_t>(data.size()));
+  return o + data;
+}
+
+TEST(Audio, ReadsEveryPcmLayoutAndMixesChannels) {
+  // Stereo 16-bit with opposite channels mixes to silence; float and 8-bit read.
+  std::string stereo;
+  for (int i = 0; i < 1600; ++i) {
+    const auto v = static_cast<std::int16_t>(i % 2 ? 8000 : -8000);
+    const auto w = static_cast<std::int16_t>(-v);
+    stereo.append(reinterpret_cast<const char*>(&v), 2)
+        .append(reinterpret_cast<const char*>(&w), 2);
+  }
+  const Audio mixed = decodeWav(wav(1, 2, 16000, 16, stereo));
+  EXPECT_EQ(mixed.source_channels, 2);
+  for (auto s : mixed.samples) EXPECT_EQ(s, 0);
+  std::string floats;
+  for (int i = 0; i < 1600; ++i) {
+    const float f = 0.25f;
+    floats.append(reinterpret_cast<const char*>(&f), 4);
+  }
+  EXPECT_NEAR(decodeWav(wav(3, 1, 16000, 32, floats)).samples[800], 8192, 2);
+  EXPECT_NEAR(decodeWav(wav(1, 1, 16000, 8, std::string(1600, static_cast<char>(192)))).samples[5],
+              16384, 200);
+}
+
+TEST(Audio, BadAudioIsRefusedWithAReason) {
+  auto reason = [](const std::string& bytes, double max_s = 30) {
+    try {
+      decodeWav(bytes, max_s);
+    } catch (const AudioError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(reason(""), "the audio is empty");
+  EXPECT_NE(reason("OggS....not a wav").find("not a WAV file"), std::string::npos);
+  EXPECT_NE(reason(wav(85, 1, 16000, 16, std::string(100, '\0'))).find("compressed"),
+            std::string::npos);
+  EXPECT_NE(reason(wav(1, 1, 16000, 16, "")).find("no samples"), std::string::npos);
+  EXPECT_NE(reason(encodeWav(sine(440, 16000, 3.0), 16000), 2.0).find("3.0 s long"),
+            std::string::npos);
+  EXPECT_NE(reason(encodeWav(sine(440, 16000, 1.0), 16000).substr(0, 20)).find("format chunk"),
+            std::string::npos);
+}
+
+TEST(WordErrorRate, CountsEditsLikeABruteForceAlignment) {
+  EXPECT_EQ(wordErrors("take off and land", "take off and land").rate(), 0.0);
+  const auto e = wordErrors("go forward three meters", "go forwards three meters please");
+  EXPECT_EQ(e.substitutions, 1);
+  EXPECT_EQ(e.insertions, 1);
+  EXPECT_EQ(e.deletions, 0);
+  EXPECT_DOUBLE_EQ(e.rate(), 0.5);
+  EXPECT_EQ(wordErrors("come back and land", "land").deletions, 3);
+  EXPECT_EQ(wordErrors("Take OFF, now!", "take off now").rate(), 0.0);  // case and punctuation
+}
+
+skills::WorldInfo corridorWorld() {
+  return skills::worldInfo(sim::loadScenario(kSource + "/scenarios/corridor.json"));
+}
+
+TEST(CommandGrammar, UsesOnlyDictionaryWordsAndTheWorldsPlaces) {
+  std::set<std::string> dict;
+  std::ifstream in(VoiceConfig{}.dictionary);
+  ASSERT_TRUE(in) << "pocketsphinx-en-us is not installed";
+  for (std::string line; std::getline(in, line);)
+    dict.insert(line.substr(0, line.find_first_of(" (")));
+  const std::string g =
+      commandGrammar(corridorWorld(), [&](const std::string& w) { return dict.count(w) > 0; });
+  EXPECT_NE(g.find("end of [the] corridor"), std::string::npos);
+  EXPECT_NE(g.find("middle of [the] corridor"), std::string::npos);
+  // Every plain word of the grammar is one the recognizer can say.
+  std::string plain;
+  for (char c : g.substr(g.find("public")))
+    plain.push_back(std::isalpha(static_cast<unsigned char>(c)) || c == '<' || c == '>' ||
+                            c == ' ' || c == '\n'
+                        ? c
+                        : ' ');
+  std::istringstream words(plain);
+  for (std::string w; words >> w;) {
+    if (w.find('<') == std::string::npos && w != "public" && w != "NULL") {
+      EXPECT_TRUE(dict.count(w)) << w;
+    }
+  }
+  // A word the dictionary lacks drops its alternative instead of breaking the grammar.
+  const std::string partial = commandGrammar(
+      corridorWorld(), [&](const std::string& w) { return w != "corridor" && dict.count(w); });
+  EXPECT_EQ(partial.find("corridor"), std::string::npos);
+}
+
+// Measured figures are `safeflight bench voice`'s; this holds the recognizer
+// to a floor so that a regression (grammar, options, resampling) shows.
+TEST(SpokenCommands, MostSynthesizedCommandsGiveTheIntendedScript) {
+  const auto world = corridorWorld();
+  auto ps = makePocketsphinx(VoiceConfig{}, world);
+  skills::VehicleSnapshot landed, flying;
+  landed.position_m = Eigen::Vector3d(0.5, 0, 0);
+  landed.home_m = landed.position_m;
+  flying = landed;
+  flying.flying = true;
+  flying.position_m = Eigen::Vector3d(5, 0, 1.2);
+  // Every command means a script when heard right.
+  for (const auto& c : spokenCommands())
+    EXPECT_TRUE(skills::interpret(c.text, world, c.flying ? flying : landed).script) << c.text;
+  const auto results = evaluateSpoken(*ps, world, landed, flying);
+  ASSERT_GE(results.size(), 20u);
+  WordErrors total;
+  int intended = 0;
+  for (const auto& r : results) {
+    total.substitutions += r.errors.substitutions;
+    total.deletions += r.errors.deletions;
+    total.insertions += r.errors.insertions;
+    total.reference_words += r.errors.reference_words;
+    intended += r.intended;
+  }
+  EXPECT_LE(total.rate(), 0.15);
+  EXPECT_GE(intended, 19) << "of " << results.size();
+  // Deterministic: the same audio gives the same words.
+  const auto again = evaluateSpoken(*ps, world, landed, flying, {spokenCommands()[4]});
+  EXPECT_EQ(again[0].transcript, results[4].transcript);
+}
+
+TEST(SpokenCommands, TheVoiceRouteFliesWhatWasSaid) {
+  TestServer s(testConfig(), makeBuiltinProvider());
+  EventStream events(s.port());
+  ASSERT_TRUE(events.waitConnected());
+  auto c = s.client();
+  auto r =
+      c.Post("/api/v1/voice", synthesizeSpeech("take off to one point five meters"), "audio/wav");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 200) << r->body;
+  const json body = json::parse(r->body);
+  EXPECT_EQ(body["transcriber"], "pocketsphinx");
+  EXPECT_EQ(body["script"]["steps"][0]["altitude_m"], 1.5) << body.dump();
+  // The transcript is streamed as the user's words, before the reply.
+  const auto said = events.waitEvent("user_message", 5);
+  ASSERT_TRUE(said);
+  EXPECT_EQ((*said)["source"], "voice");
+  EXPECT_EQ((*said)["text"], body["transcript"]);
+  ASSERT_TRUE(waitFor([&] { return s.agent().truth().position_m.z() > 1.3; }, 15));
+}
+
+TEST(SpokenCommands, BadAudioOverHttpGetsA4xxAndNothingMoves) {
+  ServerConfig config = testConfig();
+  config.voice.max_audio_bytes = 200000;
+  config.voice.max_audio_s = 3.0;
+  TestServer s(config, makeBuiltinProvider());
+  auto c = s.client();
+  auto code = [&](const std::string& body, const char* type = "audio/wav") {
+    auto r = c.Post("/api/v1/voice", body, type);
+    return r ? std::make_pair(r->status, json::parse(r->body)["error"]["code"].get<std::string>())
+             : std::make_pair(0, std::string());
+  };
+  EXPECT_EQ(code(""), std::make_pair(400, std::string("invalid_audio")));
+  EXPECT_EQ(code("ID3 this is an mp3"), std::make_pair(400, std::string("invalid_audio")));
+  EXPECT_EQ(code(encodeWav(sine(300, 16000, 4.0), 16000)),
+            std::make_pair(400, std::string("invalid_audio")));
+  EXPECT_EQ(code(std::string(300000, 'x')).first, 413);
+  httplib::MultipartFormDataItems no_file = {{"note", "hello", "", ""}};
+  auto r = c.Post("/api/v1/voice", no_file);
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 400);
+  EXPECT_TRUE(s.agent().truth().landed);
+  EXPECT_EQ(s.get("/api/v1/missions").second["missions"].size(), 0u);
+}
+
+/// An OpenAI-compatible /v1/audio/transcriptions (and whisper.cpp's /inference)
+/// that checks the multipart request it gets.
+class MockWhisper {
+ public:
+  MockWhisper() {
+    auto handler = [this](const httplib::Request& req, httplib::Response& res) {
+      std::lock_guard lock(m_);
+      ++calls;
+      path = req.path;
+      if (delay_s > 0) std::this_thread::sleep_for(std::chrono::duration<double>(delay_s));
+      if (status != 200) {
+        res.status = status;
+        return;
+      }
+      problems.clear();
+      if (!req.is_multipart_form_data()) problems.push_back("not multipart");
+      if (!req.has_file("file")) problems.push_back("no file part");
+      const auto f = req.get_file_value("file");
+      if (f.filename.empty()) problems.push_back("the file part has no filename");
+      if (f.content_type != "audio/wav") problems.push_back("file type " + f.content_type);
+      if (f.content.rfind("RIFF", 0) != 0)
+        problems.push_back("the file is not a WAV");
+      else
+        heard_seconds = decodeWav(f.content).seconds();
+      fields.clear();
+      for (const auto& [k, v] : req.files)
+        if (k != "file") fields[k] = v.content;
+      auth = req.get_header_value("Authorization");
+      res.set_content(json{{"text", " Take off and fly to the end of the corridor."}}.dump(),
+                      "application/json");
+    };
+    server_.Post("/v1/audio/transcriptions", handler);
+    server_.Post("/inference", handler);
+    port_ = server_.bind_to_any_port("127.0.0.1");
+    thread_ = std::thread([this] { server_.listen_after_bind(); });
+    waitFor([&] { return server_.is_running(); }, 5);
+  }
+  ~MockWhisper() {
+    server_.stop();
+    thread_.join();
+  }
+  std::string url() const { return "http://127.0.0.1:" + std::to_string(port_); }
+  std::mutex m_;
+  int calls = 0, status = 200;
+  double delay_s = 0, heard_seconds = 0;
+  std::string path, auth;
+  std::vector<std::string> problems;
+  std::map<std::string, std::string> fields;
+
+ private:
+  httplib::Server server_;
+  int port_ = -1;
+  std::thread thread_;
+};
+
+TEST(Whisper, SendsAMultipartRequestAndFliesTheTranscript) {
+  MockWhisper mock;
+  ServerConfig config = testConfig();
+  config.voice.transcriber = "whisper";
+  config.voice.whisper_url = mock.url() + "/v1";
+  config.voice.whisper_model = "whisper-1";
+  config.voice.whisper_key = "sk-whisper-test-key";
+  TestServer s(config, makeBuiltinProvider());
+  const std::string audio = encodeWav(sine(300, 44100, 1.5), 44100);
+  auto c = s.client();
+  // Multipart from the client, as a phone app would send it.
+  httplib::MultipartFormDataItems form = {{"file", audio, "speech.wav", "audio/wav"}};
+  auto r = c.Post("/api/v1/voice", form);
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 200) << r->body;
+  const json body = json::parse(r->body);
+  EXPECT_EQ(body["transcriber"], "whisper");
+  EXPECT_EQ(body["transcript"], "Take off and fly to the end of the corridor.");
+  EXPECT_EQ(body["script"]["steps"][1]["landmark"], "end_of_corridor");
+  std::lock_guard lock(mock.m_);
+  EXPECT_EQ(mock.path, "/v1/audio/transcriptions");
+  EXPECT_TRUE(mock.problems.empty()) << mock.problems[0];
+  EXPECT_EQ(mock.fields["model"], "whisper-1");
+  EXPECT_EQ(mock.fields["response_format"], "json");
+  EXPECT_NEAR(mock.heard_seconds, 1.5, 0.01);  // resampled to 16 kHz, same length
+  EXPECT_EQ(mock.auth, "Bearer sk-whisper-test-key");
+}
+
+TEST(Whisper, WhisperCppUsesInference) {
+  MockWhisper mock;
+  ServerConfig config = testConfig();
+  config.voice.transcriber = "whisper";
+  config.voice.whisper_api = "whisper.cpp";
+  config.voice.whisper_url = mock.url();
+  TestServer s(config, makeBuiltinProvider());
+  auto c = s.client();
+  auto r = c.Post("/api/v1/voice", encodeWav(sine(300, 16000, 1.0), 16000), "audio/wav");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 200) << r->body;
+  std::lock_guard lock(mock.m_);
+  EXPECT_EQ(mock.path, "/inference");
+  EXPECT_EQ(mock.fields.count("model"), 0u);
+  EXPECT_TRUE(mock.problems.empty());
+}
+
+TEST(Whisper, DownSlowOrFailingServiceIsA503AndNoMotion) {
+  const std::string audio = encodeWav(sine(300, 16000, 1.0), 16000);
+  {
+    ServerConfig config = testConfig();
+    config.voice.transcriber = "whisper";
+    config.voice.whisper_url = "http://127.0.0.1:1/v1";
+    TestServer s(config, makeBuiltinProvider());
+    auto r = s.client().Post("/api/v1/voice", audio, "audio/wav");
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 503);
+    EXPECT_EQ(json::parse(r->body)["error"]["code"], "transcriber_unavailable");
+  }
+  MockWhisper mock;
+  ServerConfig config = testConfig();
+  config.voice.transcriber = "whisper";
+  config.voice.whisper_url = mock.url() + "/v1";
+  config.voice.timeout_s = 0.3;
+  TestServer s(config, makeBuiltinProvider());
+  {
+    std::lock_guard lock(mock.m_);
+    mock.delay_s = 1.0;
+  }
+  auto slow = s.client().Post("/api/v1/voice", audio, "audio/wav");
+  ASSERT_TRUE(slow);
+  EXPECT_EQ(slow->status, 503);
+  EXPECT_NE(json::parse(slow->body)["error"]["message"].get<std::string>().find("no answer"),
+            std::string::npos);
+  {
+    std::lock_guard lock(mock.m_);
+    mock.delay_s = 0;
+    mock.status = 500;
+  }
+  auto failing = s.client().Post("/api/v1/voice", audio, "audio/wav");
+  ASSERT_TRUE(failing);
+  EXPECT_EQ(failing->status, 503);
+  EXPECT_NE(json::parse(failing->body)["error"]["message"].get<std::string>().find("HTTP 500"),
+            std::string::npos);
+  EXPECT_TRUE(s.agent().truth().landed);
+}
+
+}  // namespace
+}  // namespace sf::server::testing
