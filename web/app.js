@@ -55,7 +55,14 @@ function say(kind, text, t) {
   const stamp = document.createElement("span");
   stamp.className = "t";
   stamp.textContent = fmtTime(t);
-  li.append(stamp, document.createTextNode(text));
+  li.append(stamp);
+  if (kind.includes("voice")) {
+    const heard = document.createElement("span");
+    heard.className = "t";
+    heard.textContent = "heard:";
+    li.append(heard);
+  }
+  li.append(document.createTextNode(text));
   const log = $("log");
   const atBottom = log.scrollHeight - log.scrollTop - log.clientHeight < 40;
   log.append(li);
@@ -65,7 +72,7 @@ function say(kind, text, t) {
 
 function onEvent(e) {
   switch (e.type) {
-    case "user_message": say("user", e.text, e.t_s); break;
+    case "user_message": say(e.source === "voice" ? "user voice" : "user", e.text, e.t_s); break;
     case "reply": say(e.error ? "reply error" : "reply", e.message, e.t_s); break;
     case "mission_created": break;
     default: say(e.type, e.message, e.t_s);
@@ -510,6 +517,80 @@ $("play").addEventListener("click", () => {
   requestAnimationFrame(step);
 });
 
+// ------------------------------------------------------------------ voice
+
+// Press to talk, press again to send (at most 15 s). The browser records PCM
+// (Web Audio), the page writes a WAV, the server transcribes and answers as
+// for typed text; the transcript comes back first on the event stream.
+let recording = null;
+
+async function startRecording() {
+  const stream = await navigator.mediaDevices.getUserMedia({
+    audio: { channelCount: 1, echoCancellation: true, noiseSuppression: false } });
+  const ctx = new AudioContext();
+  const source = ctx.createMediaStreamSource(stream);
+  const node = ctx.createScriptProcessor(4096, 1, 1);
+  const chunks = [];
+  node.onaudioprocess = (e) => chunks.push(new Float32Array(e.inputBuffer.getChannelData(0)));
+  source.connect(node);
+  node.connect(ctx.destination);  // silent: the node writes nothing to its output
+  recording = { stream, ctx, node, chunks, timer: setTimeout(stopRecording, 15000) };
+  $("mic").classList.add("on");
+  $("mic").textContent = "Send";
+  $("mic").setAttribute("aria-label", "Stop recording and send");
+}
+
+async function stopRecording() {
+  const r = recording;
+  if (!r) return;
+  recording = null;
+  clearTimeout(r.timer);
+  r.node.disconnect();
+  r.stream.getTracks().forEach((t) => t.stop());
+  const rate = r.ctx.sampleRate;
+  await r.ctx.close();
+  $("mic").classList.remove("on");
+  $("mic").textContent = "Mic";
+  $("mic").setAttribute("aria-label", "Speak");
+  const total = r.chunks.reduce((n, c) => n + c.length, 0);
+  const pcm = new Float32Array(total);
+  let at = 0;
+  for (const c of r.chunks) { pcm.set(c, at); at += c.length; }
+  const headers = { "Content-Type": "audio/wav" };
+  if (state.token) headers.Authorization = `Bearer ${state.token}`;
+  try {
+    const res = await fetch("/api/v1/voice", { method: "POST", headers, body: wavBytes(pcm, rate) });
+    const body = await res.json().catch(() => null);
+    if (res.status === 200 && body && !body.transcript) say("reply", body.reply);
+    else if (res.status >= 400 && body?.error && res.status !== 409 && res.status !== 422)
+      say("error", body.error.message);
+  } catch {
+    say("error", "The server cannot be reached.");
+  }
+}
+
+/// 16-bit PCM mono WAV of float samples.
+function wavBytes(pcm, rate) {
+  const buf = new ArrayBuffer(44 + pcm.length * 2), v = new DataView(buf);
+  const text = (at, s) => [...s].forEach((ch, i) => v.setUint8(at + i, ch.charCodeAt(0)));
+  text(0, "RIFF"); v.setUint32(4, 36 + pcm.length * 2, true); text(8, "WAVEfmt ");
+  v.setUint32(16, 16, true); v.setUint16(20, 1, true); v.setUint16(22, 1, true);
+  v.setUint32(24, rate, true); v.setUint32(28, rate * 2, true); v.setUint16(32, 2, true);
+  v.setUint16(34, 16, true); text(36, "data"); v.setUint32(40, pcm.length * 2, true);
+  for (let i = 0; i < pcm.length; i++) v.setInt16(44 + 2 * i, Math.max(-1, Math.min(1, pcm[i])) * 32767, true);
+  return buf;
+}
+
+$("mic").addEventListener("click", async () => {
+  try {
+    if (recording) await stopRecording();
+    else await startRecording();
+  } catch (err) {
+    recording = null;
+    say("error", `The microphone cannot be used: ${err.message}`);
+  }
+});
+
 // ------------------------------------------------------------------ tabs, start
 
 for (const b of document.querySelectorAll(".tabs button")) {
@@ -551,6 +632,9 @@ async function start() {
   state.world = body;
   state.worldPeople = body.simulated_people.people.map((q) => ({ p: [q.position_m.x, q.position_m.y] }));
   setMission(null);
+  // The microphone shows when the server can transcribe and the browser can record.
+  const st = await api("/api/v1/state").catch(() => ({}));
+  $("mic").hidden = !(st.body?.voice && navigator.mediaDevices?.getUserMedia);
   connect();
   pollMap();
   pollPeople();

@@ -248,6 +248,9 @@ json Agent::telemetry() const {
   const auto goal = pilot.mode() == autopilot::Mode::kIdle ? std::nullopt : pilot.goal();
   const sim::Clearance clearance = flight_->clearance();
   auto finite = [](double v) { return v < 1e8 ? json(v) : json(nullptr); };
+  // A plan is drawn while it is being flown, not after (nor on the ground).
+  const bool live_plan = !landed && !pilot.trajectory().empty() &&
+                         pilot.trajectory().endTime() > flight_->time();
   return {{"type", "telemetry"},
           {"t_s", flight_->time()},
           {"mode", exec_->running() ? "mission"
@@ -260,9 +263,9 @@ json Agent::telemetry() const {
           {"mission", missionBriefLocked()},
           {"tracks", tracksLocked()},
           {"goal_m", goal ? xyz(*goal) : json(nullptr)},
-          {"plan",
-           {{"trajectory", skills::curveJson(pilot.trajectory())},
-            {"search", skills::curveJson(pilot.lastPlan().search_trajectory)}}},
+          {"plan", live_plan ? json{{"trajectory", skills::curveJson(pilot.trajectory())},
+                                    {"search", skills::curveJson(pilot.lastPlan().search_trajectory)}}
+                             : json{{"trajectory", nullptr}, {"search", nullptr}}},
           {"predictions", skills::predictionsJson(pilot.lastObstacles())},
           {"sim",
            {{"note", "ground truth of the simulator"},
@@ -288,6 +291,7 @@ json Agent::state() const {
   j["sim_speed"] = config_.sim_speed;
   j["last_event_id"] = hub_.lastId();
   j["busy"] = exec_->running();
+  j["voice"] = transcriber_ ? json(transcriber_->name()) : json(nullptr);
   return j;
 }
 

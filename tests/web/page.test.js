@@ -186,3 +186,42 @@ test("replay: a log from `safeflight fly --record` opens and scrubs", async () =
   assert.deepEqual(errors, []);
   await context.close();
 });
+
+test("microphone: speech recorded in the browser is transcribed, shown, then flown", async () => {
+  await landed();
+  // Chromium's fake microphone plays this file: "take off to one point five
+  // meters", then silence (espeak-ng, as the server's own voice tests).
+  const speech = join(artifacts, "speech-takeoff.wav");
+  execFileSync("espeak-ng", ["-v", "en-us+klatt", "-s", "150", "-m", "-w", speech,
+                             'take off to one point five meters <break time="4s"/>']);
+  const micBrowser = await chromium.launch({
+    executablePath: browserPath, headless: true,
+    args: ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+           "--disable-background-networking", "--disable-component-update", "--disable-sync",
+           "--use-fake-ui-for-media-stream", "--use-fake-device-for-media-stream",
+           `--use-file-for-fake-audio-capture=${speech}`],
+  });
+  try {
+    const context = await micBrowser.newContext({ viewport: { width: 1280, height: 800 } });
+    await context.grantPermissions(["microphone"], { origin: base });
+    const page = await context.newPage();
+    const errors = [];
+    page.on("pageerror", (e) => errors.push(String(e)));
+    await page.goto(base + "/");
+    await page.waitForSelector("#conn.on");
+    await page.waitForSelector("#mic:not([hidden])");
+    await page.click("#mic");
+    await page.waitForSelector("#mic.on");
+    await page.waitForTimeout(3500);
+    await page.click("#mic");
+    // The transcript first, marked as heard, then the reply and the flight.
+    const heard = await page.waitForSelector("#log li.ev-voice", { timeout: 15000 });
+    assert.match(await heard.textContent(), /take off to one point five meters/);
+    await page.waitForSelector("#log li.ev-reply >> text=Taking off to 1.5 m");
+    await page.screenshot({ path: join(artifacts, "desktop-voice.png") });
+    assert.deepEqual(errors, []);
+    await context.close();
+  } finally {
+    await micBrowser.close();
+  }
+});
