@@ -49,6 +49,13 @@ std::string commandGrammar(const skills::WorldInfo& world,
 /// spaces, lower case): (substitutions + deletions + insertions) / reference words.
 struct WordErrors {
   int substitutions = 0, deletions = 0, insertions = 0, reference_words = 0;
+  WordErrors& operator+=(const WordErrors& o) {
+    substitutions += o.substitutions;
+    deletions += o.deletions;
+    insertions += o.insertions;
+    reference_words += o.reference_words;
+    return *this;
+  }
   double rate() const {
     return reference_words
                ? static_cast<double>(substitutions + deletions + insertions) / reference_words

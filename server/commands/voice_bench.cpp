@@ -46,10 +46,7 @@ int voiceBench(const Args& args) {
   std::vector<double> per_second;
   nlohmann::json rows = nlohmann::json::array();
   for (const auto& r : results) {
-    total.substitutions += r.errors.substitutions;
-    total.deletions += r.errors.deletions;
-    total.insertions += r.errors.insertions;
-    total.reference_words += r.errors.reference_words;
+    total += r.errors;
     intended += r.intended;
     exact += r.transcript == r.reference;
     audio_s += r.audio_s;

@@ -177,10 +177,7 @@ TEST(SpokenCommands, MostSynthesizedCommandsGiveTheIntendedScript) {
   WordErrors total;
   int intended = 0;
   for (const auto& r : results) {
-    total.substitutions += r.errors.substitutions;
-    total.deletions += r.errors.deletions;
-    total.insertions += r.errors.insertions;
-    total.reference_words += r.errors.reference_words;
+    total += r.errors;
     intended += r.intended;
   }
   EXPECT_LE(total.rate(), 0.15);
