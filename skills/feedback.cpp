@@ -28,6 +28,13 @@ std::string placeName(const std::string& landmark) {
   std::string s = landmark;
   for (char& c : s)
     if (c == '_') c = ' ';
+  // "behind the wall", not "the behind wall": a place named by a preposition
+  // keeps it in front.
+  for (const char* prep : {"behind ", "in front of ", "next to ", "near ", "under ", "above "})
+    if (s.rfind(prep, 0) == 0) {
+      const std::string rest = s.substr(std::string(prep).size());
+      return prep + (rest.rfind("the ", 0) == 0 ? rest : "the " + rest);
+    }
   return "the " + s;
 }
 

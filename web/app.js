@@ -278,14 +278,18 @@ function render(scene) {
   g.fillStyle = "#454b57";
   for (const c of scene.cells || state.cells.values()) g.fillRect(X(c[0]) - cs / 2, Y(c[1]) - cs / 2, cs, cs);
 
-  // Landmarks.
+  // Landmarks, their labels moved down where they would overlap.
+  const placed = [];
   for (const l of world.landmarks || []) {
     const x = X(l.position_m.x), y = Y(l.position_m.y);
     g.fillStyle = "#7b4bc4";
     g.beginPath(); g.moveTo(x, y - 5); g.lineTo(x + 5, y); g.lineTo(x, y + 5); g.lineTo(x - 5, y); g.fill();
     const label = l.name.replaceAll("_", " ");
-    const right = x + 7 + g.measureText(label).width <= w - 2;
-    g.fillText(label, right ? x + 7 : x - 7 - g.measureText(label).width, y - 6);
+    const tw = g.measureText(label).width;
+    let lx = x + 7 + tw <= w - 2 ? x + 7 : x - 7 - tw, ly = y - 6;
+    while (placed.some((r) => lx < r.x + r.w && lx + tw > r.x && ly - 10 < r.y && ly > r.y - 10)) ly += 12;
+    placed.push({ x: lx, y: ly, w: tw });
+    g.fillText(label, lx, ly);
   }
 
   // People as the simulator has them.
