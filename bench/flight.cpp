@@ -3,6 +3,7 @@
 #include "planner_core/perception/sim_detector.hpp"
 #include "planner_core/perception/udepth_detector.hpp"
 #include "planner_core/util/rng.hpp"
+#include "skills/sim_flight.hpp"
 
 #include <cmath>
 
@@ -26,13 +27,8 @@ FlightResult fly(const sim::Scenario& scenario, const FlightOptions& options,
   if (options.udepth) {
     detector = std::make_unique<perception::UDepthDetector>();
   } else {
-    perception::SimDetectorParams dp;
-    dp.edge_jitter_px = scenario.detector_noise.edge_jitter_px;
-    dp.miss_rate = scenario.detector_noise.miss_rate;
-    dp.false_positives_per_frame = scenario.detector_noise.false_positives_per_frame;
-    dp.latency_frames = scenario.detector_noise.latency_frames;
-    dp.seed = options.seed;
-    auto d = std::make_unique<perception::SimDetector>(dp);
+    auto d = std::make_unique<perception::SimDetector>(
+        skills::simDetectorParams(scenario, options.seed));
     sim_detector = d.get();
     detector = std::move(d);
   }

@@ -12,15 +12,20 @@ WorldInfo worldInfo(const sim::Scenario& s) {
   return w;
 }
 
-SimFlight::SimFlight(const sim::Scenario& scenario, const SimFlightOptions& options)
-    : world_(scenario, options.seed), info_(worldInfo(scenario)) {
+perception::SimDetectorParams simDetectorParams(const sim::Scenario& scenario, std::uint64_t seed) {
   perception::SimDetectorParams dp;
   dp.edge_jitter_px = scenario.detector_noise.edge_jitter_px;
   dp.miss_rate = scenario.detector_noise.miss_rate;
   dp.false_positives_per_frame = scenario.detector_noise.false_positives_per_frame;
   dp.latency_frames = scenario.detector_noise.latency_frames;
-  dp.seed = options.seed;
-  auto detector = std::make_unique<perception::SimDetector>(dp);
+  dp.seed = seed;
+  return dp;
+}
+
+SimFlight::SimFlight(const sim::Scenario& scenario, const SimFlightOptions& options)
+    : world_(scenario, options.seed), info_(worldInfo(scenario)) {
+  auto detector =
+      std::make_unique<perception::SimDetector>(simDetectorParams(scenario, options.seed));
   detector_ = detector.get();
 
   autopilot::AutopilotParams ap;

@@ -6,16 +6,13 @@
 // collision) is kept apart, for reports and tests.
 
 #include "planner_core/autopilot/autopilot.hpp"
+#include "planner_core/perception/sim_detector.hpp"
 #include "sim/world.hpp"
 #include "skills/skill_library.hpp"
 
 #include <memory>
 #include <optional>
 #include <vector>
-
-namespace sf::perception {
-class SimDetector;
-}
 
 namespace sf::skills {
 
@@ -76,6 +73,9 @@ class SimFlight {
   bool collided_ = false;
   double distance_m_ = 0.0;
 };
+
+/// SimDetector's noise as the scenario sets it (missions and benchmarks alike).
+perception::SimDetectorParams simDetectorParams(const sim::Scenario& scenario, std::uint64_t seed);
 
 /// The validation view of a scenario: geofence, landmarks, limits.
 WorldInfo worldInfo(const sim::Scenario& scenario);

@@ -242,6 +242,14 @@ json Agent::tracksLocked() const {
 
 json Agent::telemetry() const {
   std::lock_guard lock(m_);
+  if (telemetry_t_ != flight_->time()) {
+    telemetry_ = telemetryLocked();
+    telemetry_t_ = flight_->time();
+  }
+  return telemetry_;
+}
+
+json Agent::telemetryLocked() const {
   const auto s = flight_->state();
   const bool landed = exec_->landed();
   const auto& pilot = flight_->pilot();
@@ -249,29 +257,30 @@ json Agent::telemetry() const {
   const sim::Clearance clearance = flight_->clearance();
   auto finite = [](double v) { return v < 1e8 ? json(v) : json(nullptr); };
   // A plan is drawn while it is being flown, not after (nor on the ground).
-  const bool live_plan = !landed && !pilot.trajectory().empty() &&
-                         pilot.trajectory().endTime() > flight_->time();
-  return {{"type", "telemetry"},
-          {"t_s", flight_->time()},
-          {"mode", exec_->running() ? "mission"
-                   : landed         ? "landed"
-                                    : "hovering"},
-          {"position_m", xyz(s.position_m)},
-          {"velocity_mps", xyz(s.velocity_mps)},
-          {"yaw_deg", deg(s.yaw_rad)},
-          {"autopilot", autopilot::to_string(flight_->pilot().mode())},
-          {"mission", missionBriefLocked()},
-          {"tracks", tracksLocked()},
-          {"goal_m", goal ? xyz(*goal) : json(nullptr)},
-          {"plan", live_plan ? json{{"trajectory", skills::curveJson(pilot.trajectory())},
-                                    {"search", skills::curveJson(pilot.lastPlan().search_trajectory)}}
-                             : json{{"trajectory", nullptr}, {"search", nullptr}}},
-          {"predictions", skills::predictionsJson(pilot.lastObstacles())},
-          {"sim",
-           {{"note", "ground truth of the simulator"},
-            {"clearance_to_people_m", finite(clearance.to_people_m)},
-            {"min_clearance_to_people_m", finite(flight_->minPersonClearance())},
-            {"collided", flight_->collided()}}}};
+  const bool live_plan =
+      !landed && !pilot.trajectory().empty() && pilot.trajectory().endTime() > flight_->time();
+  return {
+      {"type", "telemetry"},
+      {"t_s", flight_->time()},
+      {"mode", exec_->running() ? "mission"
+               : landed         ? "landed"
+                                : "hovering"},
+      {"position_m", xyz(s.position_m)},
+      {"velocity_mps", xyz(s.velocity_mps)},
+      {"yaw_deg", deg(s.yaw_rad)},
+      {"autopilot", autopilot::to_string(flight_->pilot().mode())},
+      {"mission", missionBriefLocked()},
+      {"tracks", tracksLocked()},
+      {"goal_m", goal ? xyz(*goal) : json(nullptr)},
+      {"plan", live_plan ? json{{"trajectory", skills::curveJson(pilot.trajectory())},
+                                {"search", skills::curveJson(pilot.lastPlan().search_trajectory)}}
+                         : json{{"trajectory", nullptr}, {"search", nullptr}}},
+      {"predictions", skills::predictionsJson(pilot.lastObstacles())},
+      {"sim",
+       {{"note", "ground truth of the simulator"},
+        {"clearance_to_people_m", finite(clearance.to_people_m)},
+        {"min_clearance_to_people_m", finite(flight_->minPersonClearance())},
+        {"collided", flight_->collided()}}}};
 }
 
 json Agent::map() const {
@@ -280,9 +289,9 @@ json Agent::map() const {
 }
 
 json Agent::state() const {
-  json j = telemetry();
-  j.erase("type");
   std::lock_guard lock(m_);
+  json j = telemetryLocked();
+  j.erase("type");
   j["time_s"] = flight_->time();
   j["speed_mps"] = flight_->state().velocity_mps.norm();
   j["battery"] = nullptr;  // no battery model yet

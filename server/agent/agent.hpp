@@ -75,7 +75,8 @@ class Agent {
   nlohmann::json world() const;
   nlohmann::json skills() const;
   /// Frequent: pose, velocity, mode, mission, tracks, the plan and the
-  /// predictions (for drawing), the simulator's clearance.
+  /// predictions (for drawing), the simulator's clearance. Built once per
+  /// frame, however many streams ask.
   nlohmann::json telemetry() const;
   /// The static map's occupied cells near flight altitude (for drawing).
   nlohmann::json map() const;
@@ -111,6 +112,7 @@ class Agent {
   std::string vehicleTextLocked() const;
   nlohmann::json missionBriefLocked() const;
   nlohmann::json tracksLocked() const;
+  nlohmann::json telemetryLocked() const;
 
   const ServerConfig config_;
   const sim::Scenario scenario_;
@@ -120,6 +122,9 @@ class Agent {
   EventHub hub_;
 
   mutable std::mutex m_;
+  // Telemetry of the last frame, built once for every stream that asks.
+  mutable nlohmann::json telemetry_;
+  mutable double telemetry_t_ = -1.0;
   std::unique_ptr<skills::SimFlight> flight_;
   std::unique_ptr<skills::MissionExecutor> exec_;
   std::deque<MissionRecord> records_;  ///< oldest first

@@ -26,17 +26,17 @@ extern "C" std::size_t writeBody(char* data, std::size_t size, std::size_t n, vo
   return bytes;
 }
 
-void globalInit() {
+}  // namespace
+
+void curlGlobalInit() {
   static std::once_flag once;
   std::call_once(once, [] { curl_global_init(CURL_GLOBAL_DEFAULT); });
 }
 
-}  // namespace
-
 HttpResult httpPostJson(const std::string& url, const std::string& body,
                         const std::vector<std::string>& headers, double timeout_s,
                         double connect_timeout_s, std::size_t max_response_bytes) {
-  globalInit();
+  curlGlobalInit();
   HttpResult r;
   std::unique_ptr<CURL, decltype(&curl_easy_cleanup)> curl(curl_easy_init(), curl_easy_cleanup);
   if (!curl) {

@@ -8,6 +8,9 @@
 
 namespace sf::server {
 
+/// libcurl's global setup, once per process (every libcurl user calls it first).
+void curlGlobalInit();
+
 struct HttpResult {
   long status = 0;  ///< 0 when no response came
   std::string body;

@@ -1,5 +1,6 @@
 #include "server/agent/transcriber.hpp"
 
+#include "server/agent/http_client.hpp"
 #include "server/agent/log.hpp"
 
 #include <curl/curl.h>
@@ -126,7 +127,7 @@ class Whisper final : public Transcriber {
     url_ = c.whisper_url;
     while (!url_.empty() && url_.back() == '/') url_.pop_back();
     url_ += c.whisper_api == "whisper.cpp" ? "/inference" : "/audio/transcriptions";
-    curl_global_init(CURL_GLOBAL_DEFAULT);
+    curlGlobalInit();
   }
   std::string name() const override { return "whisper"; }
   std::string transcribe(const Audio& audio) override {

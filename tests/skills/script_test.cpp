@@ -4,6 +4,8 @@
 
 #include "skills/script.hpp"
 
+#include "test_world.hpp"
+
 #include <gtest/gtest.h>
 
 namespace sf::skills {
@@ -11,12 +13,7 @@ namespace {
 
 using nlohmann::json;
 
-WorldInfo corridor() {
-  WorldInfo w;
-  w.geofence = {{0, -2, 0}, {15, 2, 3}};
-  w.landmarks = {{"start", {0.5, 0, 1.2}, ""}, {"end_of_corridor", {14.5, 0, 1.2}, ""}};
-  return w;
-}
+using testing::corridor;
 
 VehicleSnapshot landed() {
   VehicleSnapshot v;

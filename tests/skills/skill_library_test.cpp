@@ -3,6 +3,8 @@
 
 #include "skills/skill_library.hpp"
 
+#include "test_world.hpp"
+
 #include <gtest/gtest.h>
 
 namespace sf::skills {
@@ -10,12 +12,7 @@ namespace {
 
 using nlohmann::json;
 
-WorldInfo corridor() {
-  WorldInfo w;
-  w.geofence = {{0, -2, 0}, {15, 2, 3}};
-  w.landmarks = {{"start", {0.5, 0, 1.2}, ""}, {"end_of_corridor", {14.5, 0, 1.2}, ""}};
-  return w;
-}
+using testing::corridor;
 
 std::vector<Problem> problemsOf(const json& step) {
   std::vector<Problem> p;
