@@ -6,6 +6,7 @@ add_library(sf_skills
   scene_memory.cpp
   feedback.cpp
   sim_flight.cpp
+  safety.cpp
   executor.cpp
   interpreter.cpp
   drawing.cpp)

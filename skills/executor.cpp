@@ -1,5 +1,6 @@
 #include "skills/executor.hpp"
 
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -64,7 +65,11 @@ std::string f1(double v) {
 }  // namespace
 
 MissionExecutor::MissionExecutor(SimFlight& flight, const ExecutorParams& params)
-    : flight_(flight), params_(params) {
+    : flight_(flight),
+      params_(params),
+      monitor_(params.safety, flight.info().geofence.min, flight.info().geofence.max,
+               flight.info().geofence_margin_m),
+      battery_(params.safety.battery) {
   const auto s = flight_.state();
   landed_ = s.position_m.z() < 0.1;
   home_ = Eigen::Vector3d(s.position_m.x(), s.position_m.y(), 0.0);
@@ -100,8 +105,59 @@ void MissionExecutor::emit(const std::string& type, const std::string& message, 
   out_.push_back(std::move(e));
 }
 
+namespace {
+// What a vehicle may still do when its battery forbids a mission: come down.
+bool onlyComesDown(const std::vector<Step>& steps) {
+  for (const Step& s : steps)
+    if (s.skill != "land" && s.skill != "return_home" && s.skill != "report" &&
+        s.skill != "detect" && s.skill != "count")
+      return false;
+  return true;
+}
+}  // namespace
+
+std::string MissionExecutor::whyNotReady() const {
+  if (running()) return "mission " + report_.id + " is running";
+  if (maneuver_ == Maneuver::kLand) return "the vehicle is landing (" + maneuver_why_ + ")";
+  if (maneuver_ == Maneuver::kReturnHome)
+    return "the vehicle is returning home (" + maneuver_why_ + ")";
+  if (paused_) return "no depth frames: holding until they return";
+  for (Failsafe f : {Failsafe::kBatteryCritical, Failsafe::kBatteryLow})
+    if (monitor_.active(f) && monitor_.actionFor(f) != FailsafeAction::kReport)
+      return "the battery is at " + f1(battery_.percent()) + " %, below the " +
+             f1(f == Failsafe::kBatteryLow ? monitor_.params().battery_low_percent
+                                           : monitor_.params().battery_critical_percent) +
+             " % a mission needs (it charges on the ground); only landing is allowed";
+  return "";
+}
+
+std::string MissionExecutor::maneuver() const {
+  switch (maneuver_) {
+    case Maneuver::kReturnHome:
+      return "return_home";
+    case Maneuver::kLand:
+      return "land";
+    default:
+      return "";
+  }
+}
+
+json MissionExecutor::failsafesJson() const {
+  json out = json::array();
+  for (int i = 0; i < kFailsafeCount; ++i) {
+    const auto f = static_cast<Failsafe>(i);
+    if (monitor_.active(f))
+      out.push_back({{"failsafe", to_string(f)}, {"action", to_string(monitor_.actionFor(f))}});
+  }
+  return out;
+}
+
 bool MissionExecutor::start(const std::string& id, const std::vector<Step>& steps) {
-  if (running() || estop_landing_ || steps.empty()) return false;
+  if (steps.empty()) return false;
+  if (const std::string why = whyNotReady(); !why.empty()) {
+    const bool battery_only = !running() && maneuver_ == Maneuver::kNone && !paused_;
+    if (!(battery_only && onlyComesDown(steps))) return false;
+  }
   report_ = {};
   report_.id = id;
   report_.status = MissionStatus::kRunning;
@@ -174,12 +230,18 @@ std::vector<MissionEvent> MissionExecutor::tick() {
     emit(pending_brake_->type, pending_brake_->message, pending_brake_->data);
     pending_brake_.reset();
   }
-  if (estop_landing_ && updateClimb()) {
-    estop_landing_ = false;
-    landed_ = true;
-    emit("landed", "Landed after the emergency stop.", {{"position", point(state.position_m)}});
+  battery_.update(flight_.period(), !landed_, state.velocity_mps.norm());
+  checkSafety();
+  // A dropout holds everything but a landing (which needs no camera).
+  const bool blind_ok = phase_ == Phase::kClimb && climb_target_z_ <= 0.0;
+  if (paused_ && !blind_ok) {
+    step_deadline_s_ += flight_.period();
+    wait_until_s_ += flight_.period();
+  } else if (maneuver_ != Maneuver::kNone) {
+    updateManeuver();
+  } else if (running()) {
+    updateStep();
   }
-  if (running()) updateStep();
   std::vector<MissionEvent> out;
   out.swap(out_);
   return out;
@@ -232,7 +294,6 @@ bool MissionExecutor::updateClimb() {
 void MissionExecutor::startFly(const Eigen::Vector3d& target, double speed) {
   flight_.setManualReference(std::nullopt);
   flight_.pilot().setGoal(target, flight_.time(), speed);
-  braking_since_s_ = -1.0;
   phase_ = Phase::kFly;
 }
 
@@ -374,59 +435,44 @@ void MissionExecutor::startStep() {
   }
 }
 
-void MissionExecutor::updateStep() {
+bool MissionExecutor::updateMotion() {
   const double t = flight_.time();
-  bool done = false;
   switch (phase_) {
     case Phase::kNone:
-      return;
+      return false;
     case Phase::kClimb:
-      if (updateClimb()) {
-        if (climb_target_z_ <= 0.0) {
-          landed_ = true;
-          hoverHere();  // on the floor
-        } else {
-          hoverHere();
-        }
-        done = true;
-      }
-      break;
-    case Phase::kFly: {
-      auto& pilot = flight_.pilot();
-      if (pilot.mode() == autopilot::Mode::kArrived) {
-        legs_.erase(legs_.begin());
-        if (!legs_.empty()) {
-          startFly(legs_.front(), leg_speed_);
-        } else if (land_after_legs_) {
-          startClimb(0.0);
-        } else {
-          hoverHere();
-          done = true;
-        }
-        break;
-      }
-      if (pilot.mode() == autopilot::Mode::kBraking) {
-        if (braking_since_s_ < 0) braking_since_s_ = t;
-        if (t - braking_since_s_ >= params_.no_safe_timeout_s)
-          return failStep("no safe trajectory for " + f1(params_.no_safe_timeout_s) +
-                          " s: the way is blocked");
+      if (!updateClimb()) return false;
+      if (climb_target_z_ <= 0.0) landed_ = true;
+      hoverHere();  // in the air, or on the floor
+      return true;
+    case Phase::kFly:
+      if (flight_.pilot().mode() != autopilot::Mode::kArrived) return false;
+      legs_.erase(legs_.begin());
+      if (!legs_.empty()) {
+        startFly(legs_.front(), leg_speed_);
+      } else if (land_after_legs_) {
+        startClimb(0.0);
       } else {
-        braking_since_s_ = -1.0;
+        hoverHere();
+        return true;
       }
-      break;
-    }
+      return false;
     case Phase::kYaw:
-      if (updateYaw()) {
-        flight_.pilot().setHeading(yaw_end_);
-        flight_.setYawOverride(std::nullopt);
-        if (steps_[static_cast<std::size_t>(step_)].skill == "scan") scan_end_s_ = t;
-        done = true;
-      }
-      break;
+      if (!updateYaw()) return false;
+      flight_.pilot().setHeading(yaw_end_);
+      flight_.setYawOverride(std::nullopt);
+      if (running() && steps_[static_cast<std::size_t>(step_)].skill == "scan") scan_end_s_ = t;
+      return true;
     case Phase::kWait:
-      done = t >= wait_until_s_;
-      break;
+      return t >= wait_until_s_;
   }
+  return false;
+}
+
+void MissionExecutor::updateStep() {
+  const double t = flight_.time();
+  if (phase_ == Phase::kNone) return;
+  const bool done = updateMotion();
   if (!done && running() && t > step_deadline_s_)
     return failStep("not done within " + f1(step_deadline_s_ - step_started_s_) + " s");
   if (!done) return;
@@ -440,6 +486,148 @@ void MissionExecutor::updateStep() {
     startStep();
     if (running() && phase_ == Phase::kNone) finishStep();
   }
+}
+
+void MissionExecutor::checkSafety() {
+  const auto s = flight_.state();
+  const double t = flight_.time();
+  SafetyInputs in;
+  in.t_s = t;
+  in.position_m = s.position_m;
+  in.flying = !landed_;
+  in.last_frame_s = flight_.lastFrameTime();
+  in.planner_braking = phase_ == Phase::kFly && !paused_ &&
+                       flight_.pilot().mode() == autopilot::Mode::kBraking;
+  for (const auto& tr : flight_.pilot().perception().tracker().tracks())
+    if (tr.status == perception::TrackStatus::kConfirmed &&
+        tr.class_id == perception::kClassPerson)
+      in.people.push_back(tr.positionAt(t).head<2>());
+  in.battery_percent = battery_.percent();
+  for (const SafetyEvent& e : monitor_.check(in)) applyFailsafe(e);
+}
+
+void MissionExecutor::applyFailsafe(const SafetyEvent& e) {
+  json data = e.data;
+  data["position"] = point(flight_.state().position_m);
+  if (!e.raised) {
+    std::string text = e.message;
+    if (e.kind == Failsafe::kSensorDropout && paused_) {
+      resume();
+      if (running() || maneuver_ != Maneuver::kNone) text += " Resuming.";
+    }
+    emit("failsafe_cleared", text, data);
+    return;
+  }
+  const FailsafeAction a = e.action;
+  auto say = [&](const std::string& tail) { emit("failsafe", e.message + tail, data); };
+  if (a == FailsafeAction::kReport) return say(".");
+  if (landed_ && maneuver_ == Maneuver::kNone) {
+    if (e.kind == Failsafe::kBatteryLow || e.kind == Failsafe::kBatteryCritical)
+      return say("; no mission can start until it charges.");
+    return say("; I am on the ground.");
+  }
+  // The mission ends with a reason that says what the failsafe did.
+  std::string what = e.message;
+  if (!what.empty()) what[0] = static_cast<char>(std::tolower(static_cast<unsigned char>(what[0])));
+  auto endMissionFor = [&](const std::string& tail) {
+    if (running()) failStep(what + tail);
+  };
+  switch (a) {
+    case FailsafeAction::kReport:
+      break;
+    case FailsafeAction::kHold: {
+      if (e.kind == Failsafe::kSensorDropout) {
+        say("; braking and hovering until they return.");
+        pause();
+        return;
+      }
+      if (maneuver_ != Maneuver::kNone && e.kind != Failsafe::kPlanner)
+        return say(std::string("; going on ") +
+                   (maneuver_ == Maneuver::kLand ? "landing." : "home."));
+      const bool out = monitor_.outside(flight_.state().position_m) &&
+                       (e.kind == Failsafe::kGeofence || e.kind == Failsafe::kAltitude);
+      say(out ? "; braking and holding inside the limits." : "; braking and hovering.");
+      maneuver_ = Maneuver::kNone;
+      endMissionFor("");
+      phase_ = Phase::kNone;
+      legs_.clear();
+      hoverHere();
+      if (out) holdAt(monitor_.clampInside(flight_.pilot().reference(flight_.time()).position_m));
+      return;
+    }
+    case FailsafeAction::kReturnHome:
+      if (maneuver_ != Maneuver::kNone)
+        return say(maneuver_ == Maneuver::kLand ? "; going on landing." : "; going on home.");
+      say("; returning home to land.");
+      endMissionFor(", returning home");
+      startManeuver(Maneuver::kReturnHome, what);
+      return;
+    case FailsafeAction::kLand:
+      if (maneuver_ == Maneuver::kLand) return say("; going on landing.");
+      say("; landing where I am.");
+      endMissionFor(", landing");
+      startManeuver(Maneuver::kLand, what);
+      return;
+  }
+}
+
+void MissionExecutor::holdAt(const Eigen::Vector3d& p) {
+  autopilot::VehicleState at = flight_.state();
+  at.position_m = p;
+  at.velocity_mps.setZero();
+  flight_.pilot().hold(at, flight_.time());
+}
+
+void MissionExecutor::pause() {
+  paused_ = true;
+  if (landed_) return;
+  const auto s = flight_.state();
+  if (phase_ == Phase::kClimb) {
+    if (climb_target_z_ > 0.0)
+      flight_.setManualReference(autopilot::Reference{
+          Eigen::Vector3d(hold_point_.x(), hold_point_.y(), climb_z_), {0, 0, 0}, {0, 0, 0}, yaw_});
+    return;
+  }
+  flight_.pilot().hold(s, flight_.time());
+}
+
+void MissionExecutor::resume() {
+  paused_ = false;
+  if (phase_ == Phase::kFly && !legs_.empty()) startFly(legs_.front(), leg_speed_);
+}
+
+void MissionExecutor::startManeuver(Maneuver m, const std::string& why) {
+  phase_ = Phase::kNone;
+  legs_.clear();
+  land_after_legs_ = false;
+  if (landed_) {
+    maneuver_ = Maneuver::kNone;
+    return;
+  }
+  maneuver_ = m;
+  maneuver_why_ = why;
+  if (m == Maneuver::kLand) {
+    startClimb(0.0);
+    return;
+  }
+  const auto s = flight_.state();
+  const double z = std::max(s.position_m.z(), flight_.info().min_altitude_m);
+  legs_ = {Eigen::Vector3d(home_.x(), home_.y(), z)};
+  land_after_legs_ = true;
+  leg_speed_ = 0.0;
+  startFly(legs_.front(), leg_speed_);
+}
+
+void MissionExecutor::updateManeuver() {
+  if (!updateMotion()) return;
+  const Maneuver m = maneuver_;
+  maneuver_ = Maneuver::kNone;
+  phase_ = Phase::kNone;
+  const auto s = flight_.state();
+  emit("landed",
+       std::string(m == Maneuver::kReturnHome ? "Home: landed at " : "Landed at ") +
+           pointText(s.position_m) + " (" + maneuver_why_ + ").",
+       {{"position", point(s.position_m)}, {"reason", maneuver_why_}});
 }
 
 void MissionExecutor::finishStep() {
@@ -515,6 +703,9 @@ void MissionExecutor::emergencyStop() {
   if (running()) {
     endMission(MissionStatus::kStopped, "emergency stop");
   } else {
+    maneuver_ = Maneuver::kNone;  // a failsafe's flight home stops too
+    phase_ = Phase::kNone;
+    legs_.clear();
     hoverHere();
   }
   if (landed_) {
@@ -522,9 +713,7 @@ void MissionExecutor::emergencyStop() {
     return;
   }
   if (land) {
-    startClimb(0.0);
-    phase_ = Phase::kNone;
-    estop_landing_ = true;
+    startManeuver(Maneuver::kLand, "after the emergency stop");
     emit("estop", "Emergency stop: braking, then landing where I am.");
   } else {
     emit("estop", "Emergency stop: braking and hovering at " +

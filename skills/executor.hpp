@@ -7,6 +7,7 @@
 // any moment; the vehicle is never left moving without a plan.
 
 #include "skills/feedback.hpp"
+#include "skills/safety.hpp"
 #include "skills/scene_memory.hpp"
 #include "skills/script.hpp"
 #include "skills/sim_flight.hpp"
@@ -38,11 +39,13 @@ enum class EstopAction { kHold, kLand };
 
 struct ExecutorParams {
   EstopAction estop_action = EstopAction::kHold;  ///< after an emergency stop: hover, or land
-  double no_safe_timeout_s = 10.0;   ///< braking with no safe trajectory this long fails the step
   double climb_speed_mps = 0.5;      ///< take-off and landing
   double yaw_rate_radps = 0.8;       ///< turn and scan
   double step_timeout_factor = 3.0;  ///< a step fails after factor × expected + extra seconds
   double step_timeout_extra_s = 20.0;
+  /// The failsafes (planner.timeout_s: braking with no safe trajectory this
+  /// long fails the step).
+  SafetyParams safety;
 };
 
 struct MissionReport {
@@ -63,8 +66,11 @@ class MissionExecutor {
   explicit MissionExecutor(SimFlight& flight, const ExecutorParams& params = {});
 
   /// Starts a validated mission. Returns false (and changes nothing) while
-  /// another is running or after an emergency stop that is still landing.
+  /// another is running, while a failsafe flies the vehicle (landing, going
+  /// home) or forbids flying (battery low); whyNotReady() says which.
   bool start(const std::string& id, const std::vector<Step>& steps);
+  /// Empty when a mission may start, else why not (in words).
+  std::string whyNotReady() const;
   /// Advances the world one frame and the mission; returns what happened.
   std::vector<MissionEvent> tick();
   /// The events emitted since the last tick() by start(), cancel() or
@@ -85,11 +91,31 @@ class MissionExecutor {
   VehicleSnapshot snapshot() const;
   const SceneMemory& memory() const { return memory_; }
   const SimFlight& flight() const { return flight_; }
+  const SafetyMonitor& safety() const { return monitor_; }
+  const SimBattery& battery() const { return battery_; }
+  SimBattery& battery() { return battery_; }  ///< for fault injection in tests
+  /// The failsafe manoeuvre under way: "", "return_home" or "land".
+  std::string maneuver() const;
+  /// The active failsafes, with their actions.
+  nlohmann::json failsafesJson() const;
+  /// Paused by a failsafe (sensor dropout): holding until it clears.
+  bool paused() const { return paused_; }
 
  private:
   enum class Phase { kNone, kClimb, kFly, kYaw, kWait };
+  /// A failsafe's flight after the mission it ended (or with none).
+  enum class Maneuver { kNone, kReturnHome, kLand };
   void startStep();
   void updateStep();
+  /// Advances the phase (of a step or of a manoeuvre); true when it is done.
+  bool updateMotion();
+  void checkSafety();
+  void applyFailsafe(const SafetyEvent& e);
+  void startManeuver(Maneuver m, const std::string& why);
+  void updateManeuver();
+  void pause();
+  void resume();
+  void holdAt(const Eigen::Vector3d& p);
   void finishStep();
   void failStep(const std::string& reason);
   void endMission(MissionStatus s, const std::string& reason);
@@ -117,13 +143,16 @@ class MissionExecutor {
   };
   std::optional<Pending> pending_brake_;
   bool landed_ = true;
-  bool estop_landing_ = false;
+  SafetyMonitor monitor_;
+  SimBattery battery_;
+  bool paused_ = false;
+  Maneuver maneuver_ = Maneuver::kNone;
+  std::string maneuver_why_;  ///< "after the emergency stop", "battery low", ...
   Eigen::Vector3d home_ = Eigen::Vector3d::Zero();
 
   // The active step.
   Phase phase_ = Phase::kNone;
   double step_started_s_ = 0.0, step_deadline_s_ = 0.0;
-  double braking_since_s_ = -1.0;
   Eigen::Vector3d hold_point_ = Eigen::Vector3d::Zero();
   double climb_z_ = 0.0, climb_target_z_ = 0.0;
   double yaw_ = 0.0, yaw_end_ = 0.0, yaw_step_ = 0.0;

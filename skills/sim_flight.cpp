@@ -58,17 +58,29 @@ void SimFlight::tick() {
   if (yaw_override_ && !manual_) ref.yaw_rad = *yaw_override_;
   const Eigen::Vector3d before = world_.uav().position_m;
   world_.step({ref.position_m, ref.velocity_mps, ref.accel_mps2, ref.yaw_rad}, dt);
-  world_.captureFrame(capture_);
-  detector_->setGroundTruth(capture_.frame.sequence, capture_.object_id, is_person_);
   const sim::QuadState& q = world_.uav();
-  state_ = {capture_.frame.T_world_camera.translation(), q.velocity_mps, q.yaw_rad};
-  events_ = pilot_->step(capture_.frame, state_);
+  if (camera_dropout_) {
+    state_ = {q.position_m, q.velocity_mps, q.yaw_rad};
+    events_.clear();
+  } else {
+    world_.captureFrame(capture_);
+    detector_->setGroundTruth(capture_.frame.sequence, capture_.object_id, is_person_);
+    state_ = {capture_.frame.T_world_camera.translation(), q.velocity_mps, q.yaw_rad};
+    events_ = pilot_->step(capture_.frame, state_);
+    last_frame_s_ = world_.time();
+  }
 
   distance_m_ += (q.position_m - before).norm();
   const sim::Clearance c = world_.clearance();
   if (!world_.people().empty())
     min_person_clearance_m_ = std::min(min_person_clearance_m_, c.to_people_m);
   collided_ |= c.collision();
+}
+
+void SimFlight::gust(const Eigen::Vector3d& v) {
+  sim::QuadState q = world_.uav();
+  q.velocity_mps = v;
+  world_.setUav(q);
 }
 
 }  // namespace sf::skills

@@ -49,6 +49,13 @@ class SimFlight {
   }
   /// A heading that overrides the autopilot's while it keeps flying (turn, scan).
   void setYawOverride(const std::optional<double>& yaw_rad) { yaw_override_ = yaw_rad; }
+  /// Fault injection: while on, the depth camera delivers no frames (the
+  /// vehicle still knows its pose, as from odometry).
+  void setCameraDropout(bool on) { camera_dropout_ = on; }
+  /// Simulation time of the last depth frame the autopilot received.
+  double lastFrameTime() const { return last_frame_s_; }
+  /// Fault injection: a gust that sets the vehicle's velocity at once.
+  void gust(const Eigen::Vector3d& velocity_mps);
   /// The autopilot's events of the last tick.
   const std::vector<autopilot::Event>& lastEvents() const { return events_; }
 
@@ -69,6 +76,8 @@ class SimFlight {
   std::optional<autopilot::Reference> manual_;
   std::optional<double> yaw_override_;
   std::vector<autopilot::Event> events_;
+  bool camera_dropout_ = false;
+  double last_frame_s_ = 0.0;
   double min_person_clearance_m_ = 1e9;
   bool collided_ = false;
   double distance_m_ = 0.0;

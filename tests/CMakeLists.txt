@@ -48,7 +48,8 @@ safeflight_test(skills_tests
   skills/skill_library_test.cpp
   skills/script_test.cpp
   skills/interpreter_test.cpp
-  skills/executor_test.cpp)
+  skills/executor_test.cpp
+  skills/safety_test.cpp)
 target_link_libraries(skills_tests PRIVATE sf_skills)
 
 safeflight_test(agent_server_tests

@@ -84,6 +84,7 @@ Agent::Agent(const ServerConfig& config, const sim::Scenario& scenario,
   skills::ExecutorParams ep;
   ep.estop_action =
       config_.estop_action == "land" ? skills::EstopAction::kLand : skills::EstopAction::kHold;
+  ep.safety = config_.safety;
   exec_ = std::make_unique<skills::MissionExecutor>(*flight_, ep);
   try {
     transcriber_ = makeTranscriber(config_.voice, flight_->info());
@@ -294,7 +295,11 @@ json Agent::state() const {
   j.erase("type");
   j["time_s"] = flight_->time();
   j["speed_mps"] = flight_->state().velocity_mps.norm();
-  j["battery"] = nullptr;  // no battery model yet
+  j["battery"] = {{"percent", exec_->battery().percent()},
+                  {"power_w", exec_->battery().powerW()},
+                  {"simulated", true}};
+  j["failsafes"] = exec_->failsafesJson();
+  j["maneuver"] = exec_->maneuver().empty() ? json(nullptr) : json(exec_->maneuver());
   j["provider"] = provider_->name();
   j["scenario"] = scenario_.name;
   j["sim_speed"] = config_.sim_speed;
@@ -520,9 +525,10 @@ ApiReply Agent::startLocked(const json& script, const std::string& source,
   records_.push_back(std::move(rec));
   if (!exec_->start(id, v.steps)) {
     records_.pop_back();
+    const std::string why = exec_->whyNotReady();
     return refuse(errorReply(409, "wrong_state",
-                             "the vehicle cannot start a mission now (landing after an "
-                             "emergency stop)"));
+                             "the vehicle cannot start a mission now: " +
+                                 (why.empty() ? std::string("it is not ready") : why)));
   }
   ++next_mission_;
   running_id_ = id;

@@ -137,6 +137,13 @@ void applyConfigJson(ServerConfig& c, const json& j, const std::string& source) 
     q.num("max_script_bytes", m.script.max_bytes, 256, 16.0 * 1024 * 1024);
     q.finish();
   }
+  if (const json* l = r.object("safety")) {
+    try {
+      skills::applySafetyJson(c.safety, *l);
+    } catch (const std::invalid_argument& e) {
+      throw ConfigError(source + ": /safety" + e.what());
+    }
+  }
   r.finish();
 }
 
@@ -254,7 +261,8 @@ json redacted(const ServerConfig& c) {
             {"max_text_chars", c.limits.max_text_chars},
             {"max_script_steps", c.limits.script.max_steps},
             {"max_script_bytes", c.limits.script.max_bytes},
-            {"max_script_duration_s", c.limits.script.max_duration_s}}}};
+            {"max_script_duration_s", c.limits.script.max_duration_s}}},
+          {"safety", skills::safetyJson(c.safety)}};
 }
 
 }  // namespace sf::server

@@ -5,6 +5,7 @@
 // listener beyond loopback without a bearer token, an LLM provider without its
 // endpoint.
 
+#include "skills/safety.hpp"
 #include "skills/script.hpp"
 
 #include <nlohmann/json.hpp>
@@ -72,6 +73,7 @@ struct ServerConfig {
   LlmConfig llm;
   VoiceConfig voice;
   LimitsConfig limits;
+  skills::SafetyParams safety;  ///< the failsafes (docs/safety.md)
 };
 
 /// A configuration that cannot be used: where (file and key) and why.

@@ -373,7 +373,10 @@ TEST(HttpApi, StateWorldAndSkillsDescribeWhatIsThere) {
   const auto state = s.get("/api/v1/state").second;
   EXPECT_EQ(state["mode"], "landed");
   EXPECT_EQ(state["scenario"], "corridor");
-  EXPECT_TRUE(state["battery"].is_null());
+  EXPECT_EQ(state["battery"]["percent"], 100.0);  // full, on the ground
+  EXPECT_TRUE(state["battery"]["simulated"].get<bool>());
+  EXPECT_EQ(state["failsafes"], nlohmann::json::array());
+  EXPECT_TRUE(state["maneuver"].is_null());
   const auto world = s.get("/api/v1/world").second;
   EXPECT_EQ(world["geofence"]["max"][0], 15.0);
   bool has_end = false;
@@ -418,6 +421,45 @@ TEST(HttpApi, OpenApiDescribesEveryRouteAndOnlyThose) {
         "not_running", "payload_too_large", "validation_failed", "llm_unavailable",
         "too_many_clients", "invalid_audio", "transcriber_unavailable", "internal"})
     EXPECT_TRUE(codes.count(c)) << c;
+}
+
+// A failsafe through the server: the battery runs low mid-mission; the
+// stream says so, the mission fails with the reason, the vehicle flies home
+// and lands, /state shows the battery and the raised failsafe, and a new
+// take-off is refused with the reason while nothing moves.
+TEST(HttpApi, ALowBatteryIsStreamedTheVehicleGoesHomeAndTakeOffIsRefused) {
+  ServerConfig c = testConfig();
+  c.safety.battery.initial_percent = 30.5;
+  c.safety.battery.charge_percent_per_min = 0.0;
+  TestServer s(c, builtin());
+  EventStream events(s.port());
+  ASSERT_TRUE(events.waitConnected());
+  const auto [status, body] = s.post("/api/v1/chat", {{"text", "take off and fly to the end of the corridor"}});
+  ASSERT_EQ(status, 200) << body.dump();
+  ASSERT_TRUE(body.contains("mission")) << body.dump();
+  const std::string id = body["mission"]["id"];
+  const auto low = events.waitEvent("failsafe", 20.0, id);
+  ASSERT_TRUE(low);
+  EXPECT_EQ((*low)["data"]["failsafe"], "battery_low");
+  EXPECT_NE((*low)["message"].get<std::string>().find("returning home"), std::string::npos);
+  const auto done = events.waitEvent("mission_finished", 5.0, id);
+  ASSERT_TRUE(done);
+  EXPECT_EQ((*done)["data"]["status"], "failed");
+  EXPECT_EQ(s.get("/api/v1/state").second["maneuver"], "return_home");
+  ASSERT_TRUE(events.waitEvent("landed", 30.0));
+  const auto state = s.get("/api/v1/state").second;
+  EXPECT_LT(state["battery"]["percent"].get<double>(), 30.0);
+  ASSERT_EQ(state["failsafes"].size(), 1u) << state["failsafes"].dump();
+  EXPECT_EQ(state["failsafes"][0]["failsafe"], "battery_low");
+  const auto truth = s.agent().truth();
+  EXPECT_TRUE(truth.landed);
+  EXPECT_LT(std::hypot(truth.position_m.x() - 0.5, truth.position_m.y()), 0.4);
+  const auto [st2, refused] = s.post(
+      "/api/v1/missions", nlohmann::json::parse(R"({"script": {"version": 1, "steps": [{"skill": "takeoff"}]}})"));
+  EXPECT_EQ(st2, 409) << refused.dump();
+  EXPECT_EQ(refused["error"]["code"], "wrong_state");
+  EXPECT_NE(refused["error"]["message"].get<std::string>().find("battery"), std::string::npos);
+  EXPECT_TRUE(s.agent().truth().landed);
 }
 
 }  // namespace

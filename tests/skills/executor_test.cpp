@@ -202,7 +202,7 @@ TEST(Executor, AStepThatCannotBeDoneFailsAndTheVehicleHovers) {
       {"blocking_wall", sim::ObjectClass::kWall, {{7.0, -2.0, 0.0}, {7.3, 2.0, 3.0}}});
   SimFlight flight(s);
   ExecutorParams params;
-  params.no_safe_timeout_s = 4.0;
+  params.safety.planner_timeout_s = 4.0;
   MissionExecutor exec(flight, params);
   ASSERT_TRUE(exec.start("m", stepsOf(json::parse(R"({"version": 1, "steps": [
       {"skill": "takeoff"}, {"skill": "goto", "landmark": "end_of_corridor"}, {"skill": "land"}]})"),
