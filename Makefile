@@ -6,6 +6,7 @@ MAKEFLAGS += --no-print-directory
 HOST ?= 127.0.0.1
 PORT ?= 8080
 SCENARIO ?= scenarios/corridor.json
+DATA_DIR ?= data
 
 .PHONY: all deps configure build test run bench format clean
 
@@ -24,7 +25,7 @@ test: build
 	@ctest --test-dir $(BUILD_DIR) --output-on-failure -j $(JOBS)
 
 run: build
-	@$(BUILD_DIR)/safeflight serve --host $(HOST) --port $(PORT) --scenario $(SCENARIO)
+	@$(BUILD_DIR)/safeflight serve --host $(HOST) --port $(PORT) --scenario $(SCENARIO) --data-dir $(DATA_DIR)
 
 bench: build
 	@$(BUILD_DIR)/safeflight bench render

@@ -12,11 +12,13 @@ packages=(
   build-essential cmake pkg-config
   # libraries
   libeigen3-dev nlohmann-json3-dev libcpp-httplib-dev libpng-dev
-  libopencv-dev liboctomap-dev libnlopt-cxx-dev libcurl4-openssl-dev
+  libopencv-dev liboctomap-dev libnlopt-cxx-dev libcurl4-openssl-dev libsqlite3-dev
   # offline speech recognition, and speech synthesis for its tests
   libpocketsphinx-dev libsphinxbase-dev pocketsphinx-en-us espeak-ng
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
+  # fuzzing (libFuzzer) and the sanitizer build
+  clang libclang-rt-14-dev
   # browser tests: Debian's Chromium, driven by Playwright
   chromium
 )

@@ -2,6 +2,7 @@
 # the agent server library (config, providers, event hub, agent, HTTP API).
 
 find_package(CURL REQUIRED)
+find_package(SQLite3 REQUIRED)
 # Debian's sphinxbase.pc names an include folder that does not exist
 # (/usr/include/sphinxbase), so the imported target is made by hand.
 pkg_check_modules(POCKETSPHINX REQUIRED pocketsphinx sphinxbase)
@@ -38,13 +39,14 @@ add_library(sf_server
   agent/transcriber.cpp
   agent/spoken_commands.cpp
   agent/provider.cpp
+  agent/store.cpp
   agent/agent.cpp
   agent/http_api.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/openapi.cpp)
 target_include_directories(sf_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sf_server
   PUBLIC sf_skills nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE PkgConfig::HTTPLIB CURL::libcurl sf_pocketsphinx safeflight_warnings)
+  PRIVATE PkgConfig::HTTPLIB CURL::libcurl SQLite::SQLite3 sf_pocketsphinx safeflight_warnings)
 
 # The subcommands, as a library so that tests run them in-process.
 add_library(sf_commands

@@ -23,8 +23,35 @@ const char* to_string(MissionStatus s) {
       return "cancelled";
     case MissionStatus::kStopped:
       return "stopped";
+    case MissionStatus::kInterrupted:
+      return "interrupted";
   }
   return "?";
+}
+
+MissionStatus missionStatusFrom(const std::string& s) {
+  for (auto m : {MissionStatus::kIdle, MissionStatus::kRunning, MissionStatus::kSucceeded,
+                 MissionStatus::kFailed, MissionStatus::kCancelled, MissionStatus::kStopped,
+                 MissionStatus::kInterrupted})
+    if (s == to_string(m)) return m;
+  return MissionStatus::kIdle;
+}
+
+MissionReport MissionReport::fromJson(const json& j) {
+  MissionReport r;
+  if (!j.is_object()) return r;
+  r.id = j.value("id", "");
+  r.status = missionStatusFrom(j.value("status", "idle"));
+  r.reason = j.value("reason", "");
+  r.steps_done = j.value("steps_done", 0);
+  r.steps_total = j.value("steps_total", 0);
+  r.started_s = j.value("started_s", 0.0);
+  r.ended_s = j.value("ended_s", 0.0);
+  r.results = j.value("results", json::object());
+  r.reports = j.value("reports", std::vector<std::string>{});
+  r.distance_m = j.value("distance_m", 0.0);
+  r.summary = j.value("summary", "");
+  return r;
 }
 
 json MissionEvent::toJson() const {

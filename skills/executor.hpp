@@ -20,8 +20,11 @@
 
 namespace sf::skills {
 
-enum class MissionStatus { kIdle, kRunning, kSucceeded, kFailed, kCancelled, kStopped };
+/// kInterrupted: the server stopped while it ran (set when a restarted server
+/// finds it still running in its store).
+enum class MissionStatus { kIdle, kRunning, kSucceeded, kFailed, kCancelled, kStopped, kInterrupted };
 const char* to_string(MissionStatus s);
+MissionStatus missionStatusFrom(const std::string& s);
 
 /// One thing that happened, said in words and described for machines.
 struct MissionEvent {
@@ -59,6 +62,8 @@ struct MissionReport {
   double distance_m = 0.0;
   std::string summary;  ///< one paragraph for the user
   nlohmann::json toJson() const;
+  /// Reads what toJson() wrote (missing keys keep their defaults).
+  static MissionReport fromJson(const nlohmann::json& j);
 };
 
 class MissionExecutor {
@@ -93,7 +98,8 @@ class MissionExecutor {
   const SimFlight& flight() const { return flight_; }
   const SafetyMonitor& safety() const { return monitor_; }
   const SimBattery& battery() const { return battery_; }
-  SimBattery& battery() { return battery_; }  ///< for fault injection in tests
+  SimBattery& battery() { return battery_; }  ///< for fault injection and restarts
+  void setHome(const Eigen::Vector3d& home) { home_ = home; }
   /// The failsafe manoeuvre under way: "", "return_home" or "land".
   std::string maneuver() const;
   /// The active failsafes, with their actions.

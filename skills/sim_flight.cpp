@@ -39,6 +39,12 @@ SimFlight::SimFlight(const sim::Scenario& scenario, const SimFlightOptions& opti
   for (const auto& o : world_.objects()) is_person_[o.id] = o.cls == sim::ObjectClass::kPerson;
 
   sim::QuadState q = world_.uav();
+  if (options.start_position_m || options.start_yaw_rad) {
+    if (options.start_position_m) q.position_m = *options.start_position_m;
+    if (options.start_yaw_rad) q.yaw_rad = *options.start_yaw_rad;
+    q.velocity_mps.setZero();
+    world_.setUav(q);
+  }
   if (options.start_landed) {
     q.position_m.z() = 0.0;
     q.velocity_mps.setZero();

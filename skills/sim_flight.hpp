@@ -19,6 +19,9 @@ namespace sf::skills {
 struct SimFlightOptions {
   std::uint64_t seed = 1;
   bool start_landed = true;  ///< on the floor below the scenario's start (else hovering there)
+  /// Where to start instead of the scenario's start (a restarted server's last pose).
+  std::optional<Eigen::Vector3d> start_position_m;
+  std::optional<double> start_yaw_rad;
 };
 
 class SimFlight {

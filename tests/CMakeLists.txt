@@ -56,8 +56,12 @@ safeflight_test(agent_server_tests
   server/config_test.cpp
   server/http_api_test.cpp
   server/llm_flow_test.cpp
-  server/voice_test.cpp)
+  server/voice_test.cpp
+  server/restart_test.cpp)
 target_link_libraries(agent_server_tests PRIVATE sf_server sf_commands PkgConfig::HTTPLIB Threads::Threads)
+# The restart test runs the real binary and kills it.
+add_dependencies(agent_server_tests safeflight)
+target_compile_definitions(agent_server_tests PRIVATE SAFEFLIGHT_BINARY="$<TARGET_FILE:safeflight>")
 
 # The page in Debian's Chromium, driven by Playwright (tests/web; node and the
 # npm package are installed by scripts/install-deps.sh).

@@ -19,6 +19,8 @@ using nlohmann::json;
 namespace {
 
 constexpr std::size_t kMaxEventsPerMission = 20000;
+constexpr std::size_t kHubCapacity = 10000;    // the stream's buffer (EventHub's default)
+constexpr std::size_t kEventsKept = 1000000;  // in the store
 
 std::string utcNow() {
   const std::time_t t = std::time(nullptr);
@@ -74,18 +76,71 @@ json MissionRecord::toJson(bool with_events) const {
   return j;
 }
 
+MissionRecord MissionRecord::fromJson(const json& j) {
+  MissionRecord r;
+  r.id = j.value("id", "");
+  r.source = j.value("source", "");
+  r.request = j.value("request", "");
+  r.created_at = j.value("created_at", "");
+  r.script = j.value("script", json());
+  r.report = skills::MissionReport::fromJson(j.value("result", json::object()));
+  r.report.id = r.id;
+  r.report.status = skills::missionStatusFrom(j.value("status", "idle"));
+  return r;
+}
+
+namespace {
+std::int64_t missionSeq(const std::string& id) {
+  return id.rfind("m-", 0) == 0 ? std::atoll(id.c_str() + 2) : 0;
+}
+Eigen::Vector3d vec3(const json& j, const Eigen::Vector3d& fallback) {
+  if (!j.is_array() || j.size() != 3) return fallback;
+  for (const auto& v : j)
+    if (!v.is_number()) return fallback;
+  return {j[0].get<double>(), j[1].get<double>(), j[2].get<double>()};
+}
+}  // namespace
+
 Agent::Agent(const ServerConfig& config, const sim::Scenario& scenario,
              std::unique_ptr<Provider> provider)
     : config_(config), scenario_(scenario), provider_(std::move(provider)) {
+  // The store first: a restarted server finds the vehicle where it was.
+  std::optional<json> vehicle;
+  if (!config_.data_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(config_.data_dir, ec);
+    store_ = std::make_unique<MissionStore>(
+        (std::filesystem::path(config_.data_dir) / "safeflight.db").string());
+    vehicle = store_->vehicle();
+    if (vehicle && vehicle->value("scenario", "") != scenario_.name) vehicle.reset();
+  }
   skills::SimFlightOptions fo;
   fo.seed = config_.seed;
   fo.start_landed = true;
+  if (vehicle) {
+    // Where it was last seen; in the air only if it was flying and the flight
+    // controller's server-loss action is to hold.
+    const Eigen::Vector3d p = vec3((*vehicle)["position_m"], scenario_.start.position_m);
+    fo.start_position_m = p;
+    fo.start_yaw_rad = vehicle->value("yaw_rad", 0.0);
+    fo.start_landed = vehicle->value("landed", true) || config_.server_loss_action == "land" ||
+                      p.z() < 0.1;
+  }
   flight_ = std::make_unique<skills::SimFlight>(scenario_, fo);
   skills::ExecutorParams ep;
   ep.estop_action =
       config_.estop_action == "land" ? skills::EstopAction::kLand : skills::EstopAction::kHold;
   ep.safety = config_.safety;
   exec_ = std::make_unique<skills::MissionExecutor>(*flight_, ep);
+  if (vehicle) {
+    exec_->setHome(vec3((*vehicle)["home_m"], exec_->snapshot().home_m));
+    if ((*vehicle)["battery_percent"].is_number())
+      exec_->battery().setPercent((*vehicle)["battery_percent"].get<double>());
+  }
+  if (store_) {
+    std::lock_guard lock(m_);
+    recoverLocked(vehicle);
+  }
   try {
     transcriber_ = makeTranscriber(config_.voice, flight_->info());
   } catch (const TranscriberError& e) {
@@ -114,6 +169,10 @@ void Agent::stop() {
   }
   run_cv_.notify_all();
   if (thread_.joinable()) thread_.join();
+  if (store_) {
+    std::lock_guard lock(m_);
+    saveVehicleLocked();  // where it is now, for the next start
+  }
   hub_.close();
 }
 
@@ -141,6 +200,79 @@ void Agent::loop() {
 
 void Agent::tickLocked() {
   publishLocked(exec_->tick());
+  if (store_ && flight_->time() - vehicle_saved_t_ >= 0.5) saveVehicleLocked();
+}
+
+void Agent::saveVehicleLocked() {
+  vehicle_saved_t_ = flight_->time();
+  const auto v = exec_->snapshot();
+  try {
+    store_->saveVehicle({{"scenario", scenario_.name},
+                         {"position_m", {v.position_m.x(), v.position_m.y(), v.position_m.z()}},
+                         {"yaw_rad", v.yaw_rad},
+                         {"landed", !v.flying},
+                         {"home_m", {v.home_m.x(), v.home_m.y(), v.home_m.z()}},
+                         {"battery_percent", exec_->battery().percent()},
+                         {"mission", running_id_},
+                         {"t_s", flight_->time()},
+                         {"saved_at", utcNow()}});
+  } catch (const StoreError& e) {
+    if (!store_failed_) log(std::string("store: ") + e.what() + "; flying on without it");
+    store_failed_ = true;
+  }
+}
+
+void Agent::persistEvent(const StreamedEvent& e, const json& event) {
+  try {
+    store_->appendEvent(e.id, event.value("mission_id", ""), e.type, e.data);
+    if (e.id % 1000 == 0) store_->pruneEvents(kEventsKept);
+  } catch (const StoreError& err) {
+    if (!store_failed_) log(std::string("store: ") + err.what() + "; flying on without it");
+    store_failed_ = true;
+  }
+}
+
+void Agent::recoverLocked(const std::optional<json>& vehicle) {
+  recovery_.store = true;
+  recovery_.vehicle = vehicle.has_value();
+  // The stream's tail: ids go on from the last one stored.
+  std::vector<StreamedEvent> tail;
+  for (auto& e : store_->lastEvents(kHubCapacity))
+    tail.push_back({e.id, std::move(e.type), std::move(e.data)});
+  recovery_.events = tail.size();
+  recovery_.last_event_id = store_->lastEventId();
+  hub_.restore(std::move(tail), recovery_.last_event_id);
+  hub_.setSink([this](const StreamedEvent& e, const json& event) { persistEvent(e, event); });
+
+  for (const json& j : store_->missions(static_cast<std::size_t>(config_.limits.max_missions_kept)))
+    records_.push_back(MissionRecord::fromJson(j));
+  recovery_.missions = records_.size();
+  next_mission_ = static_cast<int>(store_->lastMissionSeq()) + 1;
+
+  // Missions the server died during: recorded as interrupted, and said.
+  const auto v = exec_->snapshot();
+  const std::string where = (v.flying ? "hovering at " : "landed at ") + skills::pointText(v.position_m);
+  for (const json& j : store_->runningMissions()) {
+    MissionRecord r = MissionRecord::fromJson(j);
+    r.report.status = skills::MissionStatus::kInterrupted;
+    r.report.reason = "the server stopped during the mission";
+    r.report.summary = "Mission interrupted: the server stopped during it. After the restart the "
+                       "vehicle is " + where + ".";
+    store_->saveMission(r.id, missionSeq(r.id), "interrupted", r.toJson(false));
+    if (MissionRecord* mem = findLocked(r.id)) *mem = r;
+    ++recovery_.interrupted;
+    publishLocked(json{{"type", "mission_interrupted"},
+                       {"t_s", flight_->time()},
+                       {"mission_id", r.id},
+                       {"message", r.report.summary},
+                       {"data", {{"status", "interrupted"}, {"reason", r.report.reason}}}});
+    log("mission " + r.id + " was running when the server stopped: recorded as interrupted");
+  }
+  log("store " + config_.data_dir + "/safeflight.db: " + std::to_string(recovery_.missions) +
+      " missions, " + std::to_string(recovery_.interrupted) + " interrupted, events up to " +
+      std::to_string(recovery_.last_event_id) +
+      (vehicle ? ", vehicle " + where : std::string()));
+  saveVehicleLocked();
 }
 
 void Agent::publishLocked(const std::vector<skills::MissionEvent>& events) {
@@ -179,6 +311,16 @@ const MissionRecord* Agent::findLocked(const std::string& id) const {
 void Agent::finishRecordLocked(MissionRecord& r) {
   r.report = exec_->report();
   if (running_id_ == r.id) running_id_.clear();
+  if (store_) {
+    try {
+      store_->saveMission(r.id, missionSeq(r.id), skills::to_string(r.report.status),
+                          r.toJson(false));
+    } catch (const StoreError& e) {
+      if (!store_failed_) log(std::string("store: ") + e.what() + "; flying on without it");
+      store_failed_ = true;
+    }
+    saveVehicleLocked();
+  }
   log("mission " + r.id + " " + skills::to_string(r.report.status) +
       (r.report.reason.empty() ? "" : ": " + r.report.reason));
   if (config_.data_dir.empty()) return;
@@ -299,6 +441,7 @@ json Agent::state() const {
                   {"power_w", exec_->battery().powerW()},
                   {"simulated", true}};
   j["failsafes"] = exec_->failsafesJson();
+  j["store"] = store_ ? json{{"ok", !store_failed_}} : json(nullptr);
   j["maneuver"] = exec_->maneuver().empty() ? json(nullptr) : json(exec_->maneuver());
   j["provider"] = provider_->name();
   j["scenario"] = scenario_.name;
@@ -523,7 +666,17 @@ ApiReply Agent::startLocked(const json& script, const std::string& source,
   rec.created_at = utcNow();
   rec.script = script;
   records_.push_back(std::move(rec));
+  if (store_) {
+    // Stored before anything about it is streamed.
+    try {
+      store_->saveMission(id, next_mission_, "running", records_.back().toJson(false));
+    } catch (const StoreError& e) {
+      if (!store_failed_) log(std::string("store: ") + e.what() + "; flying on without it");
+      store_failed_ = true;
+    }
+  }
   if (!exec_->start(id, v.steps)) {
+    if (store_) store_->saveMission(id, next_mission_, "refused", records_.back().toJson(false));
     records_.pop_back();
     const std::string why = exec_->whyNotReady();
     return refuse(errorReply(409, "wrong_state",
@@ -607,9 +760,16 @@ ApiReply Agent::missions() const {
 ApiReply Agent::mission(const std::string& id) const {
   std::lock_guard lock(m_);
   const MissionRecord* rec = findLocked(id);
-  if (!rec) return errorReply(404, "not_found", "no mission " + id);
+  std::optional<MissionRecord> stored;
+  if (!rec && store_) {
+    if (auto j = store_->mission(id)) rec = &stored.emplace(MissionRecord::fromJson(*j));
+  }
+  // A stored record that never started (refused) is no mission.
+  if (!rec || (stored && stored->report.status == skills::MissionStatus::kIdle))
+    return errorReply(404, "not_found", "no mission " + id);
   ApiReply r;
   r.body = rec->toJson(true);
+  if (store_) r.body["events"] = store_->missionEvents(id, kMaxEventsPerMission);
   if (rec->id == running_id_) {
     r.body["status"] = "running";
     r.body["step"] = exec_->currentStep();

@@ -12,6 +12,7 @@
 #include "server/agent/config.hpp"
 #include "server/agent/event_hub.hpp"
 #include "server/agent/provider.hpp"
+#include "server/agent/store.hpp"
 #include "server/agent/transcriber.hpp"
 #include "sim/scenario.hpp"
 #include "skills/executor.hpp"
@@ -48,6 +49,8 @@ struct MissionRecord {
   std::size_t events_dropped = 0;
   skills::MissionReport report;
   nlohmann::json toJson(bool with_events) const;
+  /// Reads toJson(false)'s output back (a record from the store).
+  static MissionRecord fromJson(const nlohmann::json& j);
 };
 
 class Agent {
@@ -98,7 +101,21 @@ class Agent {
   };
   Truth truth() const;
 
+  /// What the start found in the store (none without a data_dir).
+  struct Recovery {
+    bool store = false;
+    std::size_t missions = 0;     ///< records read back
+    std::size_t interrupted = 0;  ///< of which were running when the server stopped
+    std::size_t events = 0;       ///< events back in the stream's buffer
+    std::int64_t last_event_id = 0;
+    bool vehicle = false;  ///< the vehicle's last state was found
+  };
+  Recovery recovery() const { return recovery_; }
+
  private:
+  void recoverLocked(const std::optional<nlohmann::json>& vehicle);
+  void saveVehicleLocked();
+  void persistEvent(const StreamedEvent& e, const nlohmann::json& event);
   void loop();
   void tickLocked();
   void publishLocked(const std::vector<skills::MissionEvent>& events);
@@ -125,6 +142,10 @@ class Agent {
   // Telemetry of the last frame, built once for every stream that asks.
   mutable nlohmann::json telemetry_;
   mutable double telemetry_t_ = -1.0;
+  std::unique_ptr<MissionStore> store_;  ///< nullptr without a data_dir
+  bool store_failed_ = false;             ///< a write failed: said once, then flying on
+  Recovery recovery_;
+  double vehicle_saved_t_ = -1e9;
   std::unique_ptr<skills::SimFlight> flight_;
   std::unique_ptr<skills::MissionExecutor> exec_;
   std::deque<MissionRecord> records_;  ///< oldest first

@@ -89,6 +89,7 @@ void applyConfigJson(ServerConfig& c, const json& j, const std::string& source) 
   r.num("sim_speed", c.sim_speed, 0.1, 20.0);
   r.str("data_dir", c.data_dir);
   r.str("estop_action", c.estop_action, {"hold", "land"});
+  r.str("server_loss_action", c.server_loss_action, {"hold", "land"});
   r.str("web_dir", c.web_dir);
   if (const json* l = r.object("llm")) {
     Reader q = r.nested(*l, "llm");
@@ -238,6 +239,7 @@ json redacted(const ServerConfig& c) {
           {"sim_speed", c.sim_speed},
           {"data_dir", c.data_dir},
           {"estop_action", c.estop_action},
+          {"server_loss_action", c.server_loss_action},
           {"web_dir", c.web_dir},
           {"llm",
            {{"provider", c.llm.provider},

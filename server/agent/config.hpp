@@ -67,8 +67,14 @@ struct ServerConfig {
   std::string scenario = "scenarios/corridor.json";
   std::uint64_t seed = 1;
   double sim_speed = 1.0;             ///< simulated seconds per wall-clock second
-  std::string data_dir;               ///< where finished missions are written (none when empty)
+  /// The SQLite store (safeflight.db: missions, events, the vehicle's last
+  /// state) and a JSON file per finished mission; nothing kept when empty.
+  std::string data_dir;
   std::string estop_action = "hold";  ///< hold | land
+  /// What the vehicle did when the server went away mid-flight (a flight
+  /// controller's offboard-loss failsafe): on restart it is found hovering
+  /// where it was last seen (hold) or landed below it (land).
+  std::string server_loss_action = "hold";
   std::string web_dir = "web";        ///< the page served at / (none when empty)
   LlmConfig llm;
   VoiceConfig voice;

@@ -10,6 +10,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -27,7 +28,14 @@ class EventHub {
   explicit EventHub(std::size_t capacity = 10000);
 
   /// Appends an event (an object with "type"); sets its "id" and returns it.
+  /// The sink (when set) has it before any reader can: a sink that throws
+  /// leaves the event unpublished and the exception with the caller.
   std::int64_t publish(nlohmann::json event);
+
+  using Sink = std::function<void(const StreamedEvent&, const nlohmann::json&)>;
+  void setSink(Sink sink);
+  /// Before serving: the events kept from an earlier run; ids go on after them.
+  void restore(std::vector<StreamedEvent> events, std::int64_t last_id);
 
   struct Batch {
     std::vector<StreamedEvent> events;
@@ -48,6 +56,7 @@ class EventHub {
   std::deque<StreamedEvent> events_;
   std::int64_t last_id_ = 0;
   bool closed_ = false;
+  Sink sink_;
 };
 
 }  // namespace sf::server

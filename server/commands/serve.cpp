@@ -84,7 +84,14 @@ int serve(const Args& args) {
     return 1;
   }
 
-  server::Agent agent(c, scenario, std::move(provider));
+  std::unique_ptr<server::Agent> owned;
+  try {
+    owned = std::make_unique<server::Agent>(c, scenario, std::move(provider));
+  } catch (const server::StoreError& e) {
+    std::cerr << "safeflight serve: the mission store: " << e.what() << "\n";
+    return 1;
+  }
+  server::Agent& agent = *owned;
   server::HttpApi api(agent, c);
   const int port = api.bind();
   if (port < 0) {
