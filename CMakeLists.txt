@@ -11,6 +11,22 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(SAFEFLIGHT_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(SAFEFLIGHT_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SAFEFLIGHT_FUZZ "Build the libFuzzer targets (clang)" OFF)
+
+if(SAFEFLIGHT_SANITIZE)
+  # Any undefined behaviour stops the program (a test then fails), as a
+  # memory error does.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+  add_compile_definitions(SAFEFLIGHT_WALL_CLOCK_SCALE=40)
+endif()
+if(SAFEFLIGHT_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "SAFEFLIGHT_FUZZ needs clang (libFuzzer): CXX=clang++")
+  endif()
+endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
@@ -31,7 +47,12 @@ add_subdirectory(bench)
 add_subdirectory(skills)
 add_subdirectory(server)
 
-if(SAFEFLIGHT_BUILD_TESTS)
+if(SAFEFLIGHT_BUILD_TESTS OR SAFEFLIGHT_FUZZ)
   enable_testing()
+endif()
+if(SAFEFLIGHT_BUILD_TESTS)
   add_subdirectory(tests)
+endif()
+if(SAFEFLIGHT_FUZZ)
+  add_subdirectory(fuzz)
 endif()

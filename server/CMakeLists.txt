@@ -41,6 +41,7 @@ add_library(sf_server
   agent/provider.cpp
   agent/store.cpp
   agent/agent.cpp
+  agent/requests.cpp
   agent/http_api.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/openapi.cpp)
 target_include_directories(sf_server PUBLIC ${PROJECT_SOURCE_DIR})
@@ -55,6 +56,7 @@ add_library(sf_commands
   commands/bench.cpp
   commands/chat_bench.cpp
   commands/voice_bench.cpp
+  commands/load_bench.cpp
   commands/run.cpp)
 target_link_libraries(sf_commands
   PUBLIC sf_cli

@@ -71,7 +71,8 @@ std::vector<std::string> numbersToDigits(const std::vector<std::string>& in) {
       ++i;
       continue;
     }
-    const bool digits = !w.empty() && std::regex_match(w, std::regex(R"(-?\d+(\.\d+)?)"));
+    static const std::regex number(R"(-?\d+(\.\d+)?)");
+    const bool digits = !w.empty() && std::regex_match(w, number);
     if (!digits && !isNumberWord(w)) {
       out.push_back(w);
       ++i;
@@ -127,8 +128,6 @@ std::string join(const std::vector<std::string>& w, std::size_t from = 0,
 std::string replaceAll(std::string s, const std::regex& re, const std::string& with) {
   return std::regex_replace(s, re, with);
 }
-
-constexpr double kDeg = std::numbers::pi / 180.0;
 
 struct Builder {
   const WorldInfo& world;

@@ -123,7 +123,9 @@ void applySafetyJson(SafetyParams& p, const json& j) {
       }
       continue;
     }
-    auto it = std::find_if(keys.begin(), keys.end(), [&](const Keys& k) { return name == k.name; });
+    const std::string failsafe = name;  // (a structured binding cannot be captured in C++20)
+    auto it = std::find_if(keys.begin(), keys.end(),
+                           [&](const Keys& k) { return failsafe == k.name; });
     if (it == keys.end()) bad(name, "is not a known failsafe (see docs/safety.md)");
     if (!v.is_object()) bad(name, "must be an object");
     for (const auto& [k, x] : v.items()) {

@@ -10,6 +10,8 @@
 // control points and ends with three control points at the goal, reached from
 // a node by a short smooth ending (a "one-shot" connection) once it is near.
 
+#include "planner_core/util/wall_clock.hpp"
+
 #include "planner_core/planning/planning_problem.hpp"
 
 #include <string>
@@ -29,7 +31,7 @@ struct SearchParams {
   double finish_radius_m = 2.5;  ///< within this of the goal, try to end the curve there
   int max_finish_points = 8;     ///< control points the ending may insert before the goal
   int max_expansions = 2500;  ///< the budget; deterministic, so a seed gives the same flight anywhere
-  double max_time_s = 0.25;   ///< wall-clock safety net only (a slow machine must not change results)
+  double max_time_s = 0.25 * util::kWallClockScale;  ///< wall-clock safety net only (a slow machine must not change results)
   int max_segments = 60;
 };
 

@@ -11,6 +11,8 @@
 // the vehicle's limits are) on the velocity and acceleration control points. Gradients are
 // analytic.
 
+#include "planner_core/util/wall_clock.hpp"
+
 #include "planner_core/planning/planning_problem.hpp"
 
 #include <string>
@@ -24,7 +26,7 @@ struct OptimizerParams {
   double collision_distance_m = 0.5;  ///< d_safe: wanted distance from the control points to walls
   double pair_distance_m = 1.5;  ///< only segments within this of an obstacle prism get a plane
   int max_evaluations = 300;  ///< the budget; deterministic
-  double max_time_s = 0.25;   ///< wall-clock safety net only
+  double max_time_s = 0.25 * util::kWallClockScale;  ///< wall-clock safety net only
   double constraint_tolerance = 1e-3;
 };
 

@@ -184,9 +184,19 @@ void Agent::loop() {
   std::unique_lock lk(run_m_);
   while (!stopping_) {
     lk.unlock();
+    const auto t0 = clock::now();
     {
       std::lock_guard lock(m_);
+      const auto t1 = clock::now();
       tickLocked();
+      const auto t2 = clock::now();
+      auto msOf = [](clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); };
+      std::lock_guard s(samples_m_);
+      if (samples_.tick_ms.size() < 1000000) {
+        samples_.lock_wait_ms.push_back(msOf(t1 - t0));
+        samples_.tick_ms.push_back(msOf(t2 - t1));
+        samples_.late_ms.push_back(std::max(0.0, msOf(t0 - next)));
+      }
     }
     lk.lock();
     next += period;
@@ -235,6 +245,8 @@ void Agent::persistEvent(const StreamedEvent& e, const json& event) {
 void Agent::recoverLocked(const std::optional<json>& vehicle) {
   recovery_.store = true;
   recovery_.vehicle = vehicle.has_value();
+  recovery_.position_m = flight_->world().uav().position_m;
+  recovery_.landed = exec_->landed();
   // The stream's tail: ids go on from the last one stored.
   std::vector<StreamedEvent> tail;
   for (auto& e : store_->lastEvents(kHubCapacity))
@@ -776,6 +788,13 @@ ApiReply Agent::mission(const std::string& id) const {
     r.body["result"] = nullptr;
   }
   return r;
+}
+
+Agent::LoopSamples Agent::takeLoopSamples() {
+  std::lock_guard s(samples_m_);
+  LoopSamples out;
+  std::swap(out, samples_);
+  return out;
 }
 
 Agent::Truth Agent::truth() const {

@@ -109,8 +109,18 @@ class Agent {
     std::size_t events = 0;       ///< events back in the stream's buffer
     std::int64_t last_event_id = 0;
     bool vehicle = false;  ///< the vehicle's last state was found
+    Eigen::Vector3d position_m = Eigen::Vector3d::Zero();  ///< where the vehicle was put
+    bool landed = true;
   };
   Recovery recovery() const { return recovery_; }
+
+  /// The flight loop's timing, per tick since the last call (for the load
+  /// benchmark): waiting for the lock, the tick's work, and how late the tick
+  /// started against the wall-clock schedule; milliseconds.
+  struct LoopSamples {
+    std::vector<double> lock_wait_ms, tick_ms, late_ms;
+  };
+  LoopSamples takeLoopSamples();
 
  private:
   void recoverLocked(const std::optional<nlohmann::json>& vehicle);
@@ -152,6 +162,8 @@ class Agent {
   std::string running_id_;             ///< the record the executor's mission writes to
   int next_mission_ = 1;
 
+  std::mutex samples_m_;
+  LoopSamples samples_;
   std::thread thread_;
   std::mutex run_m_;
   std::condition_variable run_cv_;

@@ -1,4 +1,5 @@
 #include "server/agent/http_api.hpp"
+#include "server/agent/requests.hpp"
 
 #include "server/agent/log.hpp"
 
@@ -26,48 +27,6 @@ void send(Response& res, const ApiReply& r) {
 void sendError(Response& res, int status, const std::string& code, const std::string& message,
                json details = json::array()) {
   send(res, errorReply(status, code, message, std::move(details)));
-}
-
-/// The request body as a JSON object with only `allowed` keys; sends the
-/// error and returns nullopt when it is not one.
-std::optional<json> jsonBody(const Request& req, Response& res, std::size_t limit,
-                             std::initializer_list<const char*> allowed) {
-  if (req.body.size() > limit) {
-    sendError(
-        res, 413, "payload_too_large",
-        "the request body is larger than the server's limit (" + std::to_string(limit) + " bytes)");
-    return std::nullopt;
-  }
-  if (req.body.empty()) {
-    sendError(res, 400, "malformed_json", "the body must be a JSON object; it is empty");
-    return std::nullopt;
-  }
-  json j;
-  try {
-    j = json::parse(req.body);
-  } catch (const json::parse_error& e) {
-    sendError(res, 400, "malformed_json",
-              "the body is not valid JSON (at byte " + std::to_string(e.byte) + ")");
-    return std::nullopt;
-  }
-  if (!j.is_object()) {
-    sendError(res, 400, "invalid_request", "the body must be a JSON object");
-    return std::nullopt;
-  }
-  json unknown = json::array();
-  for (const auto& [k, v] : j.items()) {
-    bool ok = false;
-    for (const char* a : allowed) ok = ok || k == a;
-    if (!ok) unknown.push_back({{"path", "/" + k}, {"message", "is not a known field"}});
-  }
-  if (!unknown.empty()) {
-    std::string known;
-    for (const char* a : allowed) known += (known.empty() ? "" : ", ") + std::string(a);
-    sendError(res, 400, "invalid_request", "unknown field(s); this request takes: " + known,
-              unknown);
-    return std::nullopt;
-  }
-  return j;
 }
 
 const char* defaultCode(int status) {
@@ -251,45 +210,15 @@ void HttpApi::registerRoutes() {
   });
 
   s.Post("/api/v1/chat", [this](const Request& req, Response& res) {
-    const auto body = jsonBody(req, res, config_.limits.max_body_bytes, {"text"});
-    if (!body) return;
-    if (!body->contains("text") || !(*body)["text"].is_string()) {
-      sendError(
-          res, 400, "invalid_request", "\"text\" must be a string",
-          json::array({{{"path", "/text"}, {"message", "is required and must be a string"}}}));
-      return;
-    }
-    const std::string text = (*body)["text"].get<std::string>();
-    if (text.find_first_not_of(" \t\r\n") == std::string::npos) {
-      sendError(res, 400, "invalid_request", "\"text\" is empty: say what the drone should do");
-      return;
-    }
-    if (text.size() > config_.limits.max_text_chars) {
-      sendError(res, 400, "invalid_request",
-                "\"text\" is longer than " + std::to_string(config_.limits.max_text_chars) +
-                    " characters");
-      return;
-    }
-    send(res, agent_.chat(text));
+    auto text = decodeChatRequest(req.body, config_.limits);
+    if (auto* e = std::get_if<ApiReply>(&text)) return send(res, *e);
+    send(res, agent_.chat(std::get<std::string>(text)));
   });
 
   s.Post("/api/v1/missions", [this](const Request& req, Response& res) {
-    const auto body = jsonBody(req, res, config_.limits.max_body_bytes, {"script"});
-    if (!body) return;
-    if (!body->contains("script") || !(*body)["script"].is_object()) {
-      sendError(
-          res, 400, "invalid_request", "\"script\" must be a skill script object",
-          json::array({{{"path", "/script"}, {"message", "is required and must be an object"}}}));
-      return;
-    }
-    const json& script = (*body)["script"];
-    if (script.dump().size() > config_.limits.script.max_bytes) {
-      sendError(res, 413, "payload_too_large",
-                "the script is larger than " + std::to_string(config_.limits.script.max_bytes) +
-                    " bytes");
-      return;
-    }
-    send(res, agent_.submitMission(script));
+    auto script = decodeMissionRequest(req.body, config_.limits);
+    if (auto* e = std::get_if<ApiReply>(&script)) return send(res, *e);
+    send(res, agent_.submitMission(std::get<json>(script)));
   });
 
   // Audio: a WAV body, or multipart/form-data with the WAV as `file`.
@@ -336,15 +265,9 @@ void HttpApi::registerRoutes() {
       resume = req.get_param_value("last_event_id");
     std::int64_t after = agent_.hub().lastId();
     if (!resume.empty()) {
-      try {
-        std::size_t used = 0;
-        after = std::stoll(resume, &used);
-        if (used != resume.size() || after < 0) throw std::invalid_argument(resume);
-      } catch (const std::exception&) {
-        sendError(res, 400, "invalid_request",
-                  "Last-Event-ID must be a non-negative whole number (got \"" + resume + "\")");
-        return;
-      }
+      auto id = decodeLastEventId(resume);
+      if (auto* e = std::get_if<ApiReply>(&id)) return send(res, *e);
+      after = std::get<std::int64_t>(id);
     }
     const bool telemetry = req.get_param_value("telemetry") != "0";
     const int cap = config_.limits.max_sse_clients;

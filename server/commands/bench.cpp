@@ -20,7 +20,8 @@ int bench(const Args& args) {
       "  scenes      paper Table 3: collision / freezing / success in Scenes I and II\n"
       "  cycle       time of one perception step and one planning cycle\n"
       "  chat-latency  POST /api/v1/chat to the first streamed feedback, builtin provider\n"
-      "  voice       offline speech recognition: word error rate, intended scripts, speed\n\n"
+      "  voice       offline speech recognition: word error rate, intended scripts, speed\n"
+      "  load        concurrent REST clients during a mission: throughput, p99, errors, flight loop\n\n"
       "Run 'safeflight bench NAME --help' for a benchmark's options.\n";
   if (args.empty() || args[0] == "--help" || args[0] == "-h") {
     std::cout << kHelp;
@@ -34,6 +35,7 @@ int bench(const Args& args) {
   if (args[0] == "cycle") return sf::bench::cycleBench(rest);
   if (args[0] == "chat-latency") return chatLatencyBench(rest);
   if (args[0] == "voice") return voiceBench(rest);
+  if (args[0] == "load") return loadBench(rest);
   throw cli::UsageError("unknown benchmark '" + args[0] + "' (see 'safeflight bench --help')");
 }
 

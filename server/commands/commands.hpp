@@ -16,6 +16,8 @@ void stopServing();
 int bench(const Args& args);
 /// `safeflight bench chat-latency` (here, not in bench/: it needs the server).
 int chatLatencyBench(const Args& args);
+/// `safeflight bench load`: concurrent REST clients during a mission.
+int loadBench(const Args& args);
 /// `safeflight bench voice`: the offline recognizer on synthesized commands.
 int voiceBench(const Args& args);
 /// A mission headless in lockstep (skills issue).

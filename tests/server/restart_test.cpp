@@ -131,11 +131,13 @@ TEST(Restart, MissionsEventsAndTheStreamSurviveAndTheRunningOneIsInterrupted) {
     EXPECT_EQ(got[i]["id"].get<std::int64_t>(), got[i - 1]["id"].get<std::int64_t>() + 1);
   EXPECT_GT(s.agent().hub().lastId(), before_stop);  // ids go on, never reused
 
-  // Hovering where it was last seen (server_loss_action hold), and it flies again.
+  // Put back hovering where it was last seen (server_loss_action hold; it may
+  // since have moved out of a walker's way), and it flies again.
+  EXPECT_LT((rec.position_m - last_seen).norm(), 0.1);
+  EXPECT_FALSE(rec.landed);
   const auto state = s.get("/api/v1/state").second;
   EXPECT_EQ(state["mode"], "hovering");
-  EXPECT_LT((s.agent().truth().position_m - last_seen).norm(), 0.1);
-  EXPECT_FALSE(s.agent().truth().landed);
+  EXPECT_GT(s.agent().truth().position_m.z(), 0.8);
   const auto [st, body] = s.post("/api/v1/missions", {{"script", json::parse(
       R"({"version": 1, "steps": [{"skill": "land"}]})")}});
   EXPECT_EQ(st, 201) << body.dump();
@@ -173,6 +175,7 @@ class ServerProcess {
     pid_ = ::fork();
     if (pid_ == 0) {
       ::dup2(fds[1], 2);
+      ::setenv("SAFEFLIGHT_TRANSCRIBER", "none", 1);  // no speech models to load
       ::close(fds[0]);
       ::close(fds[1]);
       std::vector<char*> argv;
@@ -254,7 +257,7 @@ TEST(Restart, AServerKilledMidMissionRecordsItAsInterruptedOnRestart) {
   double x_at_kill = 0;
   {
     ServerProcess p(args);
-    const int port = p.waitPort(20.0);
+    const int port = p.waitPort(60.0);
     ASSERT_GT(port, 0) << p.log();
     const auto [st, body] = call(port, "POST", "/api/v1/missions", {{"script", kLong}});
     ASSERT_EQ(st, 201) << body.dump();
@@ -268,7 +271,7 @@ TEST(Restart, AServerKilledMidMissionRecordsItAsInterruptedOnRestart) {
     p.kill(SIGKILL);  // no chance to write anything more
   }
   ServerProcess p(args);
-  const int port = p.waitPort(20.0);
+  const int port = p.waitPort(60.0);
   ASSERT_GT(port, 0) << p.log();
   EXPECT_NE(p.log().find("recorded as interrupted"), std::string::npos) << p.log();
   const auto list = call(port, "GET", "/api/v1/missions").second["missions"];

@@ -35,13 +35,15 @@ inline bool waitFor(const std::function<bool()>& done, double seconds) {
   return done();
 }
 
-/// A config for tests: loopback, any free port, the world 5x faster than real.
+/// A config for tests: loopback, any free port, the world 5x faster than real,
+/// no transcriber.
 inline ServerConfig testConfig() {
   ServerConfig c;
   c.port = 0;
   c.sim_speed = 5.0;
   c.llm.prompts_dir = kSource + "/prompts";
   c.web_dir = kSource + "/web";
+  c.voice.transcriber = "none";  // loading the speech models takes a while; voice tests turn it on
   return c;
 }
 

@@ -187,8 +187,14 @@ TEST(SpokenCommands, MostSynthesizedCommandsGiveTheIntendedScript) {
   EXPECT_EQ(again[0].transcript, results[4].transcript);
 }
 
+ServerConfig withPocketsphinx() {
+  ServerConfig c = testConfig();
+  c.voice.transcriber = "pocketsphinx";
+  return c;
+}
+
 TEST(SpokenCommands, TheVoiceRouteFliesWhatWasSaid) {
-  TestServer s(testConfig(), makeBuiltinProvider());
+  TestServer s(withPocketsphinx(), makeBuiltinProvider());
   EventStream events(s.port());
   ASSERT_TRUE(events.waitConnected());
   auto c = s.client();
@@ -208,7 +214,7 @@ TEST(SpokenCommands, TheVoiceRouteFliesWhatWasSaid) {
 }
 
 TEST(SpokenCommands, BadAudioOverHttpGetsA4xxAndNothingMoves) {
-  ServerConfig config = testConfig();
+  ServerConfig config = withPocketsphinx();
   config.voice.max_audio_bytes = 200000;
   config.voice.max_audio_s = 3.0;
   TestServer s(config, makeBuiltinProvider());
