@@ -34,6 +34,10 @@ find_package(PNG REQUIRED)
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+# httplib listens with a backlog of 5 by default: a burst of clients
+# connecting at once loses SYNs and waits a second for the retry. Set for
+# every translation unit alike (the library is header-only).
+add_compile_definitions(CPPHTTPLIB_LISTEN_BACKLOG=128)
 
 # Warnings for the project's own targets only.
 add_library(safeflight_warnings INTERFACE)

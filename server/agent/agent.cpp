@@ -12,6 +12,11 @@
 #include <filesystem>
 #include <fstream>
 
+#include <pthread.h>
+#include <sched.h>
+#include <sys/resource.h>
+#include <unistd.h>
+
 namespace sf::server {
 
 using nlohmann::json;
@@ -177,6 +182,14 @@ void Agent::stop() {
 }
 
 void Agent::loop() {
+  // The flight loop above everything else in the process, as a flight stack
+  // runs its control loop: real-time (SCHED_FIFO, low priority, the kernel's
+  // real-time throttling still leaves the machine 5 %) where allowed
+  // (CAP_SYS_NICE), else at least above the HTTP workers, which run at nice 10.
+  sched_param sp{};
+  sp.sched_priority = 10;
+  if (pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) != 0)
+    ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), -5);
   using clock = std::chrono::steady_clock;
   const auto period = std::chrono::duration_cast<clock::duration>(
       std::chrono::duration<double>(flight_->period() / config_.sim_speed));
@@ -395,13 +408,21 @@ json Agent::tracksLocked() const {
   return out;
 }
 
-json Agent::telemetry() const {
-  std::lock_guard lock(m_);
-  if (telemetry_t_ != flight_->time()) {
-    telemetry_ = telemetryLocked();
+std::shared_ptr<const json> Agent::telemetryCachedLocked() const {
+  if (!telemetry_ || telemetry_t_ != flight_->time()) {
+    telemetry_ = std::make_shared<const json>(telemetryLocked());
     telemetry_t_ = flight_->time();
   }
   return telemetry_;
+}
+
+json Agent::telemetry() const {
+  std::shared_ptr<const json> t;
+  {
+    std::lock_guard lock(m_);
+    t = telemetryCachedLocked();
+  }
+  return *t;
 }
 
 json Agent::telemetryLocked() const {
@@ -439,14 +460,35 @@ json Agent::telemetryLocked() const {
 }
 
 json Agent::map() const {
-  std::lock_guard lock(m_);
-  return skills::occupiedCellsJson(flight_->pilot().perception().localMap());
+  std::shared_ptr<const json> m;
+  {
+    std::lock_guard lock(m_);
+    if (!map_ || map_t_ != flight_->time()) {
+      map_ = std::make_shared<const json>(
+          skills::occupiedCellsJson(flight_->pilot().perception().localMap()));
+      map_t_ = flight_->time();
+    }
+    m = map_;
+  }
+  return *m;
 }
 
 json Agent::state() const {
-  std::lock_guard lock(m_);
-  json j = telemetryLocked();
+  std::shared_ptr<const json> t;
+  json extra;
+  {
+    std::lock_guard lock(m_);
+    t = telemetryCachedLocked();
+    extra = stateExtrasLocked();
+  }
+  json j = *t;
   j.erase("type");
+  j.update(extra);
+  return j;
+}
+
+json Agent::stateExtrasLocked() const {
+  json j;
   j["time_s"] = flight_->time();
   j["speed_mps"] = flight_->state().velocity_mps.norm();
   j["battery"] = {{"percent", exec_->battery().percent()},

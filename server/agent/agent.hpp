@@ -140,6 +140,7 @@ class Agent {
   nlohmann::json missionBriefLocked() const;
   nlohmann::json tracksLocked() const;
   nlohmann::json telemetryLocked() const;
+  nlohmann::json stateExtrasLocked() const;
 
   const ServerConfig config_;
   const sim::Scenario scenario_;
@@ -149,9 +150,11 @@ class Agent {
   EventHub hub_;
 
   mutable std::mutex m_;
-  // Telemetry of the last frame, built once for every stream that asks.
-  mutable nlohmann::json telemetry_;
-  mutable double telemetry_t_ = -1.0;
+  // Telemetry and map of the last frame, built once (under the lock) for every
+  // request that asks, and copied out after the lock is let go.
+  std::shared_ptr<const nlohmann::json> telemetryCachedLocked() const;
+  mutable std::shared_ptr<const nlohmann::json> telemetry_, map_;
+  mutable double telemetry_t_ = -1.0, map_t_ = -1.0;
   std::unique_ptr<MissionStore> store_;  ///< nullptr without a data_dir
   bool store_failed_ = false;             ///< a write failed: said once, then flying on
   Recovery recovery_;

@@ -8,6 +8,9 @@
 #include <chrono>
 #include <cstdio>
 
+#include <sys/resource.h>
+#include <unistd.h>
+
 namespace sf::server {
 
 using httplib::Request;
@@ -28,6 +31,28 @@ void sendError(Response& res, int status, const std::string& code, const std::st
                json details = json::array()) {
   send(res, errorReply(status, code, message, std::move(details)));
 }
+
+/// httplib's pool, with its workers below the flight loop's priority: on a
+/// busy machine the vehicle's cycle comes before answering requests.
+class NicedPool : public httplib::TaskQueue {
+ public:
+  explicit NicedPool(std::size_t n) : pool_(n) {}
+  void enqueue(std::function<void()> fn) override {
+    pool_.enqueue([fn = std::move(fn)] {
+      thread_local const bool niced = [] {
+        // Raising one's own niceness needs no privilege; failing is harmless.
+        return ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), kWorkerNice) == 0;
+      }();
+      (void)niced;
+      fn();
+    });
+  }
+  void shutdown() override { pool_.shutdown(); }
+
+ private:
+  static constexpr int kWorkerNice = 10;
+  httplib::ThreadPool pool_;
+};
 
 const char* defaultCode(int status) {
   switch (status) {
@@ -94,11 +119,17 @@ HttpApi::HttpApi(Agent& agent, const ServerConfig& config)
   // Each event stream holds a worker while open: room for all of them and for
   // the requests that come meanwhile.
   const std::size_t workers = static_cast<std::size_t>(config_.limits.max_sse_clients) + 8;
-  server_->new_task_queue = [workers] { return new httplib::ThreadPool(workers); };
+  server_->new_task_queue = [workers] { return new NicedPool(workers); };
+  // Small JSON answers go out at once (no Nagle delay behind a delayed ACK).
+  server_->set_tcp_nodelay(true);
   // The largest body any route takes (audio); JSON routes check their own limit.
   server_->set_payload_max_length(
       std::max(config_.limits.max_body_bytes, config_.voice.max_audio_bytes));
   server_->set_keep_alive_timeout(5);
+  // Many requests per connection: reconnecting after every five (httplib's
+  // default) overflows its short listen backlog under load, and a dropped SYN
+  // costs a client a whole second.
+  server_->set_keep_alive_max_count(1000);
   server_->set_read_timeout(10, 0);
   server_->set_write_timeout(10, 0);
   registerRoutes();

@@ -26,6 +26,9 @@
 #include <mutex>
 #include <thread>
 
+#include <sys/resource.h>
+#include <unistd.h>
+
 namespace sf::commands {
 
 namespace {
@@ -55,6 +58,8 @@ const Kind kKinds[] = {
     {"POST /chat (bad JSON)", "POST", "/api/v1/chat", R"({"text": "take off)", 400, 5},
 };
 
+constexpr int kClientNice = 19;
+
 struct Sample {
   int kind;
   double ms;
@@ -82,6 +87,7 @@ int loadBench(const Args& args) {
       .option("seconds", "S", "length of each phase (1-120)", "15")
       .option("seed", "N", "seed of the world and of the request mix", "1")
       .option("scenario", "FILE", "scenario JSON file", "scenarios/corridor.json")
+      .flag("no-store", "without the SQLite store (no data_dir)")
       .flag("json", "print the result as one JSON object on stdout");
   if (!p.parse(args, std::cout)) return 0;
   const long long clients = p.getInt("clients"), streams = p.getInt("streams");
@@ -91,110 +97,120 @@ int loadBench(const Args& args) {
   if (!(seconds >= 1 && seconds <= 120)) throw cli::UsageError("--seconds must be in [1, 120]");
   const auto seed = static_cast<std::uint64_t>(p.getInt("seed"));
 
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("safeflight-load-" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
   server::ServerConfig config;
   config.port = 0;
   config.seed = seed;
-  config.data_dir = dir.string();
   config.voice.transcriber = "none";
   config.limits.max_sse_clients = 16;
   const sim::Scenario scenario = sim::loadScenario(paths::resolve(p.get("scenario")));
-  server::setLogSink([](const std::string&) {});
-  auto agent = std::make_unique<server::Agent>(config, scenario, server::makeBuiltinProvider());
-  server::HttpApi api(*agent, config);
-  const int port = api.bind();
-  if (port < 0) throw std::runtime_error("cannot listen on loopback");
-  agent->start();
-  std::thread serving([&] { api.listen(); });
-
-  httplib::Client control("127.0.0.1", port);
-  control.set_read_timeout(10, 0);
   const json patrol = json::parse(R"({"version": 1, "steps": [{"skill": "takeoff"},
       {"skill": "fly_path", "loop": 20, "waypoints": [{"landmark": "end_of_corridor"},
        {"landmark": "start"}]}]})");
-  auto started = control.Post("/api/v1/missions", json{{"script", patrol}}.dump(),
-                              "application/json");
-  if (!started || started->status != 201) throw std::runtime_error("the patrol did not start");
+  server::setLogSink([](const std::string&) {});
 
-  // Phase 1: the flight loop alone (after the take-off settles).
-  std::this_thread::sleep_for(std::chrono::seconds(3));
-  agent->takeLoopSamples();
-  const auto b0 = Clock::now();
-  const double sim0 = agent->truth().time_s;
-  {
-    bench::ProgressBar bar("baseline", static_cast<long long>(seconds));
-    for (int s = 0; s < static_cast<int>(seconds); ++s) {
-      bar.update(s);
-      std::this_thread::sleep_for(std::chrono::seconds(1));
-    }
-    bar.finish();
-  }
-  const double base_wall = std::chrono::duration<double>(Clock::now() - b0).count();
-  const double base_sim = agent->truth().time_s - sim0;
-  const auto base = agent->takeLoopSamples();
-
-  // Phase 2: the same with the clients.
-  std::atomic<bool> stop{false};
-  std::atomic<long long> stream_bytes{0};
-  std::vector<std::thread> threads;
-  for (long long i = 0; i < streams; ++i)
-    threads.emplace_back([&, port] {
-      httplib::Client c("127.0.0.1", port);
-      c.set_read_timeout(30, 0);
-      c.Get("/api/v1/events", [&](const char*, std::size_t n) {
-        stream_bytes += static_cast<long long>(n);
-        return !stop.load();
-      });
-    });
-  std::mutex m;
+  // The same flight twice from the same seed (the world is paced by the wall
+  // clock, so the two fly the same stretch of the patrol): alone, then with
+  // the clients and streams. What changes in the flight loop is the load's.
+  struct Flight {
+    server::Agent::LoopSamples loop;
+    double wall_s = 0, sim_s = 0;
+    server::Agent::Truth truth;
+  };
   std::vector<Sample> samples;
-  int total_weight = 0;
-  for (const Kind& k : kKinds) total_weight += k.weight;
-  const auto l0 = Clock::now();
-  const double sim1 = agent->truth().time_s;
-  for (long long i = 0; i < clients; ++i)
-    threads.emplace_back([&, i, port] {
-      util::Rng rng(util::deriveSeed(seed, static_cast<std::uint64_t>(i), 7));
-      httplib::Client c("127.0.0.1", port);
-      c.set_keep_alive(true);
-      c.set_read_timeout(30, 0);
-      std::vector<Sample> mine;
-      while (!stop.load()) {
-        int pick = static_cast<int>(rng.uniform(0, total_weight)), k = 0;
-        while (pick >= kKinds[k].weight) pick -= kKinds[k++].weight;
-        const Kind& kind = kKinds[k];
-        const auto t0 = Clock::now();
-        auto r = std::string(kind.method) == "GET"
-                     ? c.Get(kind.path)
-                     : c.Post(kind.path, kind.body, "application/json");
-        const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-        mine.push_back({k, ms, r && r->status == kind.expect});
-      }
-      std::lock_guard lock(m);
-      samples.insert(samples.end(), mine.begin(), mine.end());
-    });
-  {
-    bench::ProgressBar bar("under load", static_cast<long long>(seconds));
-    for (int s = 0; s < static_cast<int>(seconds); ++s) {
-      bar.update(s);
-      std::this_thread::sleep_for(std::chrono::seconds(1));
+  std::atomic<long long> stream_bytes{0};
+  auto fly = [&](bool load, const std::string& label) {
+    Flight f;
+    server::ServerConfig c = config;
+    const auto dir = std::filesystem::temp_directory_path() /
+                     ("safeflight-load-" + std::to_string(::getpid()) + "-" + label);
+    std::filesystem::remove_all(dir);
+    if (!p.has("no-store")) c.data_dir = dir.string();
+    auto agent = std::make_unique<server::Agent>(c, scenario, server::makeBuiltinProvider());
+    server::HttpApi api(*agent, c);
+    const int port = api.bind();
+    if (port < 0) throw std::runtime_error("cannot listen on loopback");
+    agent->start();
+    std::thread serving([&] { api.listen(); });
+    httplib::Client control("127.0.0.1", port);
+    control.set_read_timeout(10, 0);
+    auto started =
+        control.Post("/api/v1/missions", json{{"script", patrol}}.dump(), "application/json");
+    if (!started || started->status != 201) throw std::runtime_error("the patrol did not start");
+    std::this_thread::sleep_for(std::chrono::seconds(3));  // the take-off
+    agent->takeLoopSamples();
+
+    std::atomic<bool> stop{false};
+    std::vector<std::thread> threads;
+    std::mutex m;
+    if (load) {
+      for (long long i = 0; i < streams; ++i)
+        threads.emplace_back([&, port] {
+          ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), kClientNice);
+          httplib::Client sc("127.0.0.1", port);
+          sc.set_read_timeout(30, 0);
+          sc.Get("/api/v1/events", [&](const char*, std::size_t n) {
+            stream_bytes += static_cast<long long>(n);
+            return !stop.load();
+          });
+        });
+      int total_weight = 0;
+      for (const Kind& k : kKinds) total_weight += k.weight;
+      for (long long i = 0; i < clients; ++i)
+        threads.emplace_back([&, i, port, total_weight] {
+          // The clients stand in for phones elsewhere: below the server's threads.
+          ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), kClientNice);
+          util::Rng rng(util::deriveSeed(seed, static_cast<std::uint64_t>(i), 7));
+          httplib::Client cl("127.0.0.1", port);
+          cl.set_keep_alive(true);
+          cl.set_tcp_nodelay(true);
+          cl.set_read_timeout(30, 0);
+          std::vector<Sample> mine;
+          while (!stop.load()) {
+            int pick = static_cast<int>(rng.uniform(0, total_weight)), k = 0;
+            while (pick >= kKinds[k].weight) pick -= kKinds[k++].weight;
+            const Kind& kind = kKinds[k];
+            const auto t0 = Clock::now();
+            auto r = std::string(kind.method) == "GET"
+                         ? cl.Get(kind.path)
+                         : cl.Post(kind.path, kind.body, "application/json");
+            const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+            mine.push_back({k, ms, r && r->status == kind.expect});
+          }
+          std::lock_guard lock(m);
+          samples.insert(samples.end(), mine.begin(), mine.end());
+        });
     }
-    bar.finish();
-  }
-  stop = true;
-  const double load_wall = std::chrono::duration<double>(Clock::now() - l0).count();
-  for (auto& t : threads) t.join();
-  const double load_sim = agent->truth().time_s - sim1;
-  const auto loaded = agent->takeLoopSamples();
-  const auto truth = agent->truth();
-  api.stop();
-  serving.join();
-  agent->stop();
-  agent.reset();
+    const auto t0 = Clock::now();
+    const double sim0 = agent->truth().time_s;
+    {
+      bench::ProgressBar bar(label, static_cast<long long>(seconds));
+      for (int s = 0; s < static_cast<int>(seconds); ++s) {
+        bar.update(s);
+        std::this_thread::sleep_for(std::chrono::seconds(1));
+      }
+      bar.finish();
+    }
+    stop = true;
+    f.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    f.sim_s = agent->truth().time_s - sim0;
+    f.loop = agent->takeLoopSamples();
+    for (auto& t : threads) t.join();
+    f.truth = agent->truth();
+    api.stop();
+    serving.join();
+    agent->stop();
+    agent.reset();
+    std::filesystem::remove_all(dir);
+    return f;
+  };
+  const Flight alone = fly(false, "alone");
+  const Flight loaded_flight = fly(true, "under load");
   server::setLogSink(nullptr);
-  std::filesystem::remove_all(dir);
+  const auto& base = alone.loop;
+  const auto& loaded = loaded_flight.loop;
+  const double base_wall = alone.wall_s, base_sim = alone.sim_s;
+  const double load_wall = loaded_flight.wall_s, load_sim = loaded_flight.sim_s;
+  const auto truth = loaded_flight.truth;
 
   std::vector<double> all;
   std::map<int, std::vector<double>> by_kind;
@@ -246,8 +262,11 @@ int loadBench(const Args& args) {
   } else {
     std::printf(
         "load: %lld REST clients (keep-alive) + %lld event streams, %.0f s on loopback, during "
-        "a patrol mission (%s, builtin provider, SQLite store)\n\n",
-        clients, streams, load_wall, scenario.name.c_str());
+        "a patrol mission (%s, builtin provider, %s)\n"
+        "(the clients share this machine's cores: they run at nice 19, the server's workers "
+        "at nice 10, the flight loop at 0)\n\n",
+        clients, streams, load_wall, scenario.name.c_str(),
+        config.data_dir.empty() ? "no store" : "SQLite store");
     std::printf("requests %zu (%.0f per second), errors %lld, streamed %.1f MB\n\n",
                 samples.size(), rps, errors, static_cast<double>(stream_bytes.load()) / 1e6);
     std::printf("%-24s %8s %8s %8s %8s %8s %7s\n", "latency, ms", "count", "median", "p90",
