@@ -170,6 +170,20 @@ function onTelemetry(t) {
   if (state.tab === "live") render(liveScene());
 }
 
+/// The battery and the failsafes raised (docs/safety.md), from /state every 2 s.
+async function pollState() {
+  const { status, body } = await api("/api/v1/state").catch(() => ({}));
+  if (status === 200 && body) {
+    const b = body.battery;
+    $("battery").textContent = b ? `${b.percent.toFixed(0)} %` : "–";
+    const raised = (body.failsafes || []).map((f) => `${f.failsafe.replace(/_/g, " ")} (${f.action.replace(/_/g, " ")})`);
+    if (body.maneuver) raised.push(body.maneuver === "return_home" ? "returning home" : "landing");
+    $("failsafes").textContent = raised.length ? raised.join(", ") : "none";
+    $("failsafes").classList.toggle("alert", raised.length > 0);
+  }
+  setTimeout(pollState, 2000);
+}
+
 async function pollMap() {
   if (state.tab === "live") {
     const { status, body } = await api("/api/v1/map").catch(() => ({}));
@@ -641,6 +655,7 @@ async function start() {
   $("mic").hidden = !(st.body?.voice && navigator.mediaDevices?.getUserMedia);
   connect();
   pollMap();
+  pollState();
   pollPeople();
   render(liveScene());
 }

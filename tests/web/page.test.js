@@ -98,6 +98,9 @@ test("chat: the request streams feedback, the UAV moves on the map, STOP stops i
   await page.waitForSelector("#log li.ev-step_finished >> text=Airborne", { timeout: 20000 });
   await page.waitForSelector("#log li.ev-step_started >> text=Flying to the end of corridor");
   assert.match(await page.textContent("#mission-text"), /Mission m-\d+: step 2 of 2 \(goto\)/);
+  // The simulated battery and the failsafes (none raised) from /api/v1/state.
+  await page.waitForFunction(() => /^\d+ %$/.test(document.querySelector("#battery").textContent));
+  assert.equal(await page.textContent("#failsafes"), "none");
   // The marker moves along the corridor.
   await page.waitForFunction((x) => Number(document.querySelector("#map").dataset.uavX) > x + 3, x0, { timeout: 20000 });
   await page.screenshot({ path: join(artifacts, "desktop-flying.png") });
@@ -216,7 +219,8 @@ test("microphone: speech recorded in the browser is transcribed, shown, then flo
     await page.click("#mic");
     // The transcript first, marked as heard, then the reply and the flight.
     const heard = await page.waitForSelector("#log li.ev-voice", { timeout: 15000 });
-    assert.match(await heard.textContent(), /take off to one point five meters/);
+    // "meters" and "metres" sound the same: the recognizer may spell either.
+    assert.match(await heard.textContent(), /take off to one point five met(er|re)s/);
     await page.waitForSelector("#log li.ev-reply >> text=Taking off to 1.5 m");
     await page.screenshot({ path: join(artifacts, "desktop-voice.png") });
     assert.deepEqual(errors, []);
