@@ -85,9 +85,7 @@ json point(const Eigen::Vector3d& p) {
   return {p.x(), p.y(), p.z()};
 }
 std::string f1(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.1f", v);
-  return buf;
+  return fixed(v, 1);
 }
 }  // namespace
 

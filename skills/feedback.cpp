@@ -13,9 +13,7 @@ namespace {
 constexpr double kPi = std::numbers::pi;
 
 std::string f1(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.1f", v);
-  return buf;
+  return fixed(v, 1);
 }
 std::string g(double v) {
   char buf[32];
@@ -23,6 +21,12 @@ std::string g(double v) {
   return buf;
 }
 }  // namespace
+
+std::string fixed(double v, int decimals) {
+  char buf[48];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  return buf;
+}
 
 std::string placeName(const std::string& landmark) {
   std::string s = landmark;

@@ -16,6 +16,8 @@ namespace sf::skills {
 std::string placeName(const std::string& landmark);
 /// "(3.0, 1.0, 1.2)".
 std::string pointText(const Eigen::Vector3d& p);
+/// A number with `decimals` digits after the point, as said to the user: "1.5".
+std::string fixed(double v, int decimals = 1);
 /// "1 person", "2 people", "no people".
 std::string countText(std::size_t n, const std::string& cls);
 

@@ -1,5 +1,7 @@
 #include "skills/safety.hpp"
 
+#include "skills/feedback.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -53,14 +55,10 @@ const char* to_string(Failsafe f) {
 namespace {
 
 std::string f1(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.1f", v);
-  return buf;
+  return fixed(v, 1);
 }
 std::string f0(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.0f", v);
-  return buf;
+  return fixed(v, 0);
 }
 
 // One failsafe's keys: a threshold (named per failsafe) and an action.
