@@ -271,7 +271,7 @@ Scenario parseScenario(std::string_view json_text, const std::string& source) {
   json doc;
   try {
     doc = json::parse(json_text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
     // nlohmann's message carries line and column; keep only its description.
     std::string what = e.what();
     const auto pos = what.find("] ");

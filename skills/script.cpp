@@ -287,7 +287,7 @@ ValidationResult validateScriptText(std::string_view text, const WorldInfo& worl
   json j;
   try {
     j = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
     ValidationResult r;
     r.problems.push_back({"", std::string("not valid JSON: ") + e.what()});
     return r;

@@ -182,14 +182,11 @@ void Agent::stop() {
 }
 
 void Agent::loop() {
-  // The flight loop above everything else in the process, as a flight stack
-  // runs its control loop: real-time (SCHED_FIFO, low priority, the kernel's
-  // real-time throttling still leaves the machine 5 %) where allowed
-  // (CAP_SYS_NICE), else at least above the HTTP workers, which run at nice 10.
-  sched_param sp{};
-  sp.sched_priority = 10;
-  if (pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) != 0)
-    ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), -5);
+  // The flight loop ahead of the HTTP workers (which run at nice 10): nice −5
+  // where allowed (CAP_SYS_NICE). Not real-time: a loop that falls behind (a
+  // slow or instrumented build) never sleeps, and a SCHED_FIFO thread that
+  // never sleeps starves every other thread on its core.
+  ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), -5);
   using clock = std::chrono::steady_clock;
   const auto period = std::chrono::duration_cast<clock::duration>(
       std::chrono::duration<double>(flight_->period() / config_.sim_speed));

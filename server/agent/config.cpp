@@ -156,7 +156,7 @@ void applyConfigFile(ServerConfig& c, const std::string& path) {
   json j;
   try {
     j = json::parse(s.str());
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
     throw ConfigError(path + ": not valid JSON: " + e.what());
   }
   applyConfigJson(c, j, path);

@@ -187,7 +187,7 @@ class OpenAiProvider final : public Provider {
         json args;
         try {
           args = json::parse(*script_text);
-        } catch (const json::parse_error& e) {
+        } catch (const json::exception& e) {
           problems.push_back({"", std::string("the arguments are not valid JSON: ") + e.what()});
         }
         if (problems.empty()) {
@@ -380,7 +380,7 @@ Prompts loadPrompts(const std::string& dir) {
   const std::string path = dir + "/examples.json";
   try {
     p.examples = json::parse(readText(path));
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
     throw ConfigError(path + ": not valid JSON: " + e.what());
   }
   if (!p.examples.is_array()) throw ConfigError(path + ": must be an array of examples");
@@ -409,7 +409,7 @@ ModelAnswer parseCompletion(const std::string& body) {
   json j;
   try {
     j = json::parse(body);
-  } catch (const json::parse_error&) {
+  } catch (const json::exception&) {
     throw ProviderError("the language model's answer is not JSON. Nothing moved.");
   }
   if (!j.is_object() || !j.contains("choices") || !j["choices"].is_array() ||

@@ -17,6 +17,9 @@ std::variant<json, ApiReply> decodeJsonObject(std::string_view body, std::size_t
   } catch (const json::parse_error& e) {
     return errorReply(400, "malformed_json",
                       "the body is not valid JSON (at byte " + std::to_string(e.byte) + ")");
+  } catch (const json::exception&) {
+    // Valid syntax nlohmann cannot hold, such as a number beyond double's range.
+    return errorReply(400, "malformed_json", "the body holds a number out of range");
   }
   if (!j.is_object()) return errorReply(400, "invalid_request", "the body must be a JSON object");
   json unknown = json::array();

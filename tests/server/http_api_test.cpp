@@ -158,6 +158,10 @@ TEST(HttpApi, MalformedAndWrongRequestsGetClearErrorsAndChangeNothing) {
   const std::vector<Case> cases = {
       {"/api/v1/chat", "{\"text\": ", 400, "malformed_json"},
       {"/api/v1/chat", "", 400, "malformed_json"},
+      // Found by fuzz_script: valid syntax, a number beyond double's range (it
+      // escaped the decoder as nlohmann's out_of_range).
+      {"/api/v1/chat", "{\"text\": 998999E9999}", 400, "malformed_json"},
+      {"/api/v1/missions", "{\"script\": {\"version\": 1e999}}", 400, "malformed_json"},
       {"/api/v1/chat", "[1, 2]", 400, "invalid_request"},
       {"/api/v1/chat", "{\"text\": 5}", 400, "invalid_request"},
       {"/api/v1/chat", "{\"text\": \"   \"}", 400, "invalid_request"},
