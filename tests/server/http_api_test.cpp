@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <set>
 #include <fstream>
 #include <sstream>
 
@@ -37,12 +38,19 @@ TEST(HttpApi, BuiltinChatTakesOffAndLandsInTheWorld) {
   EXPECT_EQ((*done)["data"]["status"], "succeeded");
   EXPECT_TRUE(s.agent().truth().landed);
   EXPECT_LT(s.agent().truth().position_m.z(), 0.1);
-  // The first thing streamed back is the reply, then the mission's events.
-  const auto all = events.events();
-  ASSERT_GE(all.size(), 3u);
-  EXPECT_EQ(all[0]["type"], "user_message");
-  EXPECT_EQ(all[1]["type"], "reply");
-  EXPECT_EQ(all[1]["message"], body["reply"]);
+  // The first thing streamed back is the reply, then the mission's events. The
+  // autopilot's own narration (a walker seen from the ground) may come at any
+  // time, so only the chat's and the mission's events are ordered here.
+  const std::set<std::string> autopilot = {"person_detected", "collision_predicted",
+                                           "no_safe_trajectory", "evading"};
+  std::vector<json> ours;
+  for (const auto& e : events.events())
+    if (!autopilot.count(e["type"].get<std::string>())) ours.push_back(e);
+  ASSERT_GE(ours.size(), 3u);
+  EXPECT_EQ(ours[0]["type"], "user_message");
+  EXPECT_EQ(ours[1]["type"], "reply");
+  EXPECT_EQ(ours[1]["message"], body["reply"]);
+  EXPECT_EQ(ours[2]["type"], "mission_created");
 }
 
 TEST(HttpApi, BuiltinRefusalsAreRepliesWithoutMotion) {
