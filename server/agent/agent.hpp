@@ -11,6 +11,7 @@
 
 #include "server/agent/config.hpp"
 #include "server/agent/event_hub.hpp"
+#include "server/agent/fair_mutex.hpp"
 #include "server/agent/provider.hpp"
 #include "server/agent/store.hpp"
 #include "server/agent/transcriber.hpp"
@@ -149,7 +150,7 @@ class Agent {
   std::string transcriber_error_;             ///< why it is off, when it failed to load
   EventHub hub_;
 
-  mutable std::mutex m_;
+  mutable FairMutex m_;  ///< the vehicle, executor and records: flight loop and requests, in turn
   // Telemetry and map of the last frame, built once (under the lock) for every
   // request that asks, and copied out after the lock is let go.
   std::shared_ptr<const nlohmann::json> telemetryCachedLocked() const;
