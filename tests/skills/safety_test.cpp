@@ -410,7 +410,14 @@ TEST(Failsafe, ABlockedWayFailsTheStepAfterThePlannerTimeout) {
   ASSERT_TRUE(exec.start("m", stepsOf(R"({"version": 1, "steps": [{"skill": "takeoff"},
       {"skill": "goto", "landmark": "end_of_corridor"}]})",
                                       flight, exec)));
-  const Flown r = fly(exec, flight, 60.0);
+  // Until the step fails (at most a minute), then two seconds more: still braked.
+  Flown r;
+  for (double t0 = flight.time(); exec.running() && flight.time() - t0 < 60.0;) {
+    auto ev = exec.tick();
+    r.events.insert(r.events.end(), ev.begin(), ev.end());
+  }
+  const Flown after = fly(exec, flight, 2.0);
+  r.events.insert(r.events.end(), after.events.begin(), after.events.end());
   const MissionEvent* planner = r.find("failsafe", "planner");
   ASSERT_NE(planner, nullptr);
   EXPECT_NE(planner->message.find("No safe trajectory for 3.0 s"), std::string::npos)
