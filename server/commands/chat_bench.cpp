@@ -138,6 +138,10 @@ int chatLatencyBench(const Args& args) {
     if (!events.waitConnected()) throw std::runtime_error("the event stream did not connect");
     httplib::Client client("127.0.0.1", port);
     client.set_read_timeout(30, 0);
+    // A second for the world to settle, as a user's first words would: the first
+    // frames after the start fault in the renderer's and the map's memory (one
+    // tick of ~60 ms that a request would wait behind).
+    std::this_thread::sleep_for(std::chrono::seconds(1));
     bench::ProgressBar bar("chat-latency", n);
     bool flying = false;
     for (long long i = 0; i < n; ++i) {
