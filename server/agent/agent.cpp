@@ -6,6 +6,7 @@
 #include "skills/interpreter.hpp"
 
 #include <cctype>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <ctime>
@@ -137,6 +138,9 @@ Agent::Agent(const ServerConfig& config, const sim::Scenario& scenario,
       config_.estop_action == "land" ? skills::EstopAction::kLand : skills::EstopAction::kHold;
   ep.safety = config_.safety;
   exec_ = std::make_unique<skills::MissionExecutor>(*flight_, ep);
+  world_static_ = worldStatic();
+  skills_ = {{"skills", skills::libraryJson(&flight_->info())},
+             {"script_schema", skills::scriptSchema(&flight_->info(), config_.limits.script)}};
   if (vehicle) {
     exec_->setHome(vec3((*vehicle)["home_m"], exec_->snapshot().home_m));
     if ((*vehicle)["battery_percent"].is_number())
@@ -187,6 +191,12 @@ void Agent::loop() {
   // slow or instrumented build) never sleeps, and a SCHED_FIFO thread that
   // never sleeps starves every other thread on its core.
   ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), -5);
+  errno = 0;
+  const int nice = ::getpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()));
+  {
+    std::lock_guard s(samples_m_);
+    samples_.nice = errno == 0 ? nice : 0;
+  }
   using clock = std::chrono::steady_clock;
   const auto period = std::chrono::duration_cast<clock::duration>(
       std::chrono::duration<double>(flight_->period() / config_.sim_speed));
@@ -503,7 +513,7 @@ json Agent::stateExtrasLocked() const {
   return j;
 }
 
-json Agent::world() const {
+json Agent::worldStatic() const {
   json obstacles = json::array();
   for (const auto& o : scenario_.statics)
     obstacles.push_back({{"name", o.name}, {"class", sim::to_string(o.cls)}, {"box", box(o.box)}});
@@ -511,38 +521,40 @@ json Agent::world() const {
   for (const auto& l : scenario_.landmarks)
     landmarks.push_back(
         {{"name", l.name}, {"position_m", xyz(l.position_m)}, {"description", l.description}});
-  std::lock_guard lock(m_);
   const auto& info = flight_->info();
+  return {{"scenario", scenario_.name},
+          {"description", scenario_.description},
+          {"floor", box(scenario_.floor)},
+          {"geofence", box(info.geofence)},
+          {"geofence_margin_m", info.geofence_margin_m},
+          {"min_altitude_m", info.min_altitude_m},
+          {"max_altitude_m", info.maxAltitude()},
+          {"max_speed_mps", info.max_speed_mps},
+          {"camera",
+           {{"hfov_deg", scenario_.camera.hfov_deg}, {"max_range_m", scenario_.camera.max_range_m}}},
+          {"obstacles", obstacles},
+          {"landmarks", landmarks}};
+}
+
+json Agent::world() const {
+  json w = world_static_;  // built once; only what moves is read under the lock
   json people = json::array();
+  std::lock_guard lock(m_);
   for (const auto& p : flight_->world().people())
     people.push_back({{"position_m", xy(p.position_m)},
                       {"velocity_mps", xy(p.velocity_mps)},
                       {"heading_deg", deg(p.heading_rad)}});
-  return {
-      {"scenario", scenario_.name},
-      {"description", scenario_.description},
-      {"t_s", flight_->time()},
-      {"floor", box(scenario_.floor)},
-      {"geofence", box(info.geofence)},
-      {"geofence_margin_m", info.geofence_margin_m},
-      {"min_altitude_m", info.min_altitude_m},
-      {"max_altitude_m", info.maxAltitude()},
-      {"max_speed_mps", info.max_speed_mps},
-      {"home_m", xyz(exec_->snapshot().home_m)},
-      {"camera",
-       {{"hfov_deg", scenario_.camera.hfov_deg}, {"max_range_m", scenario_.camera.max_range_m}}},
-      {"obstacles", obstacles},
-      {"landmarks", landmarks},
-      {"tracks", tracksLocked()},
-      {"simulated_people",
-       {{"note", "ground truth of the simulator, for drawing; the planner never sees it"},
-        {"people", people}}}};
+  w["t_s"] = flight_->time();
+  w["home_m"] = xyz(exec_->snapshot().home_m);
+  w["tracks"] = tracksLocked();
+  w["simulated_people"] = {
+      {"note", "ground truth of the simulator, for drawing; the planner never sees it"},
+      {"people", std::move(people)}};
+  return w;
 }
 
 json Agent::skills() const {
-  std::lock_guard lock(m_);
-  return {{"skills", skills::libraryJson(&flight_->info())},
-          {"script_schema", skills::scriptSchema(&flight_->info(), config_.limits.script)}};
+  return skills_;  // the library and the limits never change while the server runs
 }
 
 ApiReply Agent::voice(std::string_view wav) {
@@ -833,6 +845,7 @@ Agent::LoopSamples Agent::takeLoopSamples() {
   std::lock_guard s(samples_m_);
   LoopSamples out;
   std::swap(out, samples_);
+  samples_.nice = out.nice;  // a property of the thread, not of the samples taken
   return out;
 }
 

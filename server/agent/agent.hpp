@@ -120,6 +120,7 @@ class Agent {
   /// started against the wall-clock schedule; milliseconds.
   struct LoopSamples {
     std::vector<double> lock_wait_ms, tick_ms, late_ms;
+    int nice = 0;  ///< the loop thread's nice value (−5 where the process may raise it)
   };
   LoopSamples takeLoopSamples();
 
@@ -142,6 +143,7 @@ class Agent {
   nlohmann::json tracksLocked() const;
   nlohmann::json telemetryLocked() const;
   nlohmann::json stateExtrasLocked() const;
+  nlohmann::json worldStatic() const;
 
   const ServerConfig config_;
   const sim::Scenario scenario_;
@@ -155,6 +157,8 @@ class Agent {
   // request that asks, and copied out after the lock is let go.
   std::shared_ptr<const nlohmann::json> telemetryCachedLocked() const;
   mutable std::shared_ptr<const nlohmann::json> telemetry_, map_;
+  nlohmann::json world_static_;  ///< the scenario's part of /world, built at the start
+  nlohmann::json skills_;        ///< /skills: the library and the script schema
   mutable double telemetry_t_ = -1.0, map_t_ = -1.0;
   std::unique_ptr<MissionStore> store_;  ///< nullptr without a data_dir
   bool store_failed_ = false;             ///< a write failed: said once, then flying on

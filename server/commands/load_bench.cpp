@@ -253,6 +253,7 @@ int loadBench(const Args& args) {
       {"stream_bytes", stream_bytes.load()},
       {"flight_loop",
        {{"period_ms", period_ms},
+        {"loop_nice", loaded.nice},
         {"baseline", loopJson(base, base_wall, base_sim)},
         {"under_load", loopJson(loaded, load_wall, load_sim)}}},
       {"mission_running_at_end", truth.mission_running},
@@ -264,9 +265,9 @@ int loadBench(const Args& args) {
         "load: %lld REST clients (keep-alive) + %lld event streams, %.0f s on loopback, during "
         "a patrol mission (%s, builtin provider, %s)\n"
         "(the clients share this machine's cores: they run at nice 19, the server's workers "
-        "at nice 10, the flight loop at 0)\n\n",
+        "at nice 10, the flight loop at %d)\n\n",
         clients, streams, load_wall, scenario.name.c_str(),
-        config.data_dir.empty() ? "no store" : "SQLite store");
+        p.has("no-store") ? "no store" : "SQLite store", loaded.nice);
     std::printf("requests %zu (%.0f per second), errors %lld, streamed %.1f MB\n\n",
                 samples.size(), rps, errors, static_cast<double>(stream_bytes.load()) / 1e6);
     std::printf("%-24s %8s %8s %8s %8s %8s %7s\n", "latency, ms", "count", "median", "p90",
