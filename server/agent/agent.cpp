@@ -25,7 +25,7 @@ using nlohmann::json;
 namespace {
 
 constexpr std::size_t kMaxEventsPerMission = 20000;
-constexpr std::size_t kHubCapacity = 10000;    // the stream's buffer (EventHub's default)
+constexpr std::size_t kHubCapacity = 10000;   // the stream's buffer (EventHub's default)
 constexpr std::size_t kEventsKept = 1000000;  // in the store
 
 std::string utcNow() {
@@ -129,8 +129,8 @@ Agent::Agent(const ServerConfig& config, const sim::Scenario& scenario,
     const Eigen::Vector3d p = vec3((*vehicle)["position_m"], scenario_.start.position_m);
     fo.start_position_m = p;
     fo.start_yaw_rad = vehicle->value("yaw_rad", 0.0);
-    fo.start_landed = vehicle->value("landed", true) || config_.server_loss_action == "land" ||
-                      p.z() < 0.1;
+    fo.start_landed =
+        vehicle->value("landed", true) || config_.server_loss_action == "land" || p.z() < 0.1;
   }
   flight_ = std::make_unique<skills::SimFlight>(scenario_, fo);
   skills::ExecutorParams ep;
@@ -210,7 +210,9 @@ void Agent::loop() {
       const auto t1 = clock::now();
       tickLocked();
       const auto t2 = clock::now();
-      auto msOf = [](clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); };
+      auto msOf = [](clock::duration d) {
+        return std::chrono::duration<double, std::milli>(d).count();
+      };
       std::lock_guard s(samples_m_);
       if (samples_.tick_ms.size() < 1000000) {
         samples_.lock_wait_ms.push_back(msOf(t1 - t0));
@@ -283,13 +285,16 @@ void Agent::recoverLocked(const std::optional<json>& vehicle) {
 
   // Missions the server died during: recorded as interrupted, and said.
   const auto v = exec_->snapshot();
-  const std::string where = (v.flying ? "hovering at " : "landed at ") + skills::pointText(v.position_m);
+  const std::string where =
+      (v.flying ? "hovering at " : "landed at ") + skills::pointText(v.position_m);
   for (const json& j : store_->runningMissions()) {
     MissionRecord r = MissionRecord::fromJson(j);
     r.report.status = skills::MissionStatus::kInterrupted;
     r.report.reason = "the server stopped during the mission";
-    r.report.summary = "Mission interrupted: the server stopped during it. After the restart the "
-                       "vehicle is " + where + ".";
+    r.report.summary =
+        "Mission interrupted: the server stopped during it. After the restart the "
+        "vehicle is " +
+        where + ".";
     store_->saveMission(r.id, missionSeq(r.id), "interrupted", r.toJson(false));
     if (MissionRecord* mem = findLocked(r.id)) *mem = r;
     ++recovery_.interrupted;
@@ -302,8 +307,7 @@ void Agent::recoverLocked(const std::optional<json>& vehicle) {
   }
   log("store " + config_.data_dir + "/safeflight.db: " + std::to_string(recovery_.missions) +
       " missions, " + std::to_string(recovery_.interrupted) + " interrupted, events up to " +
-      std::to_string(recovery_.last_event_id) +
-      (vehicle ? ", vehicle " + where : std::string()));
+      std::to_string(recovery_.last_event_id) + (vehicle ? ", vehicle " + where : std::string()));
   saveVehicleLocked();
 }
 
@@ -522,18 +526,19 @@ json Agent::worldStatic() const {
     landmarks.push_back(
         {{"name", l.name}, {"position_m", xyz(l.position_m)}, {"description", l.description}});
   const auto& info = flight_->info();
-  return {{"scenario", scenario_.name},
-          {"description", scenario_.description},
-          {"floor", box(scenario_.floor)},
-          {"geofence", box(info.geofence)},
-          {"geofence_margin_m", info.geofence_margin_m},
-          {"min_altitude_m", info.min_altitude_m},
-          {"max_altitude_m", info.maxAltitude()},
-          {"max_speed_mps", info.max_speed_mps},
-          {"camera",
-           {{"hfov_deg", scenario_.camera.hfov_deg}, {"max_range_m", scenario_.camera.max_range_m}}},
-          {"obstacles", obstacles},
-          {"landmarks", landmarks}};
+  return {
+      {"scenario", scenario_.name},
+      {"description", scenario_.description},
+      {"floor", box(scenario_.floor)},
+      {"geofence", box(info.geofence)},
+      {"geofence_margin_m", info.geofence_margin_m},
+      {"min_altitude_m", info.min_altitude_m},
+      {"max_altitude_m", info.maxAltitude()},
+      {"max_speed_mps", info.max_speed_mps},
+      {"camera",
+       {{"hfov_deg", scenario_.camera.hfov_deg}, {"max_range_m", scenario_.camera.max_range_m}}},
+      {"obstacles", obstacles},
+      {"landmarks", landmarks}};
 }
 
 json Agent::world() const {

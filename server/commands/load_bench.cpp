@@ -5,6 +5,7 @@
 
 #include "bench/progress.hpp"
 #include "bench/stats.hpp"
+#include "planner_core/util/rng.hpp"
 #include "server/agent/agent.hpp"
 #include "server/agent/http_api.hpp"
 #include "server/agent/log.hpp"
@@ -12,7 +13,6 @@
 #include "server/commands/commands.hpp"
 #include "server/paths.hpp"
 #include "sim/scenario.hpp"
-#include "planner_core/util/rng.hpp"
 
 #include <httplib.h>
 #include <nlohmann/json.hpp>
@@ -76,12 +76,11 @@ json quantiles(const std::vector<double>& v) {
 }  // namespace
 
 int loadBench(const Args& args) {
-  cli::ArgParser p(
-      "safeflight bench load [options]",
-      "Concurrent REST clients on loopback against the server while a mission flies\n"
-      "(a patrol of the corridor among its walkers, the world at the wall clock's\n"
-      "pace, missions and events stored in SQLite). First the flight loop alone for\n"
-      "--seconds, then with the clients and event streams for --seconds more.");
+  cli::ArgParser p("safeflight bench load [options]",
+                   "Concurrent REST clients on loopback against the server while a mission flies\n"
+                   "(a patrol of the corridor among its walkers, the world at the wall clock's\n"
+                   "pace, missions and events stored in SQLite). First the flight loop alone for\n"
+                   "--seconds, then with the clients and event streams for --seconds more.");
   p.option("clients", "N", "concurrent REST clients, keep-alive (1-64)", "16")
       .option("streams", "N", "event streams with telemetry (0-16)", "4")
       .option("seconds", "S", "length of each phase (1-120)", "15")
@@ -233,31 +232,27 @@ int loadBench(const Args& args) {
     return n;
   };
   auto loopJson = [&](const server::Agent::LoopSamples& l, double wall, double sim) {
-    return json{{"ticks", l.tick_ms.size()},
-                {"sim_per_wall", sim / wall},
-                {"tick_ms", quantiles(l.tick_ms)},
-                {"lock_wait_ms", quantiles(l.lock_wait_ms)},
-                {"late_ms", quantiles(l.late_ms)},
-                {"over_period", overruns(l)}};
+    return json{{"ticks", l.tick_ms.size()},       {"sim_per_wall", sim / wall},
+                {"tick_ms", quantiles(l.tick_ms)}, {"lock_wait_ms", quantiles(l.lock_wait_ms)},
+                {"late_ms", quantiles(l.late_ms)}, {"over_period", overruns(l)}};
   };
-  const json result = {
-      {"benchmark", "load"},
-      {"clients", clients},
-      {"streams", streams},
-      {"seconds", seconds},
-      {"seed", seed},
-      {"requests", samples.size()},
-      {"requests_per_s", rps},
-      {"errors", errors},
-      {"latency_ms", quantiles(all)},
-      {"stream_bytes", stream_bytes.load()},
-      {"flight_loop",
-       {{"period_ms", period_ms},
-        {"loop_nice", loaded.nice},
-        {"baseline", loopJson(base, base_wall, base_sim)},
-        {"under_load", loopJson(loaded, load_wall, load_sim)}}},
-      {"mission_running_at_end", truth.mission_running},
-      {"collided", truth.collided}};
+  const json result = {{"benchmark", "load"},
+                       {"clients", clients},
+                       {"streams", streams},
+                       {"seconds", seconds},
+                       {"seed", seed},
+                       {"requests", samples.size()},
+                       {"requests_per_s", rps},
+                       {"errors", errors},
+                       {"latency_ms", quantiles(all)},
+                       {"stream_bytes", stream_bytes.load()},
+                       {"flight_loop",
+                        {{"period_ms", period_ms},
+                         {"loop_nice", loaded.nice},
+                         {"baseline", loopJson(base, base_wall, base_sim)},
+                         {"under_load", loopJson(loaded, load_wall, load_sim)}}},
+                       {"mission_running_at_end", truth.mission_running},
+                       {"collided", truth.collided}};
   if (p.has("json")) {
     std::cout << result.dump(2) << "\n";
   } else {
@@ -268,10 +263,10 @@ int loadBench(const Args& args) {
         "at nice 10, the flight loop at %d)\n\n",
         clients, streams, load_wall, scenario.name.c_str(),
         p.has("no-store") ? "no store" : "SQLite store", loaded.nice);
-    std::printf("requests %zu (%.0f per second), errors %lld, streamed %.1f MB\n\n",
-                samples.size(), rps, errors, static_cast<double>(stream_bytes.load()) / 1e6);
-    std::printf("%-24s %8s %8s %8s %8s %8s %7s\n", "latency, ms", "count", "median", "p90",
-                "p99", "max", "errors");
+    std::printf("requests %zu (%.0f per second), errors %lld, streamed %.1f MB\n\n", samples.size(),
+                rps, errors, static_cast<double>(stream_bytes.load()) / 1e6);
+    std::printf("%-24s %8s %8s %8s %8s %8s %7s\n", "latency, ms", "count", "median", "p90", "p99",
+                "max", "errors");
     auto row = [&](const std::string& name, const std::vector<double>& v, int errs) {
       std::printf("%-24s %8zu %8.2f %8.2f %8.2f %8.1f %7d\n", name.c_str(), v.size(),
                   bench::quantile(v, 0.5), bench::quantile(v, 0.9), bench::quantile(v, 0.99),
@@ -279,7 +274,8 @@ int loadBench(const Args& args) {
     };
     row("all", all, static_cast<int>(errors));
     for (const auto& [k, v] : by_kind) row(kKinds[k].name, v, errors_by_kind[k]);
-    std::printf("\nflight loop (period %.1f ms)       %12s %12s\n", period_ms, "alone", "under load");
+    std::printf("\nflight loop (period %.1f ms)       %12s %12s\n", period_ms, "alone",
+                "under load");
     auto line = [&](const char* what, double a, double b) {
       std::printf("%-34s %12.2f %12.2f\n", what, a, b);
     };
@@ -289,8 +285,12 @@ int loadBench(const Args& args) {
     line("waiting for the lock, median ms", q(base.lock_wait_ms, 0.5), q(loaded.lock_wait_ms, 0.5));
     line("waiting for the lock, p99 ms", q(base.lock_wait_ms, 0.99), q(loaded.lock_wait_ms, 0.99));
     line("waiting for the lock, max ms",
-         base.lock_wait_ms.empty() ? 0 : *std::max_element(base.lock_wait_ms.begin(), base.lock_wait_ms.end()),
-         loaded.lock_wait_ms.empty() ? 0 : *std::max_element(loaded.lock_wait_ms.begin(), loaded.lock_wait_ms.end()));
+         base.lock_wait_ms.empty()
+             ? 0
+             : *std::max_element(base.lock_wait_ms.begin(), base.lock_wait_ms.end()),
+         loaded.lock_wait_ms.empty()
+             ? 0
+             : *std::max_element(loaded.lock_wait_ms.begin(), loaded.lock_wait_ms.end()));
     line("start late vs schedule, p99 ms", q(base.late_ms, 0.99), q(loaded.late_ms, 0.99));
     line("ticks over one period", static_cast<double>(overruns(base)),
          static_cast<double>(overruns(loaded)));

@@ -10,8 +10,8 @@
 #include <unistd.h>
 
 #include <filesystem>
-#include <set>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 namespace sf::server::testing {
@@ -446,7 +446,8 @@ TEST(HttpApi, ALowBatteryIsStreamedTheVehicleGoesHomeAndTakeOffIsRefused) {
   TestServer s(c, builtin());
   EventStream events(s.port());
   ASSERT_TRUE(events.waitConnected());
-  const auto [status, body] = s.post("/api/v1/chat", {{"text", "take off and fly to the end of the corridor"}});
+  const auto [status, body] =
+      s.post("/api/v1/chat", {{"text", "take off and fly to the end of the corridor"}});
   ASSERT_EQ(status, 200) << body.dump();
   ASSERT_TRUE(body.contains("mission")) << body.dump();
   const std::string id = body["mission"]["id"];
@@ -467,7 +468,8 @@ TEST(HttpApi, ALowBatteryIsStreamedTheVehicleGoesHomeAndTakeOffIsRefused) {
   EXPECT_TRUE(truth.landed);
   EXPECT_LT(std::hypot(truth.position_m.x() - 0.5, truth.position_m.y()), 0.4);
   const auto [st2, refused] = s.post(
-      "/api/v1/missions", nlohmann::json::parse(R"({"script": {"version": 1, "steps": [{"skill": "takeoff"}]}})"));
+      "/api/v1/missions",
+      nlohmann::json::parse(R"({"script": {"version": 1, "steps": [{"skill": "takeoff"}]}})"));
   EXPECT_EQ(st2, 409) << refused.dump();
   EXPECT_EQ(refused["error"]["code"], "wrong_state");
   EXPECT_NE(refused["error"]["message"].get<std::string>().find("battery"), std::string::npos);

@@ -5,9 +5,9 @@
 // the fault injected: a camera that stops delivering frames, a drained
 // battery, a gust through the ceiling and through the fence, a blocked way.
 
+#include "skills/safety.hpp"
 #include "sim/scenario.hpp"
 #include "skills/executor.hpp"
-#include "skills/safety.hpp"
 
 #include <gtest/gtest.h>
 
@@ -57,7 +57,7 @@ TEST(SafetyMonitor, TheGeofenceIsBreachedWithinItsMarginAndClearsOnce) {
   EXPECT_EQ(kinds(ev, false), std::vector<std::string>{"geofence"});
   // Every side, and the ceiling.
   for (const Eigen::Vector3d& p : {Eigen::Vector3d(-0.5, 0, 1), Eigen::Vector3d(14.95, 0, 1),
-                                  Eigen::Vector3d(5, -1.99, 1), Eigen::Vector3d(5, 0, 2.95)}) {
+                                   Eigen::Vector3d(5, -1.99, 1), Eigen::Vector3d(5, 0, 2.95)}) {
     SafetyMonitor fresh = monitor();
     const auto e = fresh.check(hovering(0, p));
     EXPECT_FALSE(kinds(e, true).empty()) << p.transpose();
@@ -74,8 +74,10 @@ TEST(SafetyMonitor, AltitudeAboveTheLimit) {
   p.max_altitude_m = 2.0;
   SafetyMonitor m = monitor(p);
   EXPECT_TRUE(m.check(hovering(0, {5, 0, 1.99})).empty());
-  EXPECT_EQ(kinds(m.check(hovering(0.1, {5, 0, 2.01})), true), std::vector<std::string>{"altitude"});
-  EXPECT_EQ(kinds(m.check(hovering(0.2, {5, 0, 1.9})), false), std::vector<std::string>{"altitude"});
+  EXPECT_EQ(kinds(m.check(hovering(0.1, {5, 0, 2.01})), true),
+            std::vector<std::string>{"altitude"});
+  EXPECT_EQ(kinds(m.check(hovering(0.2, {5, 0, 1.9})), false),
+            std::vector<std::string>{"altitude"});
   // Unset: the fence's top less the validation margin.
   EXPECT_DOUBLE_EQ(monitor().maxAltitude(), 2.7);
 }
@@ -230,7 +232,7 @@ struct Flown {
 
 /// Ticks for `seconds` of simulated time, calling `at` with the time since the start.
 Flown fly(MissionExecutor& exec, SimFlight& flight, double seconds,
-        const std::function<void(double)>& at = {}) {
+          const std::function<void(double)>& at = {}) {
   Flown r;
   const double t0 = flight.time();
   while (flight.time() - t0 < seconds) {
@@ -315,8 +317,8 @@ TEST(Failsafe, BatteryLowReturnsHomeAndLandsThenRefusesToFly) {
   EXPECT_FALSE(flight.collided());
   // Below the threshold nothing takes off; landing-only scripts are allowed.
   EXPECT_NE(exec.whyNotReady().find("battery"), std::string::npos);
-  EXPECT_FALSE(exec.start("m2", stepsOf(R"({"version": 1, "steps": [{"skill": "takeoff"}]})",
-                                        flight, exec)));
+  EXPECT_FALSE(exec.start(
+      "m2", stepsOf(R"({"version": 1, "steps": [{"skill": "takeoff"}]})", flight, exec)));
 }
 
 TEST(Failsafe, BatteryCriticalLandsWhereItIs) {
@@ -393,7 +395,7 @@ TEST(Failsafe, AGustThroughTheFenceHoldsInside) {
   EXPECT_NE(fence->message.find("inside the limits"), std::string::npos) << fence->message;
   EXPECT_EQ(exec.status(), MissionStatus::kFailed);
   const auto& q = flight.world().uav();
-  EXPECT_GT(max_y, 1.9);                      // the gust did cross the margin
+  EXPECT_GT(max_y, 1.9);                                // the gust did cross the margin
   EXPECT_LE(q.position_m.y(), 2.0 - 0.1 - 0.2 + 0.02);  // held back inside
   EXPECT_LT(q.velocity_mps.norm(), 0.05);
   EXPECT_NE(r.find("failsafe_cleared", "geofence"), nullptr);
