@@ -66,6 +66,7 @@ bench: build
 	@$(BUILD_DIR)/safeflight bench cycle
 	@$(BUILD_DIR)/safeflight bench chat-latency
 	@$(BUILD_DIR)/safeflight bench voice
+	@$(BUILD_DIR)/safeflight bench load
 
 format:
 	@clang-format -i $$(git ls-files '*.cpp' '*.hpp')
