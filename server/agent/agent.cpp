@@ -609,9 +609,15 @@ ApiReply Agent::chat(const std::string& text, const std::string& source) {
     publishLocked(json{
         {"type", "user_message"}, {"t_s", flight_->time()}, {"text", text}, {"source", source}});
     ctx = contextLocked();
-    // A stop request never waits for (or depends on) a language model.
-    const skills::Interpretation in =
-        skills::interpret(text, flight_->info(), ctx.vehicle, ctx.limits);
+  }
+  // A stop request never waits for (or depends on) a language model. The builtin
+  // interpreter reads only the world's description (fixed at the start) and the
+  // context copied above, so it runs outside the lock: the flight loop and the
+  // other requests go on meanwhile.
+  const skills::Interpretation in =
+      skills::interpret(text, flight_->info(), ctx.vehicle, ctx.limits);
+  {
+    std::lock_guard lock(m_);
     if (in.stop) {
       ApiReply r;
       const json brief = missionBriefLocked();
