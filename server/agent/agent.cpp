@@ -214,7 +214,7 @@ void Agent::loop() {
         return std::chrono::duration<double, std::milli>(d).count();
       };
       std::lock_guard s(samples_m_);
-      if (samples_.tick_ms.size() < 1000000) {
+      if (sampling_ && samples_.tick_ms.size() < 1000000) {
         samples_.lock_wait_ms.push_back(msOf(t1 - t0));
         samples_.tick_ms.push_back(msOf(t2 - t1));
         samples_.late_ms.push_back(std::max(0.0, msOf(t0 - next)));
@@ -854,6 +854,7 @@ ApiReply Agent::mission(const std::string& id) const {
 
 Agent::LoopSamples Agent::takeLoopSamples() {
   std::lock_guard s(samples_m_);
+  sampling_ = true;
   LoopSamples out;
   std::swap(out, samples_);
   samples_.nice = out.nice;  // a property of the thread, not of the samples taken

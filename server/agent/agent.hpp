@@ -109,7 +109,7 @@ class Agent {
     std::size_t interrupted = 0;  ///< of which were running when the server stopped
     std::size_t events = 0;       ///< events back in the stream's buffer
     std::int64_t last_event_id = 0;
-    bool vehicle = false;  ///< the vehicle's last state was found
+    bool vehicle = false;                                  ///< the vehicle's last state was found
     Eigen::Vector3d position_m = Eigen::Vector3d::Zero();  ///< where the vehicle was put
     bool landed = true;
   };
@@ -117,7 +117,8 @@ class Agent {
 
   /// The flight loop's timing, per tick since the last call (for the load
   /// benchmark): waiting for the lock, the tick's work, and how late the tick
-  /// started against the wall-clock schedule; milliseconds.
+  /// started against the wall-clock schedule; milliseconds. Nothing is recorded
+  /// before the first call, so a server that is never benchmarked keeps none.
   struct LoopSamples {
     std::vector<double> lock_wait_ms, tick_ms, late_ms;
     int nice = 0;  ///< the loop thread's nice value (−5 where the process may raise it)
@@ -161,7 +162,7 @@ class Agent {
   nlohmann::json skills_;        ///< /skills: the library and the script schema
   mutable double telemetry_t_ = -1.0, map_t_ = -1.0;
   std::unique_ptr<MissionStore> store_;  ///< nullptr without a data_dir
-  bool store_failed_ = false;             ///< a write failed: said once, then flying on
+  bool store_failed_ = false;            ///< a write failed: said once, then flying on
   Recovery recovery_;
   double vehicle_saved_t_ = -1e9;
   std::unique_ptr<skills::SimFlight> flight_;
@@ -172,6 +173,7 @@ class Agent {
 
   std::mutex samples_m_;
   LoopSamples samples_;
+  bool sampling_ = false;  ///< set by the first takeLoopSamples()
   std::thread thread_;
   std::mutex run_m_;
   std::condition_variable run_cv_;
