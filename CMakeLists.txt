@@ -44,12 +44,14 @@ add_library(safeflight_warnings INTERFACE)
 target_compile_options(safeflight_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
                                                      -Wnon-virtual-dtor -Wconversion-null)
 
-# Module targets, in dependency order: geometry <- sensor <- sim ; server on top.
+# Module targets, in dependency order (docs/architecture.md): planner_core <- sim
+# <- skills <- server, bench <- app.
 add_subdirectory(planner_core)
 add_subdirectory(sim)
-add_subdirectory(bench)
 add_subdirectory(skills)
+add_subdirectory(bench)
 add_subdirectory(server)
+add_subdirectory(app)
 
 if(SAFEFLIGHT_BUILD_TESTS OR SAFEFLIGHT_FUZZ)
   enable_testing()

@@ -1,5 +1,5 @@
-# server: the `safeflight` executable, its command-line and file helpers, and
-# the agent server library (config, providers, event hub, agent, HTTP API).
+# server: the agent server library (config, providers, event hub, store, agent,
+# HTTP API). No command line: that is app/.
 
 find_package(CURL REQUIRED)
 find_package(SQLite3 REQUIRED)
@@ -13,14 +13,6 @@ foreach(dir ${POCKETSPHINX_INCLUDE_DIRS})
   endif()
 endforeach()
 target_link_libraries(sf_pocketsphinx INTERFACE ${POCKETSPHINX_LINK_LIBRARIES})
-
-add_library(sf_cli cli.cpp)
-target_include_directories(sf_cli PUBLIC ${PROJECT_SOURCE_DIR})
-target_compile_definitions(sf_cli PUBLIC SAFEFLIGHT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(sf_cli PRIVATE safeflight_warnings)
-
-add_library(sf_io png_io.cpp)
-target_link_libraries(sf_io PUBLIC sf_sensor PRIVATE PNG::PNG safeflight_warnings)
 
 # The OpenAPI description is docs/openapi.json, compiled in.
 set(SAFEFLIGHT_OPENAPI_FILE ${PROJECT_SOURCE_DIR}/docs/openapi.json)
@@ -48,22 +40,3 @@ target_include_directories(sf_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sf_server
   PUBLIC sf_skills nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE PkgConfig::HTTPLIB CURL::libcurl SQLite::SQLite3 sf_pocketsphinx safeflight_warnings)
-
-# The subcommands, as a library so that tests run them in-process.
-add_library(sf_commands
-  commands/render.cpp
-  commands/serve.cpp
-  commands/bench.cpp
-  commands/chat_bench.cpp
-  commands/voice_bench.cpp
-  commands/load_bench.cpp
-  commands/run.cpp)
-target_link_libraries(sf_commands
-  PUBLIC sf_cli
-  PRIVATE sf_server sf_sim sf_bench sf_skills sf_io PkgConfig::HTTPLIB nlohmann_json::nlohmann_json
-          Threads::Threads safeflight_warnings)
-
-add_executable(safeflight main.cpp)
-target_link_libraries(safeflight PRIVATE sf_commands sf_bench sf_sim safeflight_warnings)
-# The binary sits at the top of the build folder: build/safeflight.
-set_target_properties(safeflight PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -17,10 +17,10 @@ safeflight_test(sim_tests
 target_link_libraries(sim_tests PRIVATE sf_sim)
 
 find_package(PkgConfig REQUIRED)
-safeflight_test(server_tests
-  server/cli_test.cpp
-  server/commands_test.cpp)
-target_link_libraries(server_tests PRIVATE sf_commands sf_io nlohmann_json::nlohmann_json PkgConfig::HTTPLIB
+safeflight_test(app_tests
+  app/cli_test.cpp
+  app/commands_test.cpp)
+target_link_libraries(app_tests PRIVATE sf_app sf_io nlohmann_json::nlohmann_json PkgConfig::HTTPLIB
                                            Threads::Threads)
 
 safeflight_test(perception_tests
@@ -60,7 +60,7 @@ safeflight_test(agent_server_tests
   server/restart_test.cpp
   server/security_test.cpp
   server/fair_mutex_test.cpp)
-target_link_libraries(agent_server_tests PRIVATE sf_server sf_commands PkgConfig::HTTPLIB Threads::Threads)
+target_link_libraries(agent_server_tests PRIVATE sf_server sf_app PkgConfig::HTTPLIB Threads::Threads)
 # The restart test runs the real binary and kills it.
 add_dependencies(agent_server_tests safeflight)
 target_compile_definitions(agent_server_tests PRIVATE SAFEFLIGHT_BINARY="$<TARGET_FILE:safeflight>")

@@ -3,7 +3,7 @@
 
 #include "server/agent/config.hpp"
 #include "server/agent/provider.hpp"
-#include "server/commands/commands.hpp"
+#include "app/commands/commands.hpp"
 #include "sim/scenario.hpp"
 #include "skills/sim_flight.hpp"
 
@@ -98,7 +98,7 @@ TEST(ServerConfig, BeyondLoopbackNeedsAToken) {
   EXPECT_TRUE(isLoopback("::1"));
   EXPECT_FALSE(isLoopback("192.168.1.5"));
   // The command refuses to start, with the reason.
-  EXPECT_EQ(commands::serve({"--host", "0.0.0.0", "--port", "0"}), 1);
+  EXPECT_EQ(app::serve({"--host", "0.0.0.0", "--port", "0"}), 1);
 }
 
 TEST(ServerConfig, TheOpenAiProviderNeedsItsEndpoint) {

@@ -2,9 +2,9 @@
 // person can open.
 
 #include "planner_core/geometry/pose.hpp"
-#include "server/cli.hpp"
-#include "server/commands/commands.hpp"
-#include "server/png_io.hpp"
+#include "app/cli.hpp"
+#include "app/commands/commands.hpp"
+#include "app/png_io.hpp"
 #include "sim/world.hpp"
 
 #include <nlohmann/json.hpp>
@@ -15,7 +15,7 @@
 #include <fstream>
 #include <iostream>
 
-namespace sf::commands {
+namespace sf::app {
 
 namespace {
 
@@ -133,4 +133,4 @@ int render(const Args& args) {
   return 0;
 }
 
-}  // namespace sf::commands
+}  // namespace sf::app

@@ -4,9 +4,9 @@
 #include "server/agent/agent.hpp"
 #include "server/agent/http_api.hpp"
 #include "server/agent/log.hpp"
-#include "server/cli.hpp"
-#include "server/commands/commands.hpp"
-#include "server/paths.hpp"
+#include "app/cli.hpp"
+#include "app/commands/commands.hpp"
+#include "app/paths.hpp"
 #include "sim/scenario.hpp"
 
 #include <atomic>
@@ -14,7 +14,7 @@
 #include <cstdlib>
 #include <iostream>
 
-namespace sf::commands {
+namespace sf::app {
 
 namespace {
 std::atomic<server::HttpApi*> g_api{nullptr};
@@ -115,4 +115,4 @@ int serve(const Args& args) {
   return ok ? 0 : 1;
 }
 
-}  // namespace sf::commands
+}  // namespace sf::app

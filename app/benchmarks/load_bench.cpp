@@ -9,9 +9,9 @@
 #include "server/agent/agent.hpp"
 #include "server/agent/http_api.hpp"
 #include "server/agent/log.hpp"
-#include "server/cli.hpp"
-#include "server/commands/commands.hpp"
-#include "server/paths.hpp"
+#include "app/cli.hpp"
+#include "app/benchmarks/benchmarks.hpp"
+#include "app/paths.hpp"
 #include "sim/scenario.hpp"
 
 #include <httplib.h>
@@ -29,7 +29,7 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
-namespace sf::commands {
+namespace sf::app {
 
 namespace {
 
@@ -301,4 +301,4 @@ int loadBench(const Args& args) {
   return errors == 0 ? 0 : 1;
 }
 
-}  // namespace sf::commands
+}  // namespace sf::app

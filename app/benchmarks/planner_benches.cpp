@@ -3,13 +3,13 @@
 //   safeflight bench scenes     (Table 3)
 //   safeflight bench cycle      (time of one perception step and one planning cycle)
 
-#include "bench/bench.hpp"
+#include "app/benchmarks/benchmarks.hpp"
 #include "bench/flight.hpp"
 #include "bench/progress.hpp"
 #include "bench/stats.hpp"
 #include "bench/svg.hpp"
-#include "server/cli.hpp"
-#include "server/paths.hpp"
+#include "app/cli.hpp"
+#include "app/paths.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -19,7 +19,9 @@
 #include <fstream>
 #include <iostream>
 
-namespace sf::bench {
+namespace sf::app {
+
+using namespace sf::bench;
 
 namespace {
 
@@ -40,7 +42,7 @@ const char* methodName(bool static_baseline) {
 
 }  // namespace
 
-int maxSpeedBench(const std::vector<std::string>& args) {
+int maxSpeedBench(const Args& args) {
   cli::ArgParser p(
       "safeflight bench max-speed [options]",
       "Paper Table 2: the pedestrian walks back and forth in the corridor at speed v,\n"
@@ -227,7 +229,7 @@ std::string topDown(const sim::Scenario& s, const FlightOptions& o) {
 
 }  // namespace
 
-int scenesBench(const std::vector<std::string>& args) {
+int scenesBench(const Args& args) {
   cli::ArgParser p(
       "safeflight bench scenes [options]",
       "Paper Table 3: trials per scene and method (seeds vary the pedestrians' start\n"
@@ -329,7 +331,7 @@ int scenesBench(const std::vector<std::string>& args) {
   return 0;
 }
 
-int cycleBench(const std::vector<std::string>& args) {
+int cycleBench(const Args& args) {
   cli::ArgParser p(
       "safeflight bench cycle [options]",
       "Wall time of (a) perception per frame and (b) one planning cycle (distance field,\n"
@@ -399,4 +401,4 @@ int cycleBench(const std::vector<std::string>& args) {
   return 0;
 }
 
-}  // namespace sf::bench
+}  // namespace sf::app

@@ -1,10 +1,10 @@
 // `safeflight bench render`: how fast the simulated RGB-D camera renders
 // depth + RGB + instance mask, noise included, while the UAV flies the scenario.
 
-#include "bench/bench.hpp"
+#include "app/benchmarks/benchmarks.hpp"
 #include "bench/progress.hpp"
-#include "server/cli.hpp"
-#include "server/paths.hpp"
+#include "app/cli.hpp"
+#include "app/paths.hpp"
 #include "sim/world.hpp"
 
 #include <nlohmann/json.hpp>
@@ -15,7 +15,9 @@
 #include <iostream>
 #include <sstream>
 
-namespace sf::bench {
+namespace sf::app {
+
+using namespace sf::bench;
 
 namespace {
 
@@ -71,7 +73,7 @@ SceneResult runScene(const std::string& path, long frames, std::uint64_t seed_ov
 
 }  // namespace
 
-int renderBench(const std::vector<std::string>& args) {
+int renderBench(const Args& args) {
   cli::ArgParser p(
       "safeflight bench render [options]",
       "Frames per second of the simulated RGB-D camera (depth with noise, RGB and\n"
@@ -124,4 +126,4 @@ int renderBench(const std::vector<std::string>& args) {
   return 0;
 }
 
-}  // namespace sf::bench
+}  // namespace sf::app

@@ -7,15 +7,15 @@
 // Until the planner lands, the UAV flies a scripted lane (start -> 1.2 m to the
 // side of the centreline -> goal) at 1 m/s, facing along the corridor.
 
-#include "bench/bench.hpp"
+#include "app/benchmarks/benchmarks.hpp"
 #include "bench/lane_reference.hpp"
 #include "bench/progress.hpp"
 #include "bench/stats.hpp"
 #include "planner_core/perception/pipeline.hpp"
 #include "planner_core/perception/sim_detector.hpp"
 #include "planner_core/perception/udepth_detector.hpp"
-#include "server/cli.hpp"
-#include "server/paths.hpp"
+#include "app/cli.hpp"
+#include "app/paths.hpp"
 #include "sim/world.hpp"
 
 #include <nlohmann/json.hpp>
@@ -24,7 +24,9 @@
 #include <cstdio>
 #include <iostream>
 
-namespace sf::bench {
+namespace sf::app {
+
+using namespace sf::bench;
 
 namespace {
 
@@ -147,7 +149,7 @@ PathResult runPath(Path path, const sim::Scenario& corridor, const sim::Scenario
 
 }  // namespace
 
-int trackingBench(const std::vector<std::string>& args) {
+int trackingBench(const Args& args) {
   cli::ArgParser p(
       "safeflight bench tracking [options]",
       "Paper Table 1: RMSE of the tracked pedestrian's position and velocity in the\n"
@@ -233,4 +235,4 @@ int trackingBench(const std::vector<std::string>& args) {
   return 0;
 }
 
-}  // namespace sf::bench
+}  // namespace sf::app

@@ -7,9 +7,9 @@
 #include "server/agent/agent.hpp"
 #include "server/agent/http_api.hpp"
 #include "server/agent/log.hpp"
-#include "server/cli.hpp"
-#include "server/commands/commands.hpp"
-#include "server/paths.hpp"
+#include "app/cli.hpp"
+#include "app/benchmarks/benchmarks.hpp"
+#include "app/paths.hpp"
 #include "sim/scenario.hpp"
 
 #include <httplib.h>
@@ -23,7 +23,7 @@
 #include <mutex>
 #include <thread>
 
-namespace sf::commands {
+namespace sf::app {
 
 namespace {
 
@@ -219,4 +219,4 @@ int chatLatencyBench(const Args& args) {
   return failures == 0 ? 0 : 1;
 }
 
-}  // namespace sf::commands
+}  // namespace sf::app

@@ -1,19 +1,21 @@
 // `safeflight eval-predictor`: the project's Kalman filter and predictor on real
 // pedestrian tracks, against the constant-velocity anchor.
 
-#include "bench/bench.hpp"
+#include "app/commands/commands.hpp"
 #include "bench/predictor_eval.hpp"
-#include "server/cli.hpp"
-#include "server/paths.hpp"
+#include "app/cli.hpp"
+#include "app/paths.hpp"
 
 #include <nlohmann/json.hpp>
 
 #include <cstdio>
 #include <iostream>
 
-namespace sf::bench {
+namespace sf::app {
 
-int evalPredictorCommand(const std::vector<std::string>& args) {
+using namespace sf::bench;
+
+int evalPredictor(const Args& args) {
   cli::ArgParser p(
       "safeflight eval-predictor --tracks FILE [--truth FILE] [options]",
       "Windows of OBS + PRED consecutive samples per pedestrian (t_s,id,x_m,y_m CSV);\n"
@@ -68,4 +70,4 @@ int evalPredictorCommand(const std::vector<std::string>& args) {
   return s.windows > 0 ? 0 : 1;
 }
 
-}  // namespace sf::bench
+}  // namespace sf::app

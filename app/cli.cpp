@@ -1,4 +1,4 @@
-#include "server/cli.hpp"
+#include "app/cli.hpp"
 
 #include <cerrno>
 #include <cmath>

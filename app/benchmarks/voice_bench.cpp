@@ -4,9 +4,9 @@
 
 #include "bench/stats.hpp"
 #include "server/agent/spoken_commands.hpp"
-#include "server/cli.hpp"
-#include "server/commands/commands.hpp"
-#include "server/paths.hpp"
+#include "app/cli.hpp"
+#include "app/benchmarks/benchmarks.hpp"
+#include "app/paths.hpp"
 #include "sim/scenario.hpp"
 #include "skills/sim_flight.hpp"
 
@@ -15,7 +15,7 @@
 #include <cstdio>
 #include <iostream>
 
-namespace sf::commands {
+namespace sf::app {
 
 int voiceBench(const Args& args) {
   cli::ArgParser p("safeflight bench voice [--scenario FILE] [--json]",
@@ -93,4 +93,4 @@ int voiceBench(const Args& args) {
   return 0;
 }
 
-}  // namespace sf::commands
+}  // namespace sf::app

@@ -2,10 +2,10 @@
 // they happen, and optionally a per-frame log that tools and the web page can
 // replay.
 
-#include "bench/bench.hpp"
+#include "app/commands/commands.hpp"
 #include "bench/flight.hpp"
-#include "server/cli.hpp"
-#include "server/paths.hpp"
+#include "app/cli.hpp"
+#include "app/paths.hpp"
 #include "skills/drawing.hpp"
 
 #include <nlohmann/json.hpp>
@@ -14,7 +14,9 @@
 #include <fstream>
 #include <iostream>
 
-namespace sf::bench {
+namespace sf::app {
+
+using namespace sf::bench;
 
 namespace {
 
@@ -55,7 +57,7 @@ std::string describe(const autopilot::Event& e) {
 
 }  // namespace
 
-int flyCommand(const std::vector<std::string>& args) {
+int fly(const Args& args) {
   cli::ArgParser p(
       "safeflight fly --scenario FILE [--goal X,Y,Z] [options]",
       "Flies one scenario headless (simulated time, as fast as it computes) to the goal\n"
@@ -161,4 +163,4 @@ int flyCommand(const std::vector<std::string>& args) {
   return r.success() ? 0 : 1;
 }
 
-}  // namespace sf::bench
+}  // namespace sf::app

@@ -1,4 +1,4 @@
-#include "server/png_io.hpp"
+#include "app/png_io.hpp"
 
 #include <png.h>
 

@@ -2,9 +2,9 @@
 // with the simulated world, and a script's validation result.
 
 #include "bench/flight.hpp"
-#include "server/cli.hpp"
-#include "server/commands/commands.hpp"
-#include "server/paths.hpp"
+#include "app/cli.hpp"
+#include "app/commands/commands.hpp"
+#include "app/paths.hpp"
 #include "sim/scenario.hpp"
 #include "skills/executor.hpp"
 #include "skills/interpreter.hpp"
@@ -16,7 +16,7 @@
 #include <iostream>
 #include <sstream>
 
-namespace sf::commands {
+namespace sf::app {
 
 namespace {
 
@@ -203,4 +203,4 @@ int validate(const Args& args) {
   return r.ok() ? 0 : 1;
 }
 
-}  // namespace sf::commands
+}  // namespace sf::app

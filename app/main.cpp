@@ -1,8 +1,7 @@
 // The `safeflight` executable: one binary, many subcommands.
 
-#include "bench/bench.hpp"
-#include "server/cli.hpp"
-#include "server/commands/commands.hpp"
+#include "app/cli.hpp"
+#include "app/commands/commands.hpp"
 #include "sim/scenario.hpp"
 
 #include <cstring>
@@ -11,23 +10,19 @@
 
 namespace {
 
-struct Command {
-  const char* name;
-  const char* summary;
-  int (*run)(const sf::commands::Args&);
-};
+using sf::app::Command;
 
 constexpr Command kCommands[] = {
-    {"serve", "start the HTTP server with a simulated world", sf::commands::serve},
-    {"render", "write the UAV camera's depth, RGB and mask images at a time", sf::commands::render},
-    {"bench", "run a benchmark (see 'safeflight bench --help')", sf::commands::bench},
-    {"fly", "fly a scenario to its goal headless; --record writes a replayable log", sf::bench::flyCommand},
+    {"serve", "start the HTTP server with a simulated world", sf::app::serve},
+    {"render", "write the UAV camera's depth, RGB and mask images at a time", sf::app::render},
+    {"bench", "run a benchmark (see 'safeflight bench --help')", sf::app::bench},
+    {"fly", "fly a scenario to its goal headless; --record writes a replayable log", sf::app::fly},
  {"run", "run a mission (skill script or plain English) headless in the simulator",
-     sf::commands::run},
-    {"validate", "validate a skill script against a world", sf::commands::validate},
-    {"map", "fly a scenario with perception and write the global OctoMap (.bt)", sf::bench::mapCommand},
+     sf::app::run},
+    {"validate", "validate a skill script against a world", sf::app::validate},
+    {"map", "fly a scenario with perception and write the global OctoMap (.bt)", sf::app::map},
     {"eval-predictor", "prediction error on real pedestrian tracks (ADE/FDE)",
-     sf::bench::evalPredictorCommand},
+     sf::app::evalPredictor},
 };
 
 void printHelp(std::ostream& out) {
@@ -52,7 +47,7 @@ int main(int argc, char** argv) {
     printHelp(std::cout);
     return 0;
   }
-  const sf::commands::Args args(argv + 2, argv + argc);
+  const sf::app::Args args(argv + 2, argv + argc);
   for (const auto& c : kCommands) {
     if (name != c.name) continue;
     try {

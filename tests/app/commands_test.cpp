@@ -1,7 +1,7 @@
 // The subcommands run in-process, as a user would run them.
 
-#include "server/commands/commands.hpp"
-#include "server/png_io.hpp"
+#include "app/commands/commands.hpp"
+#include "app/png_io.hpp"
 
 #include <httplib.h>
 #include <nlohmann/json.hpp>
@@ -18,7 +18,7 @@
 #include <fstream>
 #include <thread>
 
-namespace sf::commands {
+namespace sf::app {
 namespace {
 
 namespace fs = std::filesystem;
@@ -124,4 +124,4 @@ TEST(ServeCommand, AnswersHealthzAndStops) {
 }
 
 }  // namespace
-}  // namespace sf::commands
+}  // namespace sf::app

@@ -1,22 +1,24 @@
 // `safeflight map`: flies a scenario with the perception pipeline and writes the
 // global OctoMap (.bt, for octovis) and the local map's occupied voxels.
 
-#include "bench/bench.hpp"
+#include "app/commands/commands.hpp"
 #include "bench/lane_reference.hpp"
 #include "bench/progress.hpp"
 #include "planner_core/perception/pipeline.hpp"
 #include "planner_core/perception/sim_detector.hpp"
-#include "server/cli.hpp"
-#include "server/paths.hpp"
-#include "server/png_io.hpp"
+#include "app/cli.hpp"
+#include "app/paths.hpp"
+#include "app/png_io.hpp"
 #include "sim/world.hpp"
 
 #include <fstream>
 #include <iostream>
 
-namespace sf::bench {
+namespace sf::app {
 
-int mapCommand(const std::vector<std::string>& args) {
+using namespace sf::bench;
+
+int map(const Args& args) {
   cli::ArgParser p(
       "safeflight map --scenario FILE --out FILE.bt [options]",
       "Flies the scenario (for now a scripted lane beside the start-goal line, at\n"
@@ -96,4 +98,4 @@ int mapCommand(const std::vector<std::string>& args) {
   return 0;
 }
 
-}  // namespace sf::bench
+}  // namespace sf::app
