@@ -45,9 +45,10 @@ target_compile_options(safeflight_warnings INTERFACE -Wall -Wextra -Wpedantic -W
                                                      -Wnon-virtual-dtor -Wconversion-null)
 
 # Module targets, in dependency order (docs/architecture.md): planner_core <- sim
-# <- skills <- server, bench <- app.
+# <- vehicle <- skills <- server, bench <- app (skills sees vehicle.hpp only).
 add_subdirectory(planner_core)
 add_subdirectory(sim)
+add_subdirectory(vehicle)
 add_subdirectory(skills)
 add_subdirectory(bench)
 add_subdirectory(server)

@@ -41,7 +41,7 @@ sanitize-build: deps
 	@cmake --build $(SAN_DIR) -j $(JOBS)
 
 sanitize: sanitize-build
-	@$(SAN_ENV) ctest --test-dir $(SAN_DIR) --output-on-failure -j $(JOBS) -LE browser
+	@$(SAN_ENV) ctest --test-dir $(SAN_DIR) --output-on-failure -j $(JOBS) -LE 'browser|static'
 
 # Each fuzz target for FUZZ_SECONDS from its corpus: executions and crashes.
 fuzz: sanitize-build

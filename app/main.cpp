@@ -17,7 +17,7 @@ constexpr Command kCommands[] = {
     {"render", "write the UAV camera's depth, RGB and mask images at a time", sf::app::render},
     {"bench", "run a benchmark (see 'safeflight bench --help')", sf::app::bench},
     {"fly", "fly a scenario to its goal headless; --record writes a replayable log", sf::app::fly},
- {"run", "run a mission (skill script or plain English) headless in the simulator",
+    {"run", "run a mission (skill script or plain English) headless in the simulator",
      sf::app::run},
     {"validate", "validate a skill script against a world", sf::app::validate},
     {"map", "fly a scenario with perception and write the global OctoMap (.bt)", sf::app::map},

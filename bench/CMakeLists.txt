@@ -5,5 +5,5 @@ add_library(sf_bench
   flight.cpp
   predictor_eval.cpp)
 target_link_libraries(sf_bench
-  PUBLIC sf_sim sf_perception sf_autopilot
-  PRIVATE sf_skills safeflight_warnings)
+  PUBLIC sf_sim_vehicle sf_sim sf_perception sf_autopilot
+  PRIVATE safeflight_warnings)

@@ -1,9 +1,7 @@
 #include "bench/flight.hpp"
 
-#include "planner_core/perception/sim_detector.hpp"
-#include "planner_core/perception/udepth_detector.hpp"
 #include "planner_core/util/rng.hpp"
-#include "skills/sim_flight.hpp"
+#include "vehicle/sim_vehicle.hpp"
 
 #include <cmath>
 
@@ -21,46 +19,28 @@ sim::Scenario varied(const sim::Scenario& s, std::uint64_t seed) {
 FlightResult fly(const sim::Scenario& scenario, const FlightOptions& options,
                  const FrameObserver& observer) {
   FlightResult r;
-  sim::World world(scenario, options.seed);
-  std::unique_ptr<perception::Detector> detector;
-  perception::SimDetector* sim_detector = nullptr;
-  if (options.udepth) {
-    detector = std::make_unique<perception::UDepthDetector>();
-  } else {
-    auto d = std::make_unique<perception::SimDetector>(
-        skills::simDetectorParams(scenario, options.seed));
-    sim_detector = d.get();
-    detector = std::move(d);
-  }
-  autopilot::AutopilotParams ap = options.autopilot;
-  ap.static_baseline = options.static_baseline;
-  ap.perception.use_global_map = false;  // off the flight loop, and not needed to fly
-  ap.planner.limits.max_speed_mps = scenario.vehicle.max_speed_mps;
-  ap.planner.limits.max_accel_mps2 = scenario.vehicle.max_accel_mps2;
-  ap.planner.limits.radius_m = scenario.vehicle.radius_m;
-  autopilot::Autopilot pilot(ap, std::move(detector), scenario.geofence);
-  std::vector<bool> is_person(world.objects().size(), false);
-  for (const auto& o : world.objects()) is_person[o.id] = o.cls == sim::ObjectClass::kPerson;
-
+  vehicle::SimVehicleOptions vo;
+  vo.seed = options.seed;
+  vo.start_landed = false;  // in the air at the scenario's start
+  vo.detector = options.udepth ? vehicle::SimDetectorKind::kUDepth : vehicle::SimDetectorKind::kSim;
+  vo.autopilot = options.autopilot;
+  vo.autopilot.static_baseline = options.static_baseline;
   const Eigen::Vector3d goal = options.goal.value_or(
       scenario.goal_m.value_or(scenario.start.position_m + Eigen::Vector3d(5, 0, 0)));
+  vo.goal_m = goal;
+  vehicle::SimVehicle uav(scenario, vo);
+  const sim::World& world = uav.world();
+  const autopilot::Autopilot& pilot = uav.pilot();
+
   const double straight = (goal - scenario.start.position_m).norm();
   const double time_limit = 3.0 * straight / scenario.vehicle.max_speed_mps + 10.0;
-  const double dt = 1.0 / scenario.camera.rate_hz;
-  pilot.setGoal(goal, 0.0);
 
-  sim::CameraCapture cap;
   double slow_since = -1.0, dist_sum = 0.0;
   Eigen::Vector3d last_p = world.uav().position_m;
   while (world.time() < time_limit) {
-    const double t = world.time();
-    const autopilot::Reference ref = pilot.reference(t + dt);
-    world.step({ref.position_m, ref.velocity_mps, ref.accel_mps2, ref.yaw_rad}, dt);
-    world.captureFrame(cap);
-    if (sim_detector) sim_detector->setGroundTruth(cap.frame.sequence, cap.object_id, is_person);
+    uav.tick();
     const sim::QuadState& q = world.uav();
-    const auto events =
-        pilot.step(cap.frame, {cap.frame.T_world_camera.translation(), q.velocity_mps, q.yaw_rad});
+    const auto& events = uav.events();
     ++r.frames;
     r.perception_ms.push_back(pilot.lastTimings().perception_ms);
     if (pilot.lastTimings().planned) r.planning_ms.push_back(pilot.lastTimings().planning_ms);

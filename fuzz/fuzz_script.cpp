@@ -16,7 +16,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const auto r = skills::validateScriptText(text, fuzz::world(), v, limits);
   fuzz::checkValidated(r, limits);
   if (r.ok()) {
-    const auto again = skills::validateScript(nlohmann::json::parse(text), fuzz::world(), v, limits);
+    const auto again =
+        skills::validateScript(nlohmann::json::parse(text), fuzz::world(), v, limits);
     if (!again.ok() || again.steps.size() != r.steps.size())
       fuzz::broken("an accepted script is not accepted again the same way");
   }

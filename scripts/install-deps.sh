@@ -9,7 +9,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 
 packages=(
   # toolchain
-  build-essential cmake pkg-config
+  build-essential cmake pkg-config clang-format
   # libraries
   libeigen3-dev nlohmann-json3-dev libcpp-httplib-dev libpng-dev
   libopencv-dev liboctomap-dev libnlopt-cxx-dev libcurl4-openssl-dev libsqlite3-dev

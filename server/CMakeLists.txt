@@ -35,8 +35,9 @@ add_library(sf_server
   agent/agent.cpp
   agent/requests.cpp
   agent/http_api.cpp
+  agent/drawing.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/openapi.cpp)
 target_include_directories(sf_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sf_server
-  PUBLIC sf_skills nlohmann_json::nlohmann_json Threads::Threads
+  PUBLIC sf_skills sf_sim_vehicle nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE PkgConfig::HTTPLIB CURL::libcurl SQLite::SQLite3 sf_pocketsphinx safeflight_warnings)

@@ -1,15 +1,14 @@
-# skills: the vetted skill library, scripts, the mission executor, feedback and
-# the builtin interpreter.
+# skills: the vetted skill library, scripts, the mission executor, the safety
+# monitor, feedback and the builtin interpreter. It flies a vehicle::Vehicle
+# and never includes sim/: it cannot tell a simulated vehicle from a real one.
 add_library(sf_skills
   skill_library.cpp
   script.cpp
   scene_memory.cpp
   feedback.cpp
-  sim_flight.cpp
   safety.cpp
   executor.cpp
-  interpreter.cpp
-  drawing.cpp)
+  interpreter.cpp)
 target_link_libraries(sf_skills
-  PUBLIC sf_autopilot sf_sim nlohmann_json::nlohmann_json
+  PUBLIC sf_vehicle sf_autopilot nlohmann_json::nlohmann_json
   PRIVATE safeflight_warnings)

@@ -89,24 +89,24 @@ std::string f1(double v) {
 }
 }  // namespace
 
-MissionExecutor::MissionExecutor(SimFlight& flight, const ExecutorParams& params)
-    : flight_(flight),
+MissionExecutor::MissionExecutor(vehicle::Vehicle& vehicle, const ExecutorParams& params)
+    : vehicle_(vehicle),
       params_(params),
-      monitor_(params.safety, flight.info().geofence.min, flight.info().geofence.max,
-               flight.info().geofence_margin_m),
-      battery_(params.safety.battery) {
-  const auto s = flight_.state();
+      world_(worldInfo(vehicle.site())),
+      monitor_(params.safety, world_.geofence.min, world_.geofence.max, world_.geofence_margin_m) {
+  const auto s = vehicle_.state();
   landed_ = s.position_m.z() < 0.1;
+  vehicle_.setArmed(!landed_);
   home_ = Eigen::Vector3d(s.position_m.x(), s.position_m.y(), 0.0);
   if (landed_) {
     hold_point_ = s.position_m;
     hold_point_.z() = 0.0;
-    flight_.setManualReference(autopilot::Reference{hold_point_, {0, 0, 0}, {0, 0, 0}, s.yaw_rad});
+    vehicle_.setManualReference(autopilot::Reference{hold_point_, {0, 0, 0}, {0, 0, 0}, s.yaw_rad});
   }
 }
 
 VehicleSnapshot MissionExecutor::snapshot() const {
-  const auto s = flight_.state();
+  const auto s = vehicle_.state();
   VehicleSnapshot v;
   v.flying = !landed_;
   v.position_m = s.position_m;
@@ -119,7 +119,7 @@ VehicleSnapshot MissionExecutor::snapshot() const {
 void MissionExecutor::emit(const std::string& type, const std::string& message, json data) {
   MissionEvent e;
   e.type = type;
-  e.t_s = flight_.time();
+  e.t_s = vehicle_.time();
   if (running()) e.mission_id = report_.id;  // later events are about no mission
   if (running() && step_ >= 0 && step_ < static_cast<int>(steps_.size())) {
     e.step = step_;
@@ -149,7 +149,7 @@ std::string MissionExecutor::whyNotReady() const {
   if (paused_) return "no depth frames: holding until they return";
   for (Failsafe f : {Failsafe::kBatteryCritical, Failsafe::kBatteryLow})
     if (monitor_.active(f) && monitor_.actionFor(f) != FailsafeAction::kReport)
-      return "the battery is at " + f1(battery_.percent()) + " %, below the " +
+      return "the battery is at " + f1(vehicle_.battery().percent) + " %, below the " +
              f1(f == Failsafe::kBatteryLow ? monitor_.params().battery_low_percent
                                            : monitor_.params().battery_critical_percent) +
              " % a mission needs (it charges on the ground); only landing is allowed";
@@ -187,14 +187,14 @@ bool MissionExecutor::start(const std::string& id, const std::vector<Step>& step
   report_.id = id;
   report_.status = MissionStatus::kRunning;
   report_.steps_total = static_cast<int>(steps.size());
-  report_.started_s = flight_.time();
-  report_.distance_m = -flight_.distanceFlown();  // completed at the end
+  report_.started_s = vehicle_.time();
+  report_.distance_m = -vehicle_.distanceFlown();  // completed at the end
   steps_ = steps;
   step_ = -1;
   scan_start_s_ = scan_end_s_ = -1.0;
   VehicleSnapshot v = snapshot();
   double expected = 0.0;
-  for (const Step& s : steps_) expected += expectedDuration(s, flight_.info(), v);
+  for (const Step& s : steps_) expected += expectedDuration(s, world_, v);
   std::string names;
   for (std::size_t i = 0; i < steps_.size() && i < 6; ++i)
     names += (i ? ", " : "") + steps_[i].skill;
@@ -225,11 +225,11 @@ std::vector<MissionEvent> MissionExecutor::takeEvents() {
 }
 
 std::vector<MissionEvent> MissionExecutor::tick() {
-  flight_.tick();
-  memory_.update(flight_.pilot().perception().tracker().tracks(), flight_.time());
-  const auto state = flight_.state();
-  for (const autopilot::Event& e : flight_.lastEvents()) {
-    const std::string text = autopilotEventText(e, state, flight_.pilot());
+  vehicle_.tick();
+  memory_.update(vehicle_.tracks(), vehicle_.time());
+  const auto state = vehicle_.state();
+  for (const autopilot::Event& e : vehicle_.events()) {
+    const std::string text = autopilotEventText(e, state, vehicle_.tracks());
     if (text.empty()) continue;
     json data = {{"t_s", e.t_s}};
     if (e.track_id >= 0) data["track_id"] = e.track_id;
@@ -242,7 +242,7 @@ std::vector<MissionEvent> MissionExecutor::tick() {
       // Said only when it lasts: a brake that a replan lifts within half a
       // second is not news.
       data["hover_at"] = point(e.where);
-      pending_brake_ = {autopilot::to_string(e.type), text, data, flight_.time()};
+      pending_brake_ = {autopilot::to_string(e.type), text, data, vehicle_.time()};
       continue;
     }
     if (e.type == autopilot::EventType::kResumed && pending_brake_) {
@@ -251,17 +251,16 @@ std::vector<MissionEvent> MissionExecutor::tick() {
     }
     emit(autopilot::to_string(e.type), text, data);
   }
-  if (pending_brake_ && flight_.time() - pending_brake_->t_s >= 0.5) {
+  if (pending_brake_ && vehicle_.time() - pending_brake_->t_s >= 0.5) {
     emit(pending_brake_->type, pending_brake_->message, pending_brake_->data);
     pending_brake_.reset();
   }
-  battery_.update(flight_.period(), !landed_, state.velocity_mps.norm());
   checkSafety();
   // A dropout holds everything but a landing (which needs no camera).
   const bool blind_ok = phase_ == Phase::kClimb && climb_target_z_ <= 0.0;
   if (paused_ && !blind_ok) {
-    step_deadline_s_ += flight_.period();
-    wait_until_s_ += flight_.period();
+    step_deadline_s_ += vehicle_.period();
+    wait_until_s_ += vehicle_.period();
   } else if (maneuver_ != Maneuver::kNone) {
     updateManeuver();
   } else if (running()) {
@@ -273,23 +272,23 @@ std::vector<MissionEvent> MissionExecutor::tick() {
 }
 
 void MissionExecutor::hoverHere() {
-  const auto s = flight_.state();
-  flight_.setYawOverride(std::nullopt);
+  const auto s = vehicle_.state();
+  vehicle_.setYawOverride(std::nullopt);
   if (landed_) {
     hold_point_ = s.position_m;
     hold_point_.z() = 0.0;
-    flight_.setManualReference(autopilot::Reference{hold_point_, {0, 0, 0}, {0, 0, 0}, s.yaw_rad});
+    vehicle_.setManualReference(autopilot::Reference{hold_point_, {0, 0, 0}, {0, 0, 0}, s.yaw_rad});
     return;
   }
-  flight_.pilot().setHeading(s.yaw_rad);
-  flight_.pilot().hold(s, flight_.time());
-  flight_.setManualReference(std::nullopt);
-  flight_.setYawOverride(std::nullopt);
+  vehicle_.setHeading(s.yaw_rad);
+  vehicle_.hold(s);
+  vehicle_.setManualReference(std::nullopt);
+  vehicle_.setYawOverride(std::nullopt);
 }
 
 void MissionExecutor::startClimb(double z_target) {
-  const auto s = flight_.state();
-  flight_.pilot().hold(s, flight_.time());  // no goal: the climb is flown by the executor
+  const auto s = vehicle_.state();
+  vehicle_.hold(s);  // no goal: the climb is flown by the executor
   hold_point_ = s.position_m;
   climb_z_ = s.position_m.z();
   climb_target_z_ = z_target;
@@ -298,7 +297,7 @@ void MissionExecutor::startClimb(double z_target) {
 }
 
 bool MissionExecutor::updateClimb() {
-  const double dt = flight_.period();
+  const double dt = vehicle_.period();
   const double dz = climb_target_z_ - climb_z_;
   const double step = params_.climb_speed_mps * dt;
   double vz = 0.0;
@@ -308,29 +307,29 @@ bool MissionExecutor::updateClimb() {
     climb_z_ += dz > 0 ? step : -step;
     vz = dz > 0 ? params_.climb_speed_mps : -params_.climb_speed_mps;
   }
-  flight_.setManualReference(autopilot::Reference{
+  vehicle_.setManualReference(autopilot::Reference{
       Eigen::Vector3d(hold_point_.x(), hold_point_.y(), climb_z_), {0, 0, vz}, {0, 0, 0}, yaw_});
-  const auto s = flight_.state();
+  const auto s = vehicle_.state();
   const bool landing = climb_target_z_ <= 0.0;
   return climb_z_ == climb_target_z_ && std::abs(s.velocity_mps.z()) < 0.1 &&
          (landing ? s.position_m.z() < 0.08 : std::abs(s.position_m.z() - climb_target_z_) < 0.05);
 }
 
 void MissionExecutor::startFly(const Eigen::Vector3d& target, double speed) {
-  flight_.setManualReference(std::nullopt);
-  flight_.pilot().setGoal(target, flight_.time(), speed);
+  vehicle_.setManualReference(std::nullopt);
+  vehicle_.setGoal(target, speed);
   phase_ = Phase::kFly;
 }
 
 void MissionExecutor::startYaw(double delta) {
   // The autopilot keeps the position (and moves out of people's way); the
   // executor only turns the heading.
-  const auto s = flight_.state();
-  flight_.pilot().hold(s, flight_.time());
-  flight_.setManualReference(std::nullopt);
+  const auto s = vehicle_.state();
+  vehicle_.hold(s);
+  vehicle_.setManualReference(std::nullopt);
   yaw_ = s.yaw_rad;
   yaw_end_ = s.yaw_rad + delta;
-  yaw_step_ = (delta >= 0 ? 1.0 : -1.0) * params_.yaw_rate_radps * flight_.period();
+  yaw_step_ = (delta >= 0 ? 1.0 : -1.0) * params_.yaw_rate_radps * vehicle_.period();
   phase_ = Phase::kYaw;
 }
 
@@ -339,13 +338,13 @@ bool MissionExecutor::updateYaw() {
     yaw_ = yaw_end_;
   else
     yaw_ += yaw_step_;
-  flight_.setYawOverride(yaw_);
-  const double err = std::remainder(flight_.state().yaw_rad - yaw_end_, 2 * std::numbers::pi);
+  vehicle_.setYawOverride(yaw_);
+  const double err = std::remainder(vehicle_.state().yaw_rad - yaw_end_, 2 * std::numbers::pi);
   return yaw_ == yaw_end_ && std::abs(err) < 3.0 * kDeg;
 }
 
 void MissionExecutor::instantSkill(const Step& st) {
-  const double t = flight_.time();
+  const double t = vehicle_.time();
   if (st.skill == "detect" || st.skill == "count") {
     const std::string cls = st.args["class"].get<std::string>();
     const int class_id = 0;  // person: the only class the detectors report
@@ -370,7 +369,7 @@ void MissionExecutor::instantSkill(const Step& st) {
              (scanned ? " in the scan." : " so far on this mission.");
     } else {
       text = "I see " + countText(seen.size(), cls);
-      const auto state = flight_.state();
+      const auto state = vehicle_.state();
       for (std::size_t i = 0; i < seen.size() && i < 5; ++i)
         text += std::string(i ? "; " : ": ") + "one " + relativePlace(seen[i].position_m, state) +
                 " at (" + f1(seen[i].position_m.x()) + ", " + f1(seen[i].position_m.y()) + "), " +
@@ -387,11 +386,11 @@ void MissionExecutor::instantSkill(const Step& st) {
 
 void MissionExecutor::startStep() {
   const Step& st = steps_[static_cast<std::size_t>(step_)];
-  const auto s = flight_.state();
-  const WorldInfo& world = flight_.info();
+  const auto s = vehicle_.state();
+  const WorldInfo& world = world_;
   VehicleSnapshot v = snapshot();
   const double expected = expectedDuration(st, world, v);
-  step_started_s_ = flight_.time();
+  step_started_s_ = vehicle_.time();
   step_deadline_s_ =
       step_started_s_ + params_.step_timeout_factor * expected + params_.step_timeout_extra_s;
   const std::string text = stepStartText(st, world);
@@ -415,6 +414,7 @@ void MissionExecutor::startStep() {
     if (!landed_) return failStep("the vehicle is already flying");
     home_ = Eigen::Vector3d(s.position_m.x(), s.position_m.y(), 0.0);
     landed_ = false;
+    vehicle_.setArmed(true);
     startClimb(a["altitude_m"].get<double>());
   } else if (st.skill == "land") {
     startClimb(0.0);
@@ -445,10 +445,10 @@ void MissionExecutor::startStep() {
     startYaw(delta);
   } else if (st.skill == "hover") {
     hoverHere();
-    wait_until_s_ = flight_.time() + a["duration_s"].get<double>();
+    wait_until_s_ = vehicle_.time() + a["duration_s"].get<double>();
     phase_ = Phase::kWait;
   } else if (st.skill == "scan") {
-    scan_start_s_ = flight_.time();
+    scan_start_s_ = vehicle_.time();
     scan_end_s_ = -1.0;
     startYaw(a["sweep_deg"].get<double>() * kDeg);
   } else {
@@ -461,17 +461,20 @@ void MissionExecutor::startStep() {
 }
 
 bool MissionExecutor::updateMotion() {
-  const double t = flight_.time();
+  const double t = vehicle_.time();
   switch (phase_) {
     case Phase::kNone:
       return false;
     case Phase::kClimb:
       if (!updateClimb()) return false;
-      if (climb_target_z_ <= 0.0) landed_ = true;
+      if (climb_target_z_ <= 0.0) {
+        landed_ = true;
+        vehicle_.setArmed(false);
+      }
       hoverHere();  // in the air, or on the floor
       return true;
     case Phase::kFly:
-      if (flight_.pilot().mode() != autopilot::Mode::kArrived) return false;
+      if (vehicle_.mode() != autopilot::Mode::kArrived) return false;
       legs_.erase(legs_.begin());
       if (!legs_.empty()) {
         startFly(legs_.front(), leg_speed_);
@@ -484,8 +487,8 @@ bool MissionExecutor::updateMotion() {
       return false;
     case Phase::kYaw:
       if (!updateYaw()) return false;
-      flight_.pilot().setHeading(yaw_end_);
-      flight_.setYawOverride(std::nullopt);
+      vehicle_.setHeading(yaw_end_);
+      vehicle_.setYawOverride(std::nullopt);
       if (running() && steps_[static_cast<std::size_t>(step_)].skill == "scan") scan_end_s_ = t;
       return true;
     case Phase::kWait:
@@ -495,7 +498,7 @@ bool MissionExecutor::updateMotion() {
 }
 
 void MissionExecutor::updateStep() {
-  const double t = flight_.time();
+  const double t = vehicle_.time();
   if (phase_ == Phase::kNone) return;
   const bool done = updateMotion();
   if (!done && running() && t > step_deadline_s_)
@@ -514,26 +517,25 @@ void MissionExecutor::updateStep() {
 }
 
 void MissionExecutor::checkSafety() {
-  const auto s = flight_.state();
-  const double t = flight_.time();
+  const auto s = vehicle_.state();
+  const double t = vehicle_.time();
   SafetyInputs in;
   in.t_s = t;
   in.position_m = s.position_m;
   in.flying = !landed_;
-  in.last_frame_s = flight_.lastFrameTime();
-  in.planner_braking = phase_ == Phase::kFly && !paused_ &&
-                       flight_.pilot().mode() == autopilot::Mode::kBraking;
-  for (const auto& tr : flight_.pilot().perception().tracker().tracks())
-    if (tr.status == perception::TrackStatus::kConfirmed &&
-        tr.class_id == perception::kClassPerson)
+  in.last_frame_s = vehicle_.lastFrameTime();
+  in.planner_braking =
+      phase_ == Phase::kFly && !paused_ && vehicle_.mode() == autopilot::Mode::kBraking;
+  for (const auto& tr : vehicle_.tracks())
+    if (tr.status == perception::TrackStatus::kConfirmed && tr.class_id == perception::kClassPerson)
       in.people.push_back(tr.positionAt(t).head<2>());
-  in.battery_percent = battery_.percent();
+  in.battery_percent = vehicle_.battery().percent;
   for (const SafetyEvent& e : monitor_.check(in)) applyFailsafe(e);
 }
 
 void MissionExecutor::applyFailsafe(const SafetyEvent& e) {
   json data = e.data;
-  data["position"] = point(flight_.state().position_m);
+  data["position"] = point(vehicle_.state().position_m);
   if (!e.raised) {
     std::string text = e.message;
     if (e.kind == Failsafe::kSensorDropout && paused_) {
@@ -569,7 +571,7 @@ void MissionExecutor::applyFailsafe(const SafetyEvent& e) {
       if (maneuver_ != Maneuver::kNone && e.kind != Failsafe::kPlanner)
         return say(std::string("; going on ") +
                    (maneuver_ == Maneuver::kLand ? "landing." : "home."));
-      const bool out = monitor_.outside(flight_.state().position_m) &&
+      const bool out = monitor_.outside(vehicle_.state().position_m) &&
                        (e.kind == Failsafe::kGeofence || e.kind == Failsafe::kAltitude);
       say(out ? "; braking and holding inside the limits." : "; braking and hovering.");
       maneuver_ = Maneuver::kNone;
@@ -577,7 +579,7 @@ void MissionExecutor::applyFailsafe(const SafetyEvent& e) {
       phase_ = Phase::kNone;
       legs_.clear();
       hoverHere();
-      if (out) holdAt(monitor_.clampInside(flight_.pilot().reference(flight_.time()).position_m));
+      if (out) holdAt(monitor_.clampInside(vehicle_.reference().position_m));
       return;
     }
     case FailsafeAction::kReturnHome:
@@ -597,23 +599,23 @@ void MissionExecutor::applyFailsafe(const SafetyEvent& e) {
 }
 
 void MissionExecutor::holdAt(const Eigen::Vector3d& p) {
-  autopilot::VehicleState at = flight_.state();
+  autopilot::VehicleState at = vehicle_.state();
   at.position_m = p;
   at.velocity_mps.setZero();
-  flight_.pilot().hold(at, flight_.time());
+  vehicle_.hold(at);
 }
 
 void MissionExecutor::pause() {
   paused_ = true;
   if (landed_) return;
-  const auto s = flight_.state();
+  const auto s = vehicle_.state();
   if (phase_ == Phase::kClimb) {
     if (climb_target_z_ > 0.0)
-      flight_.setManualReference(autopilot::Reference{
+      vehicle_.setManualReference(autopilot::Reference{
           Eigen::Vector3d(hold_point_.x(), hold_point_.y(), climb_z_), {0, 0, 0}, {0, 0, 0}, yaw_});
     return;
   }
-  flight_.pilot().hold(s, flight_.time());
+  vehicle_.hold(s);
 }
 
 void MissionExecutor::resume() {
@@ -635,8 +637,8 @@ void MissionExecutor::startManeuver(Maneuver m, const std::string& why) {
     startClimb(0.0);
     return;
   }
-  const auto s = flight_.state();
-  const double z = std::max(s.position_m.z(), flight_.info().min_altitude_m);
+  const auto s = vehicle_.state();
+  const double z = std::max(s.position_m.z(), world_.min_altitude_m);
   legs_ = {Eigen::Vector3d(home_.x(), home_.y(), z)};
   land_after_legs_ = true;
   leg_speed_ = 0.0;
@@ -648,7 +650,7 @@ void MissionExecutor::updateManeuver() {
   const Maneuver m = maneuver_;
   maneuver_ = Maneuver::kNone;
   phase_ = Phase::kNone;
-  const auto s = flight_.state();
+  const auto s = vehicle_.state();
   emit("landed",
        std::string(m == Maneuver::kReturnHome ? "Home: landed at " : "Landed at ") +
            pointText(s.position_m) + " (" + maneuver_why_ + ").",
@@ -657,7 +659,7 @@ void MissionExecutor::updateManeuver() {
 
 void MissionExecutor::finishStep() {
   const Step& st = steps_[static_cast<std::size_t>(step_)];
-  const std::string text = stepDoneText(st, flight_.info(), flight_.state());
+  const std::string text = stepDoneText(st, world_, vehicle_.state());
   emit("step_finished", text, {{"path", st.path}});
   ++report_.steps_done;
   ++step_;
@@ -674,18 +676,17 @@ void MissionExecutor::failStep(const std::string& reason) {
 
 void MissionExecutor::endMission(MissionStatus status, const std::string& reason) {
   const bool was_moving = phase_ != Phase::kNone && !landed_;
-  const auto s = flight_.state();
+  const auto s = vehicle_.state();
   if (status != MissionStatus::kSucceeded || was_moving) hoverHere();
   phase_ = Phase::kNone;
   legs_.clear();
   report_.status = status;
   report_.reason = reason;
-  report_.ended_s = flight_.time();
-  report_.distance_m += flight_.distanceFlown();
-  const std::string where =
-      landed_
-          ? "Landed at " + pointText(s.position_m) + "."
-          : "Hovering at " + pointText(flight_.pilot().reference(flight_.time()).position_m) + ".";
+  report_.ended_s = vehicle_.time();
+  report_.distance_m += vehicle_.distanceFlown();
+  const std::string where = landed_
+                                ? "Landed at " + pointText(s.position_m) + "."
+                                : "Hovering at " + pointText(vehicle_.reference().position_m) + ".";
   std::string summary;
   const std::string steps =
       std::to_string(report_.steps_done) + " of " + std::to_string(report_.steps_total) + " steps";
@@ -711,7 +712,7 @@ void MissionExecutor::endMission(MissionStatus status, const std::string& reason
   step_ = std::min(step_, report_.steps_total);
   MissionEvent e;
   e.type = "mission_finished";
-  e.t_s = flight_.time();
+  e.t_s = vehicle_.time();
   e.mission_id = report_.id;
   e.message = summary;
   e.data = report_.toJson();
@@ -742,7 +743,7 @@ void MissionExecutor::emergencyStop() {
     emit("estop", "Emergency stop: braking, then landing where I am.");
   } else {
     emit("estop", "Emergency stop: braking and hovering at " +
-                      pointText(flight_.pilot().reference(flight_.time()).position_m) + ".");
+                      pointText(vehicle_.reference().position_m) + ".");
   }
 }
 

@@ -1,6 +1,7 @@
 #pragma once
 // The mission executor: runs a validated script's steps one after another over
-// the autopilot, one camera frame per tick (lockstep in tests and `safeflight
+// a Vehicle (vehicle/vehicle.hpp; simulated or not, it cannot tell), one
+// camera frame per tick (lockstep in tests and `safeflight
 // run`; the server ticks it paced to the wall clock). It decides what the
 // vehicle does, whatever asked for it: a step that cannot be done fails with a
 // reason and the vehicle brakes and hovers; cancel and emergency stop work at
@@ -10,7 +11,8 @@
 #include "skills/safety.hpp"
 #include "skills/scene_memory.hpp"
 #include "skills/script.hpp"
-#include "skills/sim_flight.hpp"
+#include "skills/skill_library.hpp"
+#include "vehicle/vehicle.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -22,7 +24,15 @@ namespace sf::skills {
 
 /// kInterrupted: the server stopped while it ran (set when a restarted server
 /// finds it still running in its store).
-enum class MissionStatus { kIdle, kRunning, kSucceeded, kFailed, kCancelled, kStopped, kInterrupted };
+enum class MissionStatus {
+  kIdle,
+  kRunning,
+  kSucceeded,
+  kFailed,
+  kCancelled,
+  kStopped,
+  kInterrupted
+};
 const char* to_string(MissionStatus s);
 MissionStatus missionStatusFrom(const std::string& s);
 
@@ -42,8 +52,8 @@ enum class EstopAction { kHold, kLand };
 
 struct ExecutorParams {
   EstopAction estop_action = EstopAction::kHold;  ///< after an emergency stop: hover, or land
-  double climb_speed_mps = 0.5;      ///< take-off and landing
-  double yaw_rate_radps = 0.8;       ///< turn and scan
+  double climb_speed_mps = 0.5;                   ///< take-off and landing
+  double yaw_rate_radps = 0.8;                    ///< turn and scan
   double step_timeout_factor = 3.0;  ///< a step fails after factor × expected + extra seconds
   double step_timeout_extra_s = 20.0;
   /// The failsafes (planner.timeout_s: braking with no safe trajectory this
@@ -68,7 +78,7 @@ struct MissionReport {
 
 class MissionExecutor {
  public:
-  explicit MissionExecutor(SimFlight& flight, const ExecutorParams& params = {});
+  explicit MissionExecutor(vehicle::Vehicle& vehicle, const ExecutorParams& params = {});
 
   /// Starts a validated mission. Returns false (and changes nothing) while
   /// another is running, while a failsafe flies the vehicle (landing, going
@@ -95,10 +105,10 @@ class MissionExecutor {
   /// The vehicle now, for validating the next script.
   VehicleSnapshot snapshot() const;
   const SceneMemory& memory() const { return memory_; }
-  const SimFlight& flight() const { return flight_; }
+  const vehicle::Vehicle& vehicle() const { return vehicle_; }
+  /// What validation knows of the vehicle's site (geofence, landmarks, limits).
+  const WorldInfo& world() const { return world_; }
   const SafetyMonitor& safety() const { return monitor_; }
-  const SimBattery& battery() const { return battery_; }
-  SimBattery& battery() { return battery_; }  ///< for fault injection and restarts
   void setHome(const Eigen::Vector3d& home) { home_ = home; }
   /// The failsafe manoeuvre under way: "", "return_home" or "land".
   std::string maneuver() const;
@@ -135,8 +145,9 @@ class MissionExecutor {
             nlohmann::json data = nlohmann::json::object());
   void instantSkill(const Step& st);
 
-  SimFlight& flight_;
+  vehicle::Vehicle& vehicle_;
   ExecutorParams params_;
+  WorldInfo world_;
   SceneMemory memory_;
   std::vector<Step> steps_;
   int step_ = -1;
@@ -150,7 +161,6 @@ class MissionExecutor {
   std::optional<Pending> pending_brake_;
   bool landed_ = true;
   SafetyMonitor monitor_;
-  SimBattery battery_;
   bool paused_ = false;
   Maneuver maneuver_ = Maneuver::kNone;
   std::string maneuver_why_;  ///< "after the emergency stop", "battery low", ...

@@ -142,10 +142,10 @@ std::string stepDoneText(const Step& st, const WorldInfo& /*world*/,
 }
 
 std::string autopilotEventText(const autopilot::Event& e, const autopilot::VehicleState& state,
-                               const autopilot::Autopilot& pilot) {
+                               const std::vector<perception::Track>& tracks) {
   using autopilot::EventType;
   const perception::Track* track = nullptr;
-  for (const auto& t : pilot.perception().tracker().tracks())
+  for (const auto& t : tracks)
     if (t.id == e.track_id) track = &t;
   switch (e.type) {
     case EventType::kPersonDetected: {

@@ -30,7 +30,7 @@ std::string stepDoneText(const Step& step, const WorldInfo& world,
 /// An autopilot event, relative to the vehicle ("I see a person 4 m ahead,
 /// walking toward me at 1.0 m/s."). Empty for events not worth saying.
 std::string autopilotEventText(const autopilot::Event& e, const autopilot::VehicleState& state,
-                               const autopilot::Autopilot& pilot);
+                               const std::vector<perception::Track>& tracks);
 
 /// Where an object is relative to the vehicle: "4.2 m ahead on my left".
 std::string relativePlace(const Eigen::Vector2d& object, const autopilot::VehicleState& state);

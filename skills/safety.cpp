@@ -103,7 +103,7 @@ void applySafetyJson(SafetyParams& p, const json& j) {
   for (const auto& [name, v] : j.items()) {
     if (name == "battery") {
       if (!v.is_object()) bad("battery", "must be an object");
-      BatteryParams& b = p.battery;
+      vehicle::BatteryParams& b = p.battery;
       for (const auto& [k, x] : v.items()) {
         const std::string key = "battery/" + k;
         if (k == "capacity_wh")
@@ -122,8 +122,8 @@ void applySafetyJson(SafetyParams& p, const json& j) {
       continue;
     }
     const std::string failsafe = name;  // (a structured binding cannot be captured in C++20)
-    auto it = std::find_if(keys.begin(), keys.end(),
-                           [&](const Keys& k) { return failsafe == k.name; });
+    auto it =
+        std::find_if(keys.begin(), keys.end(), [&](const Keys& k) { return failsafe == k.name; });
     if (it == keys.end()) bad(name, "is not a known failsafe (see docs/safety.md)");
     if (!v.is_object()) bad(name, "must be an object");
     for (const auto& [k, x] : v.items()) {
@@ -146,30 +146,14 @@ void applySafetyJson(SafetyParams& p, const json& j) {
 json safetyJson(const SafetyParams& params) {
   SafetyParams p = params;
   json j = json::object();
-  for (const Keys& k : keysOf(p)) j[k.name] = {{k.threshold, *k.value}, {"action", to_string(*k.action)}};
+  for (const Keys& k : keysOf(p))
+    j[k.name] = {{k.threshold, *k.value}, {"action", to_string(*k.action)}};
   j["battery"] = {{"capacity_wh", p.battery.capacity_wh},
                   {"initial_percent", p.battery.initial_percent},
                   {"hover_power_w", p.battery.hover_power_w},
                   {"power_per_mps2_w", p.battery.power_per_mps2_w},
                   {"charge_percent_per_min", p.battery.charge_percent_per_min}};
   return j;
-}
-
-SimBattery::SimBattery(const BatteryParams& p) : p_(p), percent_(p.initial_percent) {}
-
-void SimBattery::setPercent(double p) {
-  percent_ = std::clamp(p, 0.0, 100.0);
-}
-
-void SimBattery::update(double dt, bool flying, double speed) {
-  if (flying) {
-    power_w_ = p_.hover_power_w + p_.power_per_mps2_w * speed * speed;
-    const double used_wh = power_w_ * dt / 3600.0;
-    percent_ = std::max(0.0, percent_ - 100.0 * used_wh / p_.capacity_wh);
-  } else {
-    power_w_ = 0.0;
-    percent_ = std::min(100.0, percent_ + p_.charge_percent_per_min * dt / 60.0);
-  }
 }
 
 SafetyMonitor::SafetyMonitor(const SafetyParams& params, const Eigen::Vector3d& fence_min,
@@ -248,8 +232,9 @@ std::vector<SafetyEvent> SafetyMonitor::check(const SafetyInputs& in) {
     inside = std::min(inside, max_.z() - p.z());
     const bool breach = fl && inside < m;
     set(out, Failsafe::kGeofence, breach,
-        "Geofence: " + (inside < 0 ? f1(-inside) + " m beyond the fence"
-                                   : "within " + f1(std::max(inside, 0.0)) + " m of the fence") +
+        "Geofence: " +
+            (inside < 0 ? f1(-inside) + " m beyond the fence"
+                        : "within " + f1(std::max(inside, 0.0)) + " m of the fence") +
             "; stopping",
         "Back inside the geofence.", {{"distance_inside_m", inside}, {"margin_m", m}});
   }
@@ -265,8 +250,8 @@ std::vector<SafetyEvent> SafetyMonitor::check(const SafetyInputs& in) {
     const bool near = fl && nearest < p_.min_person_clearance_m;
     if (near) min_clearance_seen_m_ = std::min(min_clearance_seen_m_, nearest);
     set(out, Failsafe::kClearance, near,
-        "A person is " + f1(nearest) + " m from me, inside the " +
-            f1(p_.min_person_clearance_m) + " m I keep",
+        "A person is " + f1(nearest) + " m from me, inside the " + f1(p_.min_person_clearance_m) +
+            " m I keep",
         "Clear of people again (closest " + f1(min_clearance_seen_m_) + " m).",
         {{"distance_m", near ? json(nearest) : json(min_clearance_seen_m_)},
          {"min_m", p_.min_person_clearance_m}});
@@ -277,8 +262,8 @@ std::vector<SafetyEvent> SafetyMonitor::check(const SafetyInputs& in) {
   {
     const double gap = in.t_s - in.last_frame_s;
     set(out, Failsafe::kSensorDropout, fl && gap > p_.sensor_timeout_s,
-        "No depth frames for " + f1(gap) + " s: I cannot see obstacles",
-        "Depth frames are back.", {{"gap_s", gap}, {"timeout_s", p_.sensor_timeout_s}});
+        "No depth frames for " + f1(gap) + " s: I cannot see obstacles", "Depth frames are back.",
+        {{"gap_s", gap}, {"timeout_s", p_.sensor_timeout_s}});
   }
 
   // Planner failure: braking with no safe trajectory for too long.
@@ -297,8 +282,8 @@ std::vector<SafetyEvent> SafetyMonitor::check(const SafetyInputs& in) {
   // Battery: low, then critical (both stay raised until charged above them).
   const double b = in.battery_percent;
   const double shown = std::floor(b * 10.0) / 10.0;  // 29.96 is said 29.9, below 30
-  set(out, Failsafe::kBatteryLow, b < p_.battery_low_percent,
-      "Battery low: " + f1(shown) + " %", "Battery above " + f0(p_.battery_low_percent) + " % again.",
+  set(out, Failsafe::kBatteryLow, b < p_.battery_low_percent, "Battery low: " + f1(shown) + " %",
+      "Battery above " + f0(p_.battery_low_percent) + " % again.",
       {{"percent", b}, {"threshold_percent", p_.battery_low_percent}});
   set(out, Failsafe::kBatteryCritical, b < p_.battery_critical_percent,
       "Battery critical: " + f1(shown) + " %",

@@ -13,8 +13,10 @@
 //   battery_low       charge below the low threshold              -> return home
 //   battery_critical  charge below the critical threshold         -> land where it is
 //
-// SimBattery is the simulated pack the monitor reads: energy drawn at a power
-// that grows with speed while flying, recharged on the ground.
+// The battery's charge is the vehicle's (vehicle/vehicle.hpp); the simulated
+// pack's parameters are configured in this section too.
+
+#include "vehicle/sim_battery.hpp"
 
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
@@ -44,14 +46,6 @@ enum class Failsafe {
 constexpr int kFailsafeCount = 7;
 const char* to_string(Failsafe f);
 
-struct BatteryParams {
-  double capacity_wh = 60.0;      ///< usable energy of a full pack
-  double initial_percent = 100.0;
-  double hover_power_w = 180.0;   ///< drawn while flying at rest
-  double power_per_mps2_w = 6.0;  ///< more per (m/s)^2 of speed
-  double charge_percent_per_min = 20.0;  ///< on the ground (a simulated charger; 0: none)
-};
-
 struct SafetyParams {
   double geofence_margin_m = 0.1;  ///< nearer the fence than this is a breach
   FailsafeAction geofence_action = FailsafeAction::kHold;
@@ -67,7 +61,7 @@ struct SafetyParams {
   FailsafeAction battery_low_action = FailsafeAction::kReturnHome;
   double battery_critical_percent = 15.0;
   FailsafeAction battery_critical_action = FailsafeAction::kLand;
-  BatteryParams battery;
+  vehicle::BatteryParams battery;  ///< the simulated pack (SimVehicle)
 };
 
 /// The configuration's failsafe section (docs/safety.md), strictly read:
@@ -76,29 +70,14 @@ struct SafetyParams {
 void applySafetyJson(SafetyParams& p, const nlohmann::json& j);
 nlohmann::json safetyJson(const SafetyParams& p);
 
-class SimBattery {
- public:
-  explicit SimBattery(const BatteryParams& p = {});
-  /// Draws (flying) or charges (on the ground) for dt seconds.
-  void update(double dt_s, bool flying, double speed_mps);
-  double percent() const { return percent_; }
-  double powerW() const { return power_w_; }
-  void setPercent(double p);  ///< for tests and fault injection
-
- private:
-  BatteryParams p_;
-  double percent_;
-  double power_w_ = 0.0;
-};
-
 /// What the monitor reads each frame: the vehicle's own estimate, never the
 /// simulator's ground truth.
 struct SafetyInputs {
   double t_s = 0.0;
   Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
   bool flying = false;
-  double last_frame_s = 0.0;     ///< time of the last depth frame received
-  bool planner_braking = false;  ///< flying to a goal with no safe trajectory
+  double last_frame_s = 0.0;            ///< time of the last depth frame received
+  bool planner_braking = false;         ///< flying to a goal with no safe trajectory
   std::vector<Eigen::Vector2d> people;  ///< confirmed person tracks, now
   double battery_percent = 100.0;
 };

@@ -7,6 +7,14 @@
 
 namespace sf::skills {
 
+WorldInfo worldInfo(const vehicle::Site& site) {
+  WorldInfo w;
+  w.geofence = site.geofence;
+  w.max_speed_mps = site.max_speed_mps;
+  w.landmarks = site.landmarks;
+  return w;
+}
+
 using nlohmann::json;
 
 std::string toString(const std::vector<Problem>& problems) {

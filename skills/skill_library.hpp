@@ -4,6 +4,7 @@
 // LLM sees and the strict validation of a call are derived.
 
 #include "planner_core/geometry/box.hpp"
+#include "vehicle/vehicle.hpp"
 
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
@@ -24,11 +25,7 @@ struct Problem {
 /// "path: message" lines.
 std::string toString(const std::vector<Problem>& problems);
 
-struct Landmark {
-  std::string name;
-  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
-  std::string description;
-};
+using Landmark = vehicle::Landmark;
 
 /// What validation and execution need to know of the world.
 struct WorldInfo {
@@ -44,6 +41,10 @@ struct WorldInfo {
   /// Empty when p is an allowed flying target, else why not.
   std::string checkTarget(const Eigen::Vector3d& p) const;
 };
+
+/// The validation view of a vehicle's site: its geofence, speed limit and
+/// landmarks, with the default margins.
+WorldInfo worldInfo(const vehicle::Site& site);
 
 enum class FieldType { kNumber, kInteger, kString, kWaypoints };
 

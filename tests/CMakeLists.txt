@@ -50,7 +50,11 @@ safeflight_test(skills_tests
   skills/interpreter_test.cpp
   skills/executor_test.cpp
   skills/safety_test.cpp)
-target_link_libraries(skills_tests PRIVATE sf_skills)
+target_link_libraries(skills_tests PRIVATE sf_skills sf_sim_vehicle)
+
+# The executor over FakeVehicle: skills and the vehicle interface, no simulator.
+safeflight_test(skills_sequencing_tests skills/executor_sequencing_test.cpp)
+target_link_libraries(skills_sequencing_tests PRIVATE sf_skills)
 
 safeflight_test(agent_server_tests
   server/config_test.cpp
@@ -70,3 +74,9 @@ target_compile_definitions(agent_server_tests PRIVATE SAFEFLIGHT_BINARY="$<TARGE
 add_test(NAME web_browser_tests
          COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/web-tests.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(web_browser_tests PROPERTIES TIMEOUT 300 LABELS browser)
+
+# Guards on the tree itself: no include points up the layers, and every C++
+# file is as clang-format writes it.
+add_test(NAME layers COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check-layers.sh)
+add_test(NAME format COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check-format.sh)
+set_tests_properties(layers format PROPERTIES LABELS static)

@@ -10,14 +10,14 @@
 
 namespace sf::app {
 
-int renderBench(const Args& args);     ///< camera frames per second
-int trackingBench(const Args& args);   ///< paper Table 1
-int maxSpeedBench(const Args& args);   ///< paper Table 2
-int scenesBench(const Args& args);     ///< paper Table 3
-int cycleBench(const Args& args);      ///< perception and planning time per cycle
+int renderBench(const Args& args);       ///< camera frames per second
+int trackingBench(const Args& args);     ///< paper Table 1
+int maxSpeedBench(const Args& args);     ///< paper Table 2
+int scenesBench(const Args& args);       ///< paper Table 3
+int cycleBench(const Args& args);        ///< perception and planning time per cycle
 int chatLatencyBench(const Args& args);  ///< POST /api/v1/chat to the first feedback
-int voiceBench(const Args& args);      ///< the offline recognizer on synthesized commands
-int loadBench(const Args& args);       ///< concurrent REST clients during a mission
+int voiceBench(const Args& args);        ///< the offline recognizer on synthesized commands
+int loadBench(const Args& args);         ///< concurrent REST clients during a mission
 
 /// Every benchmark, in the order `make bench` and --help list them.
 std::span<const Command> benchmarks();

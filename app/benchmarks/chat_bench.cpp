@@ -2,14 +2,14 @@
 // first streamed feedback, through the real HTTP server on loopback with the
 // builtin provider and the world paced to the wall clock.
 
+#include "app/benchmarks/benchmarks.hpp"
+#include "app/cli.hpp"
+#include "app/paths.hpp"
 #include "bench/progress.hpp"
 #include "bench/stats.hpp"
 #include "server/agent/agent.hpp"
 #include "server/agent/http_api.hpp"
 #include "server/agent/log.hpp"
-#include "app/cli.hpp"
-#include "app/benchmarks/benchmarks.hpp"
-#include "app/paths.hpp"
 #include "sim/scenario.hpp"
 
 #include <httplib.h>

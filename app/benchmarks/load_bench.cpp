@@ -3,15 +3,15 @@
 // and time. Reports throughput, latency quantiles, errors, and the flight
 // loop's timing without and with the load (is the vehicle's cycle disturbed?).
 
+#include "app/benchmarks/benchmarks.hpp"
+#include "app/cli.hpp"
+#include "app/paths.hpp"
 #include "bench/progress.hpp"
 #include "bench/stats.hpp"
 #include "planner_core/util/rng.hpp"
 #include "server/agent/agent.hpp"
 #include "server/agent/http_api.hpp"
 #include "server/agent/log.hpp"
-#include "app/cli.hpp"
-#include "app/benchmarks/benchmarks.hpp"
-#include "app/paths.hpp"
 #include "sim/scenario.hpp"
 
 #include <httplib.h>

@@ -4,12 +4,12 @@
 //   safeflight bench cycle      (time of one perception step and one planning cycle)
 
 #include "app/benchmarks/benchmarks.hpp"
+#include "app/cli.hpp"
+#include "app/paths.hpp"
 #include "bench/flight.hpp"
 #include "bench/progress.hpp"
 #include "bench/stats.hpp"
 #include "bench/svg.hpp"
-#include "app/cli.hpp"
-#include "app/paths.hpp"
 
 #include <nlohmann/json.hpp>
 

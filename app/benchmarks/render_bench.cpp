@@ -2,9 +2,9 @@
 // depth + RGB + instance mask, noise included, while the UAV flies the scenario.
 
 #include "app/benchmarks/benchmarks.hpp"
-#include "bench/progress.hpp"
 #include "app/cli.hpp"
 #include "app/paths.hpp"
+#include "bench/progress.hpp"
 #include "sim/world.hpp"
 
 #include <nlohmann/json.hpp>

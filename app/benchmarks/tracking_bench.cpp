@@ -8,14 +8,14 @@
 // side of the centreline -> goal) at 1 m/s, facing along the corridor.
 
 #include "app/benchmarks/benchmarks.hpp"
+#include "app/cli.hpp"
+#include "app/paths.hpp"
 #include "bench/lane_reference.hpp"
 #include "bench/progress.hpp"
 #include "bench/stats.hpp"
 #include "planner_core/perception/pipeline.hpp"
 #include "planner_core/perception/sim_detector.hpp"
 #include "planner_core/perception/udepth_detector.hpp"
-#include "app/cli.hpp"
-#include "app/paths.hpp"
 #include "sim/world.hpp"
 
 #include <nlohmann/json.hpp>

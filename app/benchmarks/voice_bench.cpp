@@ -2,13 +2,13 @@
 // synthesized with espeak-ng: word error rate, the share that gave the
 // intended script, and transcription time per second of audio.
 
+#include "app/benchmarks/benchmarks.hpp"
+#include "app/cli.hpp"
+#include "app/paths.hpp"
 #include "bench/stats.hpp"
 #include "server/agent/spoken_commands.hpp"
-#include "app/cli.hpp"
-#include "app/benchmarks/benchmarks.hpp"
-#include "app/paths.hpp"
 #include "sim/scenario.hpp"
-#include "skills/sim_flight.hpp"
+#include "vehicle/sim_vehicle.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -28,7 +28,7 @@ int voiceBench(const Args& args) {
       .flag("json", "print the result as one JSON object on stdout");
   if (!p.parse(args, std::cout)) return 0;
   const sim::Scenario scenario = sim::loadScenario(paths::resolve(p.get("scenario")));
-  const skills::WorldInfo world = skills::worldInfo(scenario);
+  const skills::WorldInfo world = skills::worldInfo(vehicle::siteOf(scenario));
   server::VoiceConfig vc;
   auto transcriber = server::makePocketsphinx(vc, world);
   skills::VehicleSnapshot landed, flying;

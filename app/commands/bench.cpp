@@ -19,8 +19,7 @@ std::span<const Command> benchmarks() {
       {"cycle", "time of one perception step and one planning cycle", cycleBench},
       {"chat-latency", "POST /api/v1/chat to the first streamed feedback, builtin provider",
        chatLatencyBench},
-      {"voice", "offline speech recognition: word error rate, intended scripts, speed",
-       voiceBench},
+      {"voice", "offline speech recognition: word error rate, intended scripts, speed", voiceBench},
       {"load", "concurrent REST clients during a mission: throughput, p99, errors, flight loop",
        loadBench},
   };

@@ -1,10 +1,10 @@
 // `safeflight eval-predictor`: the project's Kalman filter and predictor on real
 // pedestrian tracks, against the constant-velocity anchor.
 
-#include "app/commands/commands.hpp"
-#include "bench/predictor_eval.hpp"
 #include "app/cli.hpp"
+#include "app/commands/commands.hpp"
 #include "app/paths.hpp"
+#include "bench/predictor_eval.hpp"
 
 #include <nlohmann/json.hpp>
 

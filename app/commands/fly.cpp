@@ -2,11 +2,11 @@
 // they happen, and optionally a per-frame log that tools and the web page can
 // replay.
 
-#include "app/commands/commands.hpp"
-#include "bench/flight.hpp"
 #include "app/cli.hpp"
+#include "app/commands/commands.hpp"
 #include "app/paths.hpp"
-#include "skills/drawing.hpp"
+#include "bench/flight.hpp"
+#include "server/agent/drawing.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -143,9 +143,9 @@ int fly(const Args& args) {
             if (a.lastTimings().planned && a.lastPlan().status != planning::PlanStatus::kNoPath)
               frame["search"] = curve(a.lastPlan().search_trajectory);
             if (!a.lastObstacles().empty())
-              frame["predictions"] = skills::predictionsJson(a.lastObstacles());
+              frame["predictions"] = server::predictionsJson(a.lastObstacles());
             if (frames++ % 15 == 0)  // the static map twice a second
-              frame["map"] = skills::occupiedCellsJson(a.perception().localMap());
+              frame["map"] = server::occupiedCellsJson(a.perception().localMap());
             frame["clearance_m"] = w.clearance().to_people_m;
             nlohmann::json ev = nlohmann::json::array();
             for (const auto& e : events)

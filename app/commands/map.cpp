@@ -1,14 +1,14 @@
 // `safeflight map`: flies a scenario with the perception pipeline and writes the
 // global OctoMap (.bt, for octovis) and the local map's occupied voxels.
 
+#include "app/cli.hpp"
 #include "app/commands/commands.hpp"
+#include "app/paths.hpp"
+#include "app/png_io.hpp"
 #include "bench/lane_reference.hpp"
 #include "bench/progress.hpp"
 #include "planner_core/perception/pipeline.hpp"
 #include "planner_core/perception/sim_detector.hpp"
-#include "app/cli.hpp"
-#include "app/paths.hpp"
-#include "app/png_io.hpp"
 #include "sim/world.hpp"
 
 #include <fstream>

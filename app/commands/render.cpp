@@ -1,10 +1,10 @@
 // `safeflight render`: what the UAV's camera sees at a given time, as files a
 // person can open.
 
-#include "planner_core/geometry/pose.hpp"
 #include "app/cli.hpp"
 #include "app/commands/commands.hpp"
 #include "app/png_io.hpp"
+#include "planner_core/geometry/pose.hpp"
 #include "sim/world.hpp"
 
 #include <nlohmann/json.hpp>

@@ -1,13 +1,14 @@
 // `safeflight run` and `safeflight validate`: a mission headless in lockstep
 // with the simulated world, and a script's validation result.
 
-#include "bench/flight.hpp"
 #include "app/cli.hpp"
 #include "app/commands/commands.hpp"
 #include "app/paths.hpp"
+#include "bench/flight.hpp"
 #include "sim/scenario.hpp"
 #include "skills/executor.hpp"
 #include "skills/interpreter.hpp"
+#include "vehicle/sim_vehicle.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -56,13 +57,13 @@ int run(const Args& args) {
   sim::Scenario scenario = sim::loadScenario(paths::resolve(p.get("scenario")));
   if (p.has("vary"))
     scenario = bench::varied(scenario, static_cast<std::uint64_t>(p.getInt("seed")));
-  skills::SimFlightOptions fo;
-  fo.seed = static_cast<std::uint64_t>(p.getInt("seed"));
-  fo.start_landed = !p.has("start-flying");
-  skills::SimFlight flight(scenario, fo);
+  vehicle::SimVehicleOptions vo;
+  vo.seed = static_cast<std::uint64_t>(p.getInt("seed"));
+  vo.start_landed = !p.has("start-flying");
+  vehicle::SimVehicle uav(scenario, vo);
   skills::ExecutorParams ep;
   if (p.has("estop-lands")) ep.estop_action = skills::EstopAction::kLand;
-  skills::MissionExecutor exec(flight, ep);
+  skills::MissionExecutor exec(uav, ep);
   const bool json_out = p.has("json");
   auto say = [&](double t, const std::string& text) {
     if (!json_out && !text.empty()) std::printf("[%6.2f s] %s\n", t, text.c_str());
@@ -72,7 +73,7 @@ int run(const Args& args) {
   nlohmann::json script;
   if (has_say) {
     const skills::Interpretation in =
-        skills::interpret(p.get("say"), flight.info(), exec.snapshot());
+        skills::interpret(p.get("say"), exec.world(), exec.snapshot());
     if (json_out)
       std::cout << nlohmann::json{{"type", "reply"},
                                   {"message", in.reply},
@@ -86,14 +87,14 @@ int run(const Args& args) {
   } else {
     const std::string path = paths::resolve(p.get("script"));
     const std::string text = readFile(path);
-    const auto r = skills::validateScriptText(text, flight.info(), exec.snapshot());
+    const auto r = skills::validateScriptText(text, exec.world(), exec.snapshot());
     if (!r.ok()) {
       std::cerr << path << ": the script is invalid:\n" << skills::toString(r.problems);
       return 1;
     }
     script = nlohmann::json::parse(text);
   }
-  const auto r = skills::validateScript(script, flight.info(), exec.snapshot());
+  const auto r = skills::validateScript(script, exec.world(), exec.snapshot());
   if (!r.ok()) {
     std::cerr << "the script is invalid:\n" << skills::toString(r.problems);
     return 1;
@@ -114,33 +115,33 @@ int run(const Args& args) {
   std::vector<skills::MissionEvent> pending;
   // Events of start() itself (instant first steps) are in the first tick's output.
   double settle_until = -1.0;
-  while (flight.time() < limit) {
-    if (estop_at >= 0 && flight.time() >= estop_at && exec.running()) {
+  while (uav.time() < limit) {
+    if (estop_at >= 0 && uav.time() >= estop_at && exec.running()) {
       exec.emergencyStop();
-      settle_until = flight.time() + 10.0;
+      settle_until = uav.time() + 10.0;
     }
-    if (cancel_at >= 0 && flight.time() >= cancel_at && exec.running()) {
+    if (cancel_at >= 0 && uav.time() >= cancel_at && exec.running()) {
       exec.cancel();
-      settle_until = flight.time() + 3.0;
+      settle_until = uav.time() + 3.0;
     }
-    const bool collided_before = flight.collided();
+    const bool collided_before = uav.collided();
     print(exec.tick());
-    if (flight.collided() && !collided_before && !json_out) {
-      const auto& q = flight.world().uav();
-      std::printf("[%6.2f s] simulator: COLLISION at (%.2f, %.2f, %.2f)\n", flight.time(),
+    if (uav.collided() && !collided_before && !json_out) {
+      const auto& q = uav.world().uav();
+      std::printf("[%6.2f s] simulator: COLLISION at (%.2f, %.2f, %.2f)\n", uav.time(),
                   q.position_m.x(), q.position_m.y(), q.position_m.z());
     }
-    if (!exec.running() && (settle_until < 0 || flight.time() >= settle_until)) break;
+    if (!exec.running() && (settle_until < 0 || uav.time() >= settle_until)) break;
   }
   if (exec.running()) exec.cancel("the run's time limit was reached");
   print(exec.tick());
   const auto& rep = exec.report();
-  const double clearance = flight.minPersonClearance();
+  const double clearance = uav.minPersonClearance();
   if (json_out) {
     nlohmann::json j = rep.toJson();
     j["type"] = "report";
     j["simulator"] = {
-        {"collision", flight.collided()},
+        {"collision", uav.collided()},
         {"min_person_clearance_m", clearance < 1e8 ? nlohmann::json(clearance) : nullptr},
         {"landed", exec.landed()}};
     std::cout << j.dump() << "\n";
@@ -149,11 +150,11 @@ int run(const Args& args) {
                 rep.reason.c_str());
     if (clearance < 1e8)
       std::printf("simulator: %s, min clearance to people %.2f m\n",
-                  flight.collided() ? "COLLISION" : "no collision", clearance);
+                  uav.collided() ? "COLLISION" : "no collision", clearance);
     else
-      std::printf("simulator: %s\n", flight.collided() ? "COLLISION" : "no collision");
+      std::printf("simulator: %s\n", uav.collided() ? "COLLISION" : "no collision");
   }
-  if (flight.collided()) return 3;
+  if (uav.collided()) return 3;
   return rep.status == skills::MissionStatus::kSucceeded ? 0 : 1;
 }
 
@@ -183,7 +184,7 @@ int validate(const Args& args) {
   if (!p.parse(rest, std::cout)) return 0;
   if (file.empty()) throw cli::UsageError("give the script FILE to validate");
   const sim::Scenario scenario = sim::loadScenario(paths::resolve(p.get("scenario")));
-  const skills::WorldInfo world = skills::worldInfo(scenario);
+  const skills::WorldInfo world = skills::worldInfo(vehicle::siteOf(scenario));
   skills::VehicleSnapshot v;
   v.flying = p.has("flying");
   v.position_m = scenario.start.position_m;

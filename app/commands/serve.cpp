@@ -1,12 +1,12 @@
 // `safeflight serve`: the agent server (docs/server.md, docs/api.md) over the
 // simulated world.
 
-#include "server/agent/agent.hpp"
-#include "server/agent/http_api.hpp"
-#include "server/agent/log.hpp"
 #include "app/cli.hpp"
 #include "app/commands/commands.hpp"
 #include "app/paths.hpp"
+#include "server/agent/agent.hpp"
+#include "server/agent/http_api.hpp"
+#include "server/agent/log.hpp"
 #include "sim/scenario.hpp"
 
 #include <atomic>

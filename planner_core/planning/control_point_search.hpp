@@ -30,8 +30,10 @@ struct SearchParams {
   double velocity_resolution_mps = 0.4;
   double finish_radius_m = 2.5;  ///< within this of the goal, try to end the curve there
   int max_finish_points = 8;     ///< control points the ending may insert before the goal
-  int max_expansions = 2500;  ///< the budget; deterministic, so a seed gives the same flight anywhere
-  double max_time_s = 0.25 * util::kWallClockScale;  ///< wall-clock safety net only (a slow machine must not change results)
+  int max_expansions =
+      2500;  ///< the budget; deterministic, so a seed gives the same flight anywhere
+  double max_time_s = 0.25 * util::kWallClockScale;  ///< wall-clock safety net only (a slow machine
+                                                     ///< must not change results)
   int max_segments = 60;
 };
 

@@ -25,7 +25,7 @@ struct OptimizerParams {
   double collision_weight = 20.0;  ///< on sum (d_safe - d)^2 over control points closer than d_safe
   double collision_distance_m = 0.5;  ///< d_safe: wanted distance from the control points to walls
   double pair_distance_m = 1.5;  ///< only segments within this of an obstacle prism get a plane
-  int max_evaluations = 300;  ///< the budget; deterministic
+  int max_evaluations = 300;     ///< the budget; deterministic
   double max_time_s = 0.25 * util::kWallClockScale;  ///< wall-clock safety net only
   double constraint_tolerance = 1e-3;
 };

@@ -1,7 +1,7 @@
 #include "server/agent/agent.hpp"
 
+#include "server/agent/drawing.hpp"
 #include "server/agent/log.hpp"
-#include "skills/drawing.hpp"
 #include "skills/feedback.hpp"
 #include "skills/interpreter.hpp"
 
@@ -120,9 +120,10 @@ Agent::Agent(const ServerConfig& config, const sim::Scenario& scenario,
     vehicle = store_->vehicle();
     if (vehicle && vehicle->value("scenario", "") != scenario_.name) vehicle.reset();
   }
-  skills::SimFlightOptions fo;
+  vehicle::SimVehicleOptions fo;
   fo.seed = config_.seed;
   fo.start_landed = true;
+  fo.battery = config_.safety.battery;
   if (vehicle) {
     // Where it was last seen; in the air only if it was flying and the flight
     // controller's server-loss action is to hold.
@@ -132,26 +133,26 @@ Agent::Agent(const ServerConfig& config, const sim::Scenario& scenario,
     fo.start_landed =
         vehicle->value("landed", true) || config_.server_loss_action == "land" || p.z() < 0.1;
   }
-  flight_ = std::make_unique<skills::SimFlight>(scenario_, fo);
+  flight_ = std::make_unique<vehicle::SimVehicle>(scenario_, fo);
   skills::ExecutorParams ep;
   ep.estop_action =
       config_.estop_action == "land" ? skills::EstopAction::kLand : skills::EstopAction::kHold;
   ep.safety = config_.safety;
   exec_ = std::make_unique<skills::MissionExecutor>(*flight_, ep);
   world_static_ = worldStatic();
-  skills_ = {{"skills", skills::libraryJson(&flight_->info())},
-             {"script_schema", skills::scriptSchema(&flight_->info(), config_.limits.script)}};
+  skills_ = {{"skills", skills::libraryJson(&exec_->world())},
+             {"script_schema", skills::scriptSchema(&exec_->world(), config_.limits.script)}};
   if (vehicle) {
     exec_->setHome(vec3((*vehicle)["home_m"], exec_->snapshot().home_m));
     if ((*vehicle)["battery_percent"].is_number())
-      exec_->battery().setPercent((*vehicle)["battery_percent"].get<double>());
+      flight_->setBatteryPercent((*vehicle)["battery_percent"].get<double>());
   }
   if (store_) {
     std::lock_guard lock(m_);
     recoverLocked(vehicle);
   }
   try {
-    transcriber_ = makeTranscriber(config_.voice, flight_->info());
+    transcriber_ = makeTranscriber(config_.voice, exec_->world());
   } catch (const TranscriberError& e) {
     transcriber_error_ = e.what();
     log(std::string("voice is off: ") + e.what());
@@ -244,7 +245,7 @@ void Agent::saveVehicleLocked() {
                          {"yaw_rad", v.yaw_rad},
                          {"landed", !v.flying},
                          {"home_m", {v.home_m.x(), v.home_m.y(), v.home_m.z()}},
-                         {"battery_percent", exec_->battery().percent()},
+                         {"battery_percent", flight_->battery().percent},
                          {"mission", running_id_},
                          {"t_s", flight_->time()},
                          {"saved_at", utcNow()}});
@@ -372,7 +373,7 @@ void Agent::finishRecordLocked(MissionRecord& r) {
 
 ChatContext Agent::contextLocked() const {
   ChatContext c;
-  c.world = &flight_->info();
+  c.world = &exec_->world();
   c.vehicle = exec_->snapshot();
   c.limits = config_.limits.script;
   c.vehicle_text = vehicleTextLocked();
@@ -406,7 +407,7 @@ json Agent::missionBriefLocked() const {
 json Agent::tracksLocked() const {
   json out = json::array();
   const double t = flight_->time();
-  for (const auto& tr : flight_->pilot().perception().tracker().tracks()) {
+  for (const auto& tr : flight_->tracks()) {
     if (tr.status != perception::TrackStatus::kConfirmed) continue;
     out.push_back({{"id", tr.id},
                    {"class", tr.class_id == perception::kClassPerson ? "person" : "unknown"},
@@ -439,35 +440,34 @@ json Agent::telemetry() const {
 json Agent::telemetryLocked() const {
   const auto s = flight_->state();
   const bool landed = exec_->landed();
-  const auto& pilot = flight_->pilot();
-  const auto goal = pilot.mode() == autopilot::Mode::kIdle ? std::nullopt : pilot.goal();
+  const vehicle::Vehicle& v = *flight_;
+  const auto goal = v.mode() == autopilot::Mode::kIdle ? std::nullopt : v.goal();
   const sim::Clearance clearance = flight_->clearance();
   auto finite = [](double v) { return v < 1e8 ? json(v) : json(nullptr); };
   // A plan is drawn while it is being flown, not after (nor on the ground).
   const bool live_plan =
-      !landed && !pilot.trajectory().empty() && pilot.trajectory().endTime() > flight_->time();
-  return {
-      {"type", "telemetry"},
-      {"t_s", flight_->time()},
-      {"mode", exec_->running() ? "mission"
-               : landed         ? "landed"
-                                : "hovering"},
-      {"position_m", xyz(s.position_m)},
-      {"velocity_mps", xyz(s.velocity_mps)},
-      {"yaw_deg", deg(s.yaw_rad)},
-      {"autopilot", autopilot::to_string(flight_->pilot().mode())},
-      {"mission", missionBriefLocked()},
-      {"tracks", tracksLocked()},
-      {"goal_m", goal ? xyz(*goal) : json(nullptr)},
-      {"plan", live_plan ? json{{"trajectory", skills::curveJson(pilot.trajectory())},
-                                {"search", skills::curveJson(pilot.lastPlan().search_trajectory)}}
-                         : json{{"trajectory", nullptr}, {"search", nullptr}}},
-      {"predictions", skills::predictionsJson(pilot.lastObstacles())},
-      {"sim",
-       {{"note", "ground truth of the simulator"},
-        {"clearance_to_people_m", finite(clearance.to_people_m)},
-        {"min_clearance_to_people_m", finite(flight_->minPersonClearance())},
-        {"collided", flight_->collided()}}}};
+      !landed && !v.trajectory().empty() && v.trajectory().endTime() > flight_->time();
+  return {{"type", "telemetry"},
+          {"t_s", flight_->time()},
+          {"mode", exec_->running() ? "mission"
+                   : landed         ? "landed"
+                                    : "hovering"},
+          {"position_m", xyz(s.position_m)},
+          {"velocity_mps", xyz(s.velocity_mps)},
+          {"yaw_deg", deg(s.yaw_rad)},
+          {"autopilot", autopilot::to_string(v.mode())},
+          {"mission", missionBriefLocked()},
+          {"tracks", tracksLocked()},
+          {"goal_m", goal ? xyz(*goal) : json(nullptr)},
+          {"plan", live_plan ? json{{"trajectory", server::curveJson(v.trajectory())},
+                                    {"search", server::curveJson(v.searchTrajectory())}}
+                             : json{{"trajectory", nullptr}, {"search", nullptr}}},
+          {"predictions", server::predictionsJson(v.predictedObstacles())},
+          {"sim",
+           {{"note", "ground truth of the simulator"},
+            {"clearance_to_people_m", finite(clearance.to_people_m)},
+            {"min_clearance_to_people_m", finite(flight_->minPersonClearance())},
+            {"collided", flight_->collided()}}}};
 }
 
 json Agent::map() const {
@@ -475,8 +475,7 @@ json Agent::map() const {
   {
     std::lock_guard lock(m_);
     if (!map_ || map_t_ != flight_->time()) {
-      map_ = std::make_shared<const json>(
-          skills::occupiedCellsJson(flight_->pilot().perception().localMap()));
+      map_ = std::make_shared<const json>(server::occupiedCellsJson(flight_->localMap()));
       map_t_ = flight_->time();
     }
     m = map_;
@@ -502,8 +501,8 @@ json Agent::stateExtrasLocked() const {
   json j;
   j["time_s"] = flight_->time();
   j["speed_mps"] = flight_->state().velocity_mps.norm();
-  j["battery"] = {{"percent", exec_->battery().percent()},
-                  {"power_w", exec_->battery().powerW()},
+  j["battery"] = {{"percent", flight_->battery().percent},
+                  {"power_w", flight_->battery().power_w},
                   {"simulated", true}};
   j["failsafes"] = exec_->failsafesJson();
   j["store"] = store_ ? json{{"ok", !store_failed_}} : json(nullptr);
@@ -525,7 +524,7 @@ json Agent::worldStatic() const {
   for (const auto& l : scenario_.landmarks)
     landmarks.push_back(
         {{"name", l.name}, {"position_m", xyz(l.position_m)}, {"description", l.description}});
-  const auto& info = flight_->info();
+  const auto& info = exec_->world();
   return {
       {"scenario", scenario_.name},
       {"description", scenario_.description},
@@ -615,7 +614,7 @@ ApiReply Agent::chat(const std::string& text, const std::string& source) {
   // context copied above, so it runs outside the lock: the flight loop and the
   // other requests go on meanwhile.
   const skills::Interpretation in =
-      skills::interpret(text, flight_->info(), ctx.vehicle, ctx.limits);
+      skills::interpret(text, exec_->world(), ctx.vehicle, ctx.limits);
   {
     std::lock_guard lock(m_);
     if (in.stop) {
@@ -725,7 +724,7 @@ ApiReply Agent::startLocked(const json& script, const std::string& source,
     return refuse(
         errorReply(409, "busy", "mission " + running_id_ + " is running; cancel it first or wait"));
   const auto v =
-      skills::validateScript(script, flight_->info(), exec_->snapshot(), config_.limits.script);
+      skills::validateScript(script, exec_->world(), exec_->snapshot(), config_.limits.script);
   if (!v.ok())
     return refuse(errorReply(422, "validation_failed",
                              "the script is invalid (" + std::to_string(v.problems.size()) +

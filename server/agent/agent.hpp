@@ -17,6 +17,7 @@
 #include "server/agent/transcriber.hpp"
 #include "sim/scenario.hpp"
 #include "skills/executor.hpp"
+#include "vehicle/sim_vehicle.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -165,7 +166,7 @@ class Agent {
   bool store_failed_ = false;            ///< a write failed: said once, then flying on
   Recovery recovery_;
   double vehicle_saved_t_ = -1e9;
-  std::unique_ptr<skills::SimFlight> flight_;
+  std::unique_ptr<vehicle::SimVehicle> flight_;
   std::unique_ptr<skills::MissionExecutor> exec_;
   std::deque<MissionRecord> records_;  ///< oldest first
   std::string running_id_;             ///< the record the executor's mission writes to

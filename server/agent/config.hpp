@@ -66,7 +66,7 @@ struct ServerConfig {
   std::string token;  ///< bearer token; required when host is not loopback
   std::string scenario = "scenarios/corridor.json";
   std::uint64_t seed = 1;
-  double sim_speed = 1.0;             ///< simulated seconds per wall-clock second
+  double sim_speed = 1.0;  ///< simulated seconds per wall-clock second
   /// The SQLite store (safeflight.db: missions, events, the vehicle's last
   /// state) and a JSON file per finished mission; nothing kept when empty.
   std::string data_dir;
@@ -75,7 +75,7 @@ struct ServerConfig {
   /// controller's offboard-loss failsafe): on restart it is found hovering
   /// where it was last seen (hold) or landed below it (land).
   std::string server_loss_action = "hold";
-  std::string web_dir = "web";        ///< the page served at / (none when empty)
+  std::string web_dir = "web";  ///< the page served at / (none when empty)
   LlmConfig llm;
   VoiceConfig voice;
   LimitsConfig limits;

@@ -10,7 +10,8 @@ std::variant<json, ApiReply> decodeJsonObject(std::string_view body, std::size_t
     return errorReply(
         413, "payload_too_large",
         "the request body is larger than the server's limit (" + std::to_string(limit) + " bytes)");
-  if (body.empty()) return errorReply(400, "malformed_json", "the body must be a JSON object; it is empty");
+  if (body.empty())
+    return errorReply(400, "malformed_json", "the body must be a JSON object; it is empty");
   json j;
   try {
     j = json::parse(body);
@@ -50,9 +51,9 @@ std::variant<std::string, ApiReply> decodeChatRequest(std::string_view body,
   if (text.find_first_not_of(" \t\r\n") == std::string::npos)
     return errorReply(400, "invalid_request", "\"text\" is empty: say what the drone should do");
   if (text.size() > limits.max_text_chars)
-    return errorReply(400, "invalid_request",
-                      "\"text\" is longer than " + std::to_string(limits.max_text_chars) +
-                          " characters");
+    return errorReply(
+        400, "invalid_request",
+        "\"text\" is longer than " + std::to_string(limits.max_text_chars) + " characters");
   return text;
 }
 
@@ -67,9 +68,9 @@ std::variant<json, ApiReply> decodeMissionRequest(std::string_view body,
         json::array({{{"path", "/script"}, {"message", "is required and must be an object"}}}));
   json script = std::move(j["script"]);
   if (script.dump(-1, ' ', false, json::error_handler_t::replace).size() > limits.script.max_bytes)
-    return errorReply(413, "payload_too_large",
-                      "the script is larger than " + std::to_string(limits.script.max_bytes) +
-                          " bytes");
+    return errorReply(
+        413, "payload_too_large",
+        "the script is larger than " + std::to_string(limits.script.max_bytes) + " bytes");
   return script;
 }
 
@@ -78,8 +79,7 @@ std::variant<std::int64_t, ApiReply> decodeLastEventId(const std::string& text) 
     std::string shown = text.substr(0, 40);
     return errorReply(400, "invalid_request",
                       "Last-Event-ID must be a non-negative whole number (got \"" +
-                          json(shown).dump(-1, ' ', false, json::error_handler_t::replace) +
-                          "\")");
+                          json(shown).dump(-1, ' ', false, json::error_handler_t::replace) + "\")");
   };
   if (text.empty() || text.size() > 18) return bad();
   std::int64_t v = 0;

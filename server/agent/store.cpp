@@ -112,8 +112,9 @@ void MissionStore::saveMission(const std::string& id, std::int64_t seq, const st
 }
 
 std::vector<json> MissionStore::missions(std::size_t limit) const {
-  Stmt s(prepare("SELECT record FROM (SELECT record, seq FROM missions ORDER BY seq DESC LIMIT ?) "
-                 "ORDER BY seq"));
+  Stmt s(
+      prepare("SELECT record FROM (SELECT record, seq FROM missions ORDER BY seq DESC LIMIT ?) "
+              "ORDER BY seq"));
   sqlite3_bind_int64(s.get(), 1, static_cast<sqlite3_int64>(limit));
   std::vector<json> out;
   while (sqlite3_step(s.get()) == SQLITE_ROW)
@@ -139,8 +140,9 @@ std::vector<json> MissionStore::missionEvents(const std::string& id, std::size_t
 }
 
 std::vector<StoredEvent> MissionStore::lastEvents(std::size_t n) const {
-  Stmt s(prepare("SELECT id, type, data FROM (SELECT id, type, data FROM events ORDER BY id DESC "
-                 "LIMIT ?) ORDER BY id"));
+  Stmt s(
+      prepare("SELECT id, type, data FROM (SELECT id, type, data FROM events ORDER BY id DESC "
+              "LIMIT ?) ORDER BY id"));
   sqlite3_bind_int64(s.get(), 1, static_cast<sqlite3_int64>(n));
   std::vector<StoredEvent> out;
   while (sqlite3_step(s.get()) == SQLITE_ROW)

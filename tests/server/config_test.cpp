@@ -2,10 +2,10 @@
 // checking with clear messages, and what must not start.
 
 #include "server/agent/config.hpp"
-#include "server/agent/provider.hpp"
 #include "app/commands/commands.hpp"
+#include "server/agent/provider.hpp"
 #include "sim/scenario.hpp"
-#include "skills/sim_flight.hpp"
+#include "vehicle/sim_vehicle.hpp"
 
 #include <gtest/gtest.h>
 
@@ -126,8 +126,8 @@ TEST(ServerConfig, RedactedHidesSecrets) {
 TEST(Prompts, TheExamplesAreValidScripts) {
   const Prompts p = loadPrompts(std::string(SAFEFLIGHT_SOURCE_DIR) + "/prompts");
   for (const char* scenario : {"corridor", "scene2"}) {
-    const auto world = skills::worldInfo(
-        sim::loadScenario(std::string(SAFEFLIGHT_SOURCE_DIR) + "/scenarios/" + scenario + ".json"));
+    const auto world = skills::worldInfo(vehicle::siteOf(sim::loadScenario(
+        std::string(SAFEFLIGHT_SOURCE_DIR) + "/scenarios/" + scenario + ".json")));
     for (const auto& ex : p.examples) {
       if (!ex.contains("script")) continue;
       skills::VehicleSnapshot v;
@@ -143,8 +143,8 @@ TEST(Prompts, TheExamplesAreValidScripts) {
 
 TEST(Prompts, TheSystemPromptIsFilledIn) {
   const Prompts p = loadPrompts(std::string(SAFEFLIGHT_SOURCE_DIR) + "/prompts");
-  const auto world = skills::worldInfo(
-      sim::loadScenario(std::string(SAFEFLIGHT_SOURCE_DIR) + "/scenarios/scene2.json"));
+  const auto world = skills::worldInfo(vehicle::siteOf(
+      sim::loadScenario(std::string(SAFEFLIGHT_SOURCE_DIR) + "/scenarios/scene2.json")));
   ChatContext ctx;
   ctx.world = &world;
   ctx.vehicle_text = "Landed at (0.0, 0.0, 0.0).";

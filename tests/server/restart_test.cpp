@@ -10,10 +10,10 @@
 
 #include <gtest/gtest.h>
 
-#include <csignal>
-#include <filesystem>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <csignal>
+#include <filesystem>
 
 namespace sf::server::testing {
 namespace {
@@ -138,8 +138,9 @@ TEST(Restart, MissionsEventsAndTheStreamSurviveAndTheRunningOneIsInterrupted) {
   const auto state = s.get("/api/v1/state").second;
   EXPECT_EQ(state["mode"], "hovering");
   EXPECT_GT(s.agent().truth().position_m.z(), 0.8);
-  const auto [st, body] = s.post("/api/v1/missions", {{"script", json::parse(
-      R"({"version": 1, "steps": [{"skill": "land"}]})")}});
+  const auto [st, body] =
+      s.post("/api/v1/missions",
+             {{"script", json::parse(R"({"version": 1, "steps": [{"skill": "land"}]})")}});
   EXPECT_EQ(st, 201) << body.dump();
   EXPECT_EQ(body["mission"]["id"], "m-3");  // numbering goes on too
   std::filesystem::remove_all(dir);
@@ -242,17 +243,18 @@ std::pair<int, json> call(int port, const std::string& method, const std::string
                           const json& body = nullptr) {
   httplib::Client c("127.0.0.1", port);
   c.set_read_timeout(10, 0);
-  auto r = method == "GET" ? c.Get(path.c_str())
-                           : c.Post(path.c_str(), body.dump(), "application/json");
+  auto r =
+      method == "GET" ? c.Get(path.c_str()) : c.Post(path.c_str(), body.dump(), "application/json");
   if (!r) return {0, nullptr};
   return {r->status, json::parse(r->body, nullptr, false)};
 }
 
 TEST(Restart, AServerKilledMidMissionRecordsItAsInterruptedOnRestart) {
   const std::string dir = freshDir("kill");
-  const std::vector<std::string> args = {"serve",       "--port",     "0",   "--data-dir",
-                                         dir,           "--sim-speed", "4", "--scenario",
-                                         kSource + "/scenarios/corridor.json"};
+  const std::vector<std::string> args = {
+      "serve",      "--port",     "0",
+      "--data-dir", dir,          "--sim-speed",
+      "4",          "--scenario", kSource + "/scenarios/corridor.json"};
   std::string id;
   double x_at_kill = 0;
   {

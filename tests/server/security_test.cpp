@@ -9,12 +9,12 @@
 #include <gtest/gtest.h>
 
 #include <arpa/inet.h>
-#include <fstream>
 #include <netinet/in.h>
-#include <regex>
-#include <sstream>
 #include <sys/socket.h>
 #include <unistd.h>
+#include <fstream>
+#include <regex>
+#include <sstream>
 
 namespace sf::server::testing {
 namespace {
@@ -26,8 +26,8 @@ TEST(Security, TokenComparisonIsRightForEveryLengthAndPosition) {
   EXPECT_FALSE(constantTimeEquals("", token));
   EXPECT_TRUE(constantTimeEquals("", ""));
   for (std::size_t n = 0; n <= token.size() + 1; ++n) {
-    const std::string prefix = token.substr(0, std::min(n, token.size())) +
-                               (n > token.size() ? "!" : "");
+    const std::string prefix =
+        token.substr(0, std::min(n, token.size())) + (n > token.size() ? "!" : "");
     EXPECT_EQ(constantTimeEquals(prefix, token), prefix == token) << n;
   }
   for (std::size_t i = 0; i < token.size(); ++i) {
@@ -115,7 +115,8 @@ class StalledClient {
     a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
     connected_ = ::connect(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
     const std::string req = "GET /api/v1/events HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n";
-    if (connected_) connected_ = ::send(fd_, req.data(), req.size(), 0) == static_cast<ssize_t>(req.size());
+    if (connected_)
+      connected_ = ::send(fd_, req.data(), req.size(), 0) == static_cast<ssize_t>(req.size());
   }
   ~StalledClient() { ::close(fd_); }
   bool connected() const { return connected_; }

@@ -6,7 +6,7 @@
 #include "server/agent/transcriber.hpp"
 #include "server_fixture.hpp"
 #include "skills/interpreter.hpp"
-#include "skills/sim_flight.hpp"
+#include "vehicle/sim_vehicle.hpp"
 
 #include <cmath>
 #include <fstream>
@@ -126,7 +126,8 @@ TEST(WordErrorRate, CountsEditsLikeABruteForceAlignment) {
 }
 
 skills::WorldInfo corridorWorld() {
-  return skills::worldInfo(sim::loadScenario(kSource + "/scenarios/corridor.json"));
+  return skills::worldInfo(
+      vehicle::siteOf(sim::loadScenario(kSource + "/scenarios/corridor.json")));
 }
 
 TEST(CommandGrammar, UsesOnlyDictionaryWordsAndTheWorldsPlaces) {

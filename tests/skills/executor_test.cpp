@@ -5,6 +5,7 @@
 
 #include "skills/executor.hpp"
 #include "sim/scenario.hpp"
+#include "vehicle/sim_vehicle.hpp"
 
 #include <gtest/gtest.h>
 
@@ -34,7 +35,7 @@ struct MissionRun {
 
 /// Ticks until the mission ends or `seconds` of simulated time pass; `at` is
 /// called every tick with the time since the start.
-MissionRun runMission(MissionExecutor& exec, SimFlight& flight, double seconds,
+MissionRun runMission(MissionExecutor& exec, vehicle::SimVehicle& flight, double seconds,
                       const std::function<void(double)>& at = {}) {
   MissionRun r;
   const double t0 = flight.time();
@@ -52,7 +53,7 @@ TEST(Executor, CorridorMissionWithAPersonWalkingTowardTheDrone) {
   // count the people, land": the pedestrian of corridor.json walks toward the
   // UAV from x = 12.
   const sim::Scenario s = corridor();
-  SimFlight flight(s);
+  vehicle::SimVehicle flight(s);
   MissionExecutor exec(flight);
   ASSERT_TRUE(exec.landed());
   const auto steps = stepsOf(json::parse(R"({"version": 1, "steps": [
@@ -61,7 +62,7 @@ TEST(Executor, CorridorMissionWithAPersonWalkingTowardTheDrone) {
       {"skill": "count", "class": "person", "as": "people"},
       {"skill": "report", "text": "I counted {people} people."},
       {"skill": "land"}]})"),
-                             flight.info(), exec.snapshot());
+                             exec.world(), exec.snapshot());
   ASSERT_TRUE(exec.start("m1", steps));
   const MissionRun r = runMission(exec, flight, 120.0);
   EXPECT_EQ(exec.status(), MissionStatus::kSucceeded) << exec.report().reason;
@@ -98,14 +99,14 @@ sim::Scenario emptyCorridor() {
 // control, so it must not evade; the vehicle stays where it landed.
 TEST(Executor, ALandedVehicleDoesNotEvade) {
   const sim::Scenario s = corridor();
-  SimFlight flight(s);
+  vehicle::SimVehicle flight(s);
   MissionExecutor exec(flight);
   // Land on the walker's line (y = 0, x 3..12), then let them walk by.
   const auto steps = stepsOf(json::parse(R"({"version": 1, "steps": [
       {"skill": "takeoff", "altitude_m": 1.0},
       {"skill": "goto", "x_m": 2.5, "y_m": 0.0},
       {"skill": "land"}]})"),
-                             flight.info(), exec.snapshot());
+                             exec.world(), exec.snapshot());
   ASSERT_TRUE(exec.start("m-1", steps));
   const MissionRun run = runMission(exec, flight, 60.0);
   ASSERT_EQ(exec.status(), MissionStatus::kSucceeded);
@@ -120,11 +121,11 @@ TEST(Executor, ALandedVehicleDoesNotEvade) {
 }
 
 TEST(Executor, CancelMidFlightBrakesAndHovers) {
-  SimFlight flight(emptyCorridor());
+  vehicle::SimVehicle flight(emptyCorridor());
   MissionExecutor exec(flight);
   ASSERT_TRUE(exec.start("m", stepsOf(json::parse(R"({"version": 1, "steps": [
       {"skill": "takeoff"}, {"skill": "goto", "landmark": "end_of_corridor"}]})"),
-                                      flight.info(), exec.snapshot())));
+                                      exec.world(), exec.snapshot())));
   runMission(exec, flight, 6.0, [&](double t) {
     if (t >= 5.0 && exec.running()) exec.cancel();
   });
@@ -145,13 +146,13 @@ TEST(Executor, CancelMidFlightBrakesAndHovers) {
 
 TEST(Executor, EmergencyStopHoldsOrLandsAsConfigured) {
   for (const EstopAction action : {EstopAction::kHold, EstopAction::kLand}) {
-    SimFlight flight(emptyCorridor());
+    vehicle::SimVehicle flight(emptyCorridor());
     ExecutorParams params;
     params.estop_action = action;
     MissionExecutor exec(flight, params);
     ASSERT_TRUE(exec.start("m", stepsOf(json::parse(R"({"version": 1, "steps": [
         {"skill": "takeoff"}, {"skill": "goto", "landmark": "end_of_corridor"}, {"skill": "land"}]})"),
-                                        flight.info(), exec.snapshot())));
+                                        exec.world(), exec.snapshot())));
     runMission(exec, flight, 5.0, [&](double t) {
       if (t >= 4.5 && exec.running()) exec.emergencyStop();
     });
@@ -172,7 +173,7 @@ TEST(Executor, EmergencyStopHoldsOrLandsAsConfigured) {
 }
 
 TEST(Executor, EmergencyStopIsAcceptedWithNoMission) {
-  SimFlight flight(emptyCorridor());
+  vehicle::SimVehicle flight(emptyCorridor());
   MissionExecutor exec(flight);
   exec.emergencyStop();
   const MissionRun r = runMission(exec, flight, 1.0, [](double) {});
@@ -181,12 +182,12 @@ TEST(Executor, EmergencyStopIsAcceptedWithNoMission) {
 }
 
 TEST(Executor, OneMissionAtATime) {
-  SimFlight flight(emptyCorridor());
+  vehicle::SimVehicle flight(emptyCorridor());
   MissionExecutor exec(flight);
   const auto steps = stepsOf(
       json::parse(
           R"({"version": 1, "steps": [{"skill": "takeoff"}, {"skill": "hover", "duration_s": 2}]})"),
-      flight.info(), exec.snapshot());
+      exec.world(), exec.snapshot());
   ASSERT_TRUE(exec.start("a", steps));
   EXPECT_FALSE(exec.start("b", steps));
   EXPECT_EQ(exec.report().id, "a");
@@ -200,13 +201,13 @@ TEST(Executor, AStepThatCannotBeDoneFailsAndTheVehicleHovers) {
   sim::Scenario s = emptyCorridor();
   s.statics.push_back(
       {"blocking_wall", sim::ObjectClass::kWall, {{7.0, -2.0, 0.0}, {7.3, 2.0, 3.0}}});
-  SimFlight flight(s);
+  vehicle::SimVehicle flight(s);
   ExecutorParams params;
   params.safety.planner_timeout_s = 4.0;
   MissionExecutor exec(flight, params);
   ASSERT_TRUE(exec.start("m", stepsOf(json::parse(R"({"version": 1, "steps": [
       {"skill": "takeoff"}, {"skill": "goto", "landmark": "end_of_corridor"}, {"skill": "land"}]})"),
-                                      flight.info(), exec.snapshot())));
+                                      exec.world(), exec.snapshot())));
   const MissionRun r = runMission(exec, flight, 90.0);
   ASSERT_EQ(exec.status(), MissionStatus::kFailed);
   EXPECT_NE(exec.report().reason.find("goto"), std::string::npos) << exec.report().reason;
@@ -219,7 +220,7 @@ TEST(Executor, AStepThatCannotBeDoneFailsAndTheVehicleHovers) {
 }
 
 TEST(Executor, TurnScanAndRelativeMoves) {
-  SimFlight flight(emptyCorridor());
+  vehicle::SimVehicle flight(emptyCorridor());
   MissionExecutor exec(flight);
   ASSERT_TRUE(exec.start("m", stepsOf(json::parse(R"({"version": 1, "steps": [
       {"skill": "takeoff", "altitude_m": 1.5},
@@ -228,7 +229,7 @@ TEST(Executor, TurnScanAndRelativeMoves) {
       {"skill": "move", "direction": "forward", "distance_m": 1},
       {"skill": "scan", "sweep_deg": 360},
       {"skill": "count", "as": "n"}]})"),
-                                      flight.info(), exec.snapshot())));
+                                      exec.world(), exec.snapshot())));
   runMission(exec, flight, 90.0);
   ASSERT_EQ(exec.status(), MissionStatus::kSucceeded) << exec.report().reason;
   const auto& q = flight.world().uav();
@@ -241,11 +242,11 @@ TEST(Executor, TurnScanAndRelativeMoves) {
 
 TEST(Executor, SameSeedSameMission) {
   auto once = [] {
-    SimFlight flight(corridor());
+    vehicle::SimVehicle flight(corridor());
     MissionExecutor exec(flight);
     exec.start("m", stepsOf(json::parse(R"({"version": 1, "steps": [{"skill": "takeoff"},
         {"skill": "goto", "landmark": "middle_of_corridor"}]})"),
-                            flight.info(), exec.snapshot()));
+                            exec.world(), exec.snapshot()));
     std::string log;
     for (const auto& e : runMission(exec, flight, 60.0).events) log += e.toJson().dump() + "\n";
     return log;

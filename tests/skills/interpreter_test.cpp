@@ -3,7 +3,7 @@
 
 #include "skills/interpreter.hpp"
 #include "sim/scenario.hpp"
-#include "skills/sim_flight.hpp"
+#include "vehicle/sim_vehicle.hpp"
 
 #include <gtest/gtest.h>
 
@@ -130,7 +130,7 @@ class InterpreterTable : public ::testing::Test {
   void SetUp() override {
     const sim::Scenario s =
         sim::loadScenario(std::string(SAFEFLIGHT_SOURCE_DIR) + "/scenarios/corridor.json");
-    world_ = worldInfo(s);
+    world_ = worldInfo(vehicle::siteOf(s));
     landed_.position_m = {0.5, 0.0, 0.0};
     landed_.home_m = landed_.position_m;
     flying_ = landed_;

@@ -8,6 +8,7 @@
 #include "skills/safety.hpp"
 #include "sim/scenario.hpp"
 #include "skills/executor.hpp"
+#include "vehicle/sim_vehicle.hpp"
 
 #include <gtest/gtest.h>
 
@@ -156,8 +157,8 @@ TEST(SafetyMonitor, BatteryLowThenCriticalEachOnce) {
 }
 
 TEST(SimBattery, EnergyDrawnAndCharged) {
-  BatteryParams p;  // 60 Wh, 180 W hovering, +6 W per (m/s)^2
-  SimBattery b(p);
+  vehicle::BatteryParams p;  // 60 Wh, 180 W hovering, +6 W per (m/s)^2
+  vehicle::SimBattery b(p);
   for (int i = 0; i < 600; ++i) b.update(0.1, true, 0.0);  // a minute hovering: 3 Wh
   EXPECT_NEAR(b.percent(), 95.0, 1e-9);
   for (int i = 0; i < 600; ++i) b.update(0.1, true, 2.0);  // at 2 m/s: 204 W, 3.4 Wh
@@ -214,8 +215,9 @@ sim::Scenario emptyCorridor() {
   return s;
 }
 
-std::vector<Step> stepsOf(const char* script, const SimFlight& f, const MissionExecutor& e) {
-  const auto r = validateScript(json::parse(script), f.info(), e.snapshot());
+std::vector<Step> stepsOf(const char* script, const vehicle::SimVehicle&,
+                          const MissionExecutor& e) {
+  const auto r = validateScript(json::parse(script), e.world(), e.snapshot());
   EXPECT_TRUE(r.ok()) << toString(r.problems);
   return r.steps;
 }
@@ -231,7 +233,7 @@ struct Flown {
 };
 
 /// Ticks for `seconds` of simulated time, calling `at` with the time since the start.
-Flown fly(MissionExecutor& exec, SimFlight& flight, double seconds,
+Flown fly(MissionExecutor& exec, vehicle::SimVehicle& flight, double seconds,
           const std::function<void(double)>& at = {}) {
   Flown r;
   const double t0 = flight.time();
@@ -244,7 +246,7 @@ Flown fly(MissionExecutor& exec, SimFlight& flight, double seconds,
 }
 
 TEST(Failsafe, NoDepthFramesBrakeAndHoverThenTheMissionResumes) {
-  SimFlight f2(emptyCorridor());
+  vehicle::SimVehicle f2(emptyCorridor());
   MissionExecutor e2(f2);
   ASSERT_TRUE(e2.start("m", stepsOf(R"({"version": 1, "steps": [{"skill": "takeoff"},
       {"skill": "goto", "landmark": "end_of_corridor"}, {"skill": "land"}]})",
@@ -289,10 +291,11 @@ TEST(Failsafe, NoDepthFramesBrakeAndHoverThenTheMissionResumes) {
 }
 
 TEST(Failsafe, BatteryLowReturnsHomeAndLandsThenRefusesToFly) {
-  SimFlight flight(emptyCorridor());
   ExecutorParams params;
-  params.safety.battery.initial_percent = 30.6;  // about 7 s of flight above 30 %
-  params.safety.battery.charge_percent_per_min = 0.0;
+  vehicle::SimVehicleOptions vo;
+  vo.battery.initial_percent = 30.6;  // about 7 s of flight above 30 %
+  vo.battery.charge_percent_per_min = 0.0;
+  vehicle::SimVehicle flight(emptyCorridor(), vo);
   MissionExecutor exec(flight, params);
   const Eigen::Vector3d home = flight.world().uav().position_m;
   ASSERT_TRUE(exec.start("m", stepsOf(R"({"version": 1, "steps": [{"skill": "takeoff"},
@@ -322,11 +325,12 @@ TEST(Failsafe, BatteryLowReturnsHomeAndLandsThenRefusesToFly) {
 }
 
 TEST(Failsafe, BatteryCriticalLandsWhereItIs) {
-  SimFlight flight(emptyCorridor());
   ExecutorParams params;
+  vehicle::SimVehicleOptions vo;
   params.safety.battery_low_action = FailsafeAction::kReport;
   params.safety.battery_low_percent = 16.0;
-  params.safety.battery.initial_percent = 15.6;
+  vo.battery.initial_percent = 15.6;
+  vehicle::SimVehicle flight(emptyCorridor(), vo);
   MissionExecutor exec(flight, params);
   ASSERT_TRUE(exec.start("m", stepsOf(R"({"version": 1, "steps": [{"skill": "takeoff"},
       {"skill": "goto", "landmark": "end_of_corridor"}]})",
@@ -349,7 +353,7 @@ TEST(Failsafe, BatteryCriticalLandsWhereItIs) {
 }
 
 TEST(Failsafe, AGustThroughTheCeilingStopsTheMissionAndHoldsBelowTheLimit) {
-  SimFlight flight(emptyCorridor());
+  vehicle::SimVehicle flight(emptyCorridor());
   MissionExecutor exec(flight);
   ASSERT_TRUE(exec.start("m", stepsOf(R"({"version": 1, "steps": [{"skill": "takeoff"},
       {"skill": "hover", "duration_s": 30}]})",
@@ -373,7 +377,7 @@ TEST(Failsafe, AGustThroughTheCeilingStopsTheMissionAndHoldsBelowTheLimit) {
 TEST(Failsafe, AGustThroughTheFenceHoldsInside) {
   sim::Scenario s = emptyCorridor();
   s.statics.clear();  // open ground: only the geofence stops the vehicle
-  SimFlight flight(s);
+  vehicle::SimVehicle flight(s);
   MissionExecutor exec(flight);
   ASSERT_TRUE(exec.start("m", stepsOf(R"({"version": 1, "steps": [{"skill": "takeoff"},
       {"skill": "goto", "x_m": 5, "y_m": 1.5}, {"skill": "hover", "duration_s": 30}]})",
@@ -405,7 +409,7 @@ TEST(Failsafe, ABlockedWayFailsTheStepAfterThePlannerTimeout) {
   sim::Scenario s = emptyCorridor();
   s.statics.push_back(
       {"blocking_wall", sim::ObjectClass::kWall, {{7.0, -2.0, 0.0}, {7.3, 2.0, 3.0}}});
-  SimFlight flight(s);
+  vehicle::SimVehicle flight(s);
   ExecutorParams params;
   params.safety.planner_timeout_s = 3.0;
   MissionExecutor exec(flight, params);
@@ -431,9 +435,10 @@ TEST(Failsafe, ABlockedWayFailsTheStepAfterThePlannerTimeout) {
 }
 
 TEST(Failsafe, AnEmergencyStopEndsTheFlightHome) {
-  SimFlight flight(emptyCorridor());
   ExecutorParams params;
-  params.safety.battery.initial_percent = 30.4;
+  vehicle::SimVehicleOptions vo;
+  vo.battery.initial_percent = 30.4;
+  vehicle::SimVehicle flight(emptyCorridor(), vo);
   MissionExecutor exec(flight, params);
   ASSERT_TRUE(exec.start("m", stepsOf(R"({"version": 1, "steps": [{"skill": "takeoff"},
       {"skill": "goto", "landmark": "end_of_corridor"}]})",

@@ -1,9 +1,9 @@
-#include "skills/drawing.hpp"
+#include "server/agent/drawing.hpp"
 
 #include <cmath>
 #include <set>
 
-namespace sf::skills {
+namespace sf::server {
 
 using nlohmann::json;
 
@@ -54,4 +54,4 @@ json occupiedCellsJson(const perception::LocalMap& map, double z_min_m, double z
           {"cells", list}};
 }
 
-}  // namespace sf::skills
+}  // namespace sf::server

@@ -8,7 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
-namespace sf::skills {
+namespace sf::server {
 
 /// {start_s, knot_interval_s, control_points: [[x, y, z], ...]}: a uniform cubic
 /// B-spline the page evaluates itself; null when empty.
@@ -22,4 +22,4 @@ nlohmann::json predictionsJson(const std::vector<planning::MovingObstacle>& obst
 nlohmann::json occupiedCellsJson(const perception::LocalMap& map, double z_min_m = 0.3,
                                  double z_max_m = 2.5);
 
-}  // namespace sf::skills
+}  // namespace sf::server

@@ -1,15 +1,15 @@
-#include "skills/sim_flight.hpp"
+#include "vehicle/sim_vehicle.hpp"
 
-#include "planner_core/perception/sim_detector.hpp"
+#include "planner_core/perception/udepth_detector.hpp"
 
-namespace sf::skills {
+namespace sf::vehicle {
 
-WorldInfo worldInfo(const sim::Scenario& s) {
-  WorldInfo w;
-  w.geofence = s.geofence;
-  w.max_speed_mps = s.vehicle.max_speed_mps;
-  for (const auto& l : s.landmarks) w.landmarks.push_back({l.name, l.position_m, l.description});
-  return w;
+Site siteOf(const sim::Scenario& s) {
+  Site site;
+  site.geofence = s.geofence;
+  site.max_speed_mps = s.vehicle.max_speed_mps;
+  for (const auto& l : s.landmarks) site.landmarks.push_back({l.name, l.position_m, l.description});
+  return site;
 }
 
 perception::SimDetectorParams simDetectorParams(const sim::Scenario& scenario, std::uint64_t seed) {
@@ -22,13 +22,17 @@ perception::SimDetectorParams simDetectorParams(const sim::Scenario& scenario, s
   return dp;
 }
 
-SimFlight::SimFlight(const sim::Scenario& scenario, const SimFlightOptions& options)
-    : world_(scenario, options.seed), info_(worldInfo(scenario)) {
-  auto detector =
-      std::make_unique<perception::SimDetector>(simDetectorParams(scenario, options.seed));
-  detector_ = detector.get();
-
-  autopilot::AutopilotParams ap;
+SimVehicle::SimVehicle(const sim::Scenario& scenario, const SimVehicleOptions& options)
+    : world_(scenario, options.seed), site_(siteOf(scenario)), battery_(options.battery) {
+  std::unique_ptr<perception::Detector> detector;
+  if (options.detector == SimDetectorKind::kUDepth) {
+    detector = std::make_unique<perception::UDepthDetector>();
+  } else {
+    auto d = std::make_unique<perception::SimDetector>(simDetectorParams(scenario, options.seed));
+    sim_detector_ = d.get();
+    detector = std::move(d);
+  }
+  autopilot::AutopilotParams ap = options.autopilot;
   ap.perception.use_global_map = false;
   ap.planner.limits.max_speed_mps = scenario.vehicle.max_speed_mps;
   ap.planner.limits.max_accel_mps2 = scenario.vehicle.max_accel_mps2;
@@ -51,13 +55,42 @@ SimFlight::SimFlight(const sim::Scenario& scenario, const SimFlightOptions& opti
     world_.setUav(q);
   }
   state_ = {q.position_m, q.velocity_mps, q.yaw_rad};
-  pilot_->setHeading(q.yaw_rad);
-  pilot_->hold(state_, 0.0);
+  if (options.goal_m) {
+    pilot_->setGoal(*options.goal_m, 0.0);
+  } else {
+    pilot_->setHeading(q.yaw_rad);
+    pilot_->hold(state_, 0.0);
+  }
 }
 
-SimFlight::~SimFlight() = default;
+SimVehicle::~SimVehicle() = default;
 
-void SimFlight::tick() {
+void SimVehicle::setGoal(const Eigen::Vector3d& goal_m, double max_speed_mps) {
+  pilot_->setGoal(goal_m, time(), max_speed_mps);
+}
+
+void SimVehicle::hold(const autopilot::VehicleState& at) {
+  pilot_->hold(at, time());
+}
+
+void SimVehicle::setHeading(double yaw_rad) {
+  pilot_->setHeading(yaw_rad);
+}
+
+void SimVehicle::setManualReference(const std::optional<autopilot::Reference>& ref) {
+  manual_ = ref;
+  pilot_->setEvasionEnabled(!ref);
+}
+
+const std::vector<perception::Track>& SimVehicle::tracks() const {
+  return pilot_->perception().tracker().tracks();
+}
+
+const perception::LocalMap& SimVehicle::localMap() const {
+  return pilot_->perception().localMap();
+}
+
+void SimVehicle::tick() {
   const double dt = period();
   const double t = world_.time();
   autopilot::Reference ref = manual_ ? *manual_ : pilot_->reference(t + dt);
@@ -70,11 +103,13 @@ void SimFlight::tick() {
     events_.clear();
   } else {
     world_.captureFrame(capture_);
-    detector_->setGroundTruth(capture_.frame.sequence, capture_.object_id, is_person_);
+    if (sim_detector_)
+      sim_detector_->setGroundTruth(capture_.frame.sequence, capture_.object_id, is_person_);
     state_ = {capture_.frame.T_world_camera.translation(), q.velocity_mps, q.yaw_rad};
     events_ = pilot_->step(capture_.frame, state_);
     last_frame_s_ = world_.time();
   }
+  battery_.update(dt, armed_, state_.velocity_mps.norm());
 
   distance_m_ += (q.position_m - before).norm();
   const sim::Clearance c = world_.clearance();
@@ -83,10 +118,10 @@ void SimFlight::tick() {
   collided_ |= c.collision();
 }
 
-void SimFlight::gust(const Eigen::Vector3d& v) {
+void SimVehicle::gust(const Eigen::Vector3d& v) {
   sim::QuadState q = world_.uav();
   q.velocity_mps = v;
   world_.setUav(q);
 }
 
-}  // namespace sf::skills
+}  // namespace sf::vehicle
