@@ -7,7 +7,7 @@ target_compile_definitions(sf_cli PUBLIC SAFEFLIGHT_SOURCE_DIR="${PROJECT_SOURCE
 target_link_libraries(sf_cli PRIVATE safeflight_warnings)
 
 add_library(sf_io png_io.cpp)
-target_link_libraries(sf_io PUBLIC sf_sensor PRIVATE PNG::PNG safeflight_warnings)
+target_link_libraries(sf_io PUBLIC sf_sensor PRIVATE sf_files PNG::PNG safeflight_warnings)
 
 # The subcommands and benchmark entries, as a library so that tests run them
 # in-process.

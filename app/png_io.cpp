@@ -1,5 +1,7 @@
 #include "app/png_io.hpp"
 
+#include "server/agent/atomic_file.hpp"
+
 #include <png.h>
 
 #include <csetjmp>
@@ -54,13 +56,17 @@ void write(const std::string& path, const sensor::Image<T>& image, int bit_depth
 
 void writePng(const std::string& path, const sensor::Image<std::uint16_t>& image) {
   if (image.channels != 1) throw std::invalid_argument("16-bit PNGs are written as one channel");
-  write(path, image, 16, PNG_COLOR_TYPE_GRAY);
+  server::writeAtomically(path, [&](const std::filesystem::path& tmp) {
+    write(tmp.string(), image, 16, PNG_COLOR_TYPE_GRAY);
+  });
 }
 
 void writePng(const std::string& path, const sensor::Image<std::uint8_t>& image) {
   if (image.channels != 3 && image.channels != 1)
     throw std::invalid_argument("8-bit PNGs are written as 1 or 3 channels");
-  write(path, image, 8, image.channels == 3 ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_GRAY);
+  server::writeAtomically(path, [&](const std::filesystem::path& tmp) {
+    write(tmp.string(), image, 8, image.channels == 3 ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_GRAY);
+  });
 }
 
 sensor::Image<std::uint16_t> readPng16(const std::string& path) {

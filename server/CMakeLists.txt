@@ -14,6 +14,12 @@ foreach(dir ${POCKETSPHINX_INCLUDE_DIRS})
 endforeach()
 target_link_libraries(sf_pocketsphinx INTERFACE ${POCKETSPHINX_LINK_LIBRARIES})
 
+# Atomic file writes (temporary file, sync, rename), for the agent's records
+# and for app/'s logs, plots and images.
+add_library(sf_files agent/atomic_file.cpp)
+target_include_directories(sf_files PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(sf_files PRIVATE safeflight_warnings)
+
 # The OpenAPI description is docs/openapi.json, compiled in.
 set(SAFEFLIGHT_OPENAPI_FILE ${PROJECT_SOURCE_DIR}/docs/openapi.json)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${SAFEFLIGHT_OPENAPI_FILE})
@@ -39,5 +45,5 @@ add_library(sf_server
   ${CMAKE_CURRENT_BINARY_DIR}/openapi.cpp)
 target_include_directories(sf_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sf_server
-  PUBLIC sf_skills sf_sim_vehicle nlohmann_json::nlohmann_json Threads::Threads
+  PUBLIC sf_skills sf_sim_vehicle sf_files nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE PkgConfig::HTTPLIB CURL::libcurl SQLite::SQLite3 sf_pocketsphinx safeflight_warnings)

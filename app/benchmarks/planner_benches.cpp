@@ -10,6 +10,7 @@
 #include "bench/progress.hpp"
 #include "bench/stats.hpp"
 #include "bench/svg.hpp"
+#include "server/agent/atomic_file.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -31,9 +32,7 @@ double secondsSince(Clock::time_point t0) {
 }
 
 void writeFile(const std::string& path, const std::string& text) {
-  std::ofstream out(path);
-  if (!out) throw std::runtime_error("cannot write " + path);
-  out << text;
+  server::writeFileAtomically(path, text);
 }
 
 const char* methodName(bool static_baseline) {

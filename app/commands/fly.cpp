@@ -6,6 +6,7 @@
 #include "app/commands/commands.hpp"
 #include "app/paths.hpp"
 #include "bench/flight.hpp"
+#include "server/agent/atomic_file.hpp"
 #include "server/agent/drawing.hpp"
 
 #include <nlohmann/json.hpp>
@@ -13,6 +14,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <optional>
 
 namespace sf::app {
 
@@ -85,10 +87,13 @@ int fly(const Args& args) {
   } else if (!scenario.goal_m) {
     throw cli::UsageError("the scenario has no goal; give --goal X,Y,Z");
   }
-  std::ofstream log;
-  if (!p.get("record").empty()) {
-    log.open(p.get("record"));
-    if (!log) throw std::runtime_error("cannot write " + p.get("record"));
+  // The log takes its name only when the flight is over (a page replaying it
+  // never reads half a log).
+  std::optional<server::AtomicFile> record;
+  if (!p.get("record").empty()) record.emplace(p.get("record"));
+  std::ostream* log_out = record ? &record->stream() : nullptr;
+  if (log_out) {
+    std::ostream& log = *log_out;
     nlohmann::json statics = nlohmann::json::array();
     for (const auto& s : scenario.statics)
       statics.push_back({{"name", s.name},
@@ -116,7 +121,7 @@ int fly(const Args& args) {
           [&](const sim::World& w, const autopilot::Autopilot& a,
               const std::vector<autopilot::Event>& events) {
             for (const auto& e : events) std::printf("[%6.2f s] %s\n", e.t_s, describe(e).c_str());
-            if (!log.is_open()) return;
+            if (!log_out) return;
             nlohmann::json frame;
             frame["t"] = w.time();
             frame["uav"] = {{"p", vec(w.uav().position_m)},
@@ -153,13 +158,14 @@ int fly(const Args& args) {
                             {"track", e.track_id},
                             {"text", describe(e)}});
             frame["events"] = ev;
-            log << frame.dump() << "\n";
+            *log_out << frame.dump() << "\n";
           });
   std::printf(
       "%s: %s after %.1f s, path %.1f m, min clearance to people %.2f m%s\n", scenario.name.c_str(),
       r.success() ? "goal reached" : (r.collision ? "COLLISION" : "froze (did not reach the goal)"),
       r.sim_s, r.path_length_m, r.min_person_clearance_m,
-      log.is_open() ? (", log in " + p.get("record")).c_str() : "");
+      record ? (", log in " + p.get("record")).c_str() : "");
+  if (record) record->commit();
   return r.success() ? 0 : 1;
 }
 

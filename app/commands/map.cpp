@@ -9,6 +9,7 @@
 #include "bench/progress.hpp"
 #include "planner_core/perception/pipeline.hpp"
 #include "planner_core/perception/sim_detector.hpp"
+#include "server/agent/atomic_file.hpp"
 #include "sim/world.hpp"
 
 #include <fstream>
@@ -33,8 +34,7 @@ int map(const Args& args) {
   if (!p.parse(args, std::cout)) return 0;
   const sim::Scenario scenario = sim::loadScenario(paths::resolve(p.get("scenario")));
   const auto seed = static_cast<std::uint64_t>(p.getInt("seed"));
-  std::ofstream out(p.get("out"), std::ios::binary);
-  if (!out) throw std::runtime_error("cannot write " + p.get("out"));
+  server::AtomicFile out(p.get("out"), std::ios::binary);  // named when whole
 
   sim::World world(scenario, seed);
   perception::SimDetectorParams dp;
@@ -62,8 +62,9 @@ int map(const Args& args) {
   bar.finish();
   perception::GlobalMap& global = *pipeline.globalMap();
   global.flush();
-  if (!global.writeBinary(out))
+  if (!global.writeBinary(out.stream()))
     throw std::runtime_error("cannot write the OctoMap to " + p.get("out"));
+  out.commit();
   if (!p.get("topdown").empty()) {
     // 0.05 m per pixel over the floor; a cell is black when the map has an
     // occupied voxel between 0.3 and 1.8 m above it.

@@ -5,6 +5,7 @@
 #include "app/commands/commands.hpp"
 #include "app/png_io.hpp"
 #include "planner_core/geometry/pose.hpp"
+#include "server/agent/atomic_file.hpp"
 #include "sim/world.hpp"
 
 #include <nlohmann/json.hpp>
@@ -126,7 +127,7 @@ int render(const Args& args) {
                        {"class", sim::to_string(o.cls)},
                        {"pixels", pixels[o.id]}});
   meta["objects"] = objects;
-  std::ofstream((dir / "frame.json").string()) << meta.dump(2) << "\n";
+  server::writeFileAtomically(dir / "frame.json", meta.dump(2) + "\n");
 
   std::cerr << "rendered " << scenario.name << " at t=" << t << " s into " << dir.string() << " ("
             << f.intrinsics.width << "x" << f.intrinsics.height << ")\n";

@@ -1,5 +1,6 @@
 #include "server/agent/agent.hpp"
 
+#include "server/agent/atomic_file.hpp"
 #include "server/agent/drawing.hpp"
 #include "server/agent/log.hpp"
 #include "skills/feedback.hpp"
@@ -365,10 +366,11 @@ void Agent::finishRecordLocked(MissionRecord& r) {
   std::error_code ec;
   const fs::path dir = fs::path(config_.data_dir) / "missions";
   fs::create_directories(dir, ec);
-  const fs::path path = dir / (r.id + ".json");
-  std::ofstream out(path);
-  out << r.toJson(true).dump(1) << "\n";
-  if (!out) log("cannot write " + path.string());
+  try {
+    writeFileAtomically(dir / (r.id + ".json"), r.toJson(true).dump(1) + "\n");
+  } catch (const FileError& e) {
+    log(e.what());
+  }
 }
 
 ChatContext Agent::contextLocked() const {

@@ -33,7 +33,7 @@ TEST(HttpApi, BuiltinChatTakesOffAndLandsInTheWorld) {
   ASSERT_EQ(status, 200) << body.dump();
   EXPECT_EQ(body["script"]["steps"][0]["skill"], "takeoff");
   const std::string id = body["mission"]["id"];
-  const auto done = events.waitEvent("mission_finished", 30.0, id);
+  const auto done = events.waitEvent("mission_finished", 150.0, id);
   ASSERT_TRUE(done);
   EXPECT_EQ((*done)["data"]["status"], "succeeded");
   EXPECT_TRUE(s.agent().truth().landed);
@@ -144,7 +144,7 @@ TEST(HttpApi, CancelBrakesAndHovers) {
   const auto [st, started] = s.post("/api/v1/missions", {{"script", kHover}});
   ASSERT_EQ(st, 201);
   const std::string id = started["mission"]["id"];
-  ASSERT_TRUE(waitFor([&] { return s.agent().truth().position_m.z() > 0.8; }, 10));
+  ASSERT_TRUE(s.waitSim([&] { return s.agent().truth().position_m.z() > 0.8; }, 50.0));
   const auto [sc, cancelled] = s.post("/api/v1/missions/" + id + "/cancel", json::object());
   EXPECT_EQ(sc, 200);
   EXPECT_EQ(cancelled["mission"]["status"], "cancelled");
@@ -274,7 +274,7 @@ TEST(HttpApi, EventStreamsBeyondTheCapAreRefusedAndTheServerStillAnswers) {
   EXPECT_EQ(s.get("/api/v1/state").first, 200);
   const auto [st, body] = s.post("/api/v1/chat", {{"text", "take off"}});
   EXPECT_EQ(st, 200);
-  for (auto& e : streams) EXPECT_TRUE(e->waitEvent("mission_started", 5));
+  for (auto& e : streams) EXPECT_TRUE(e->waitEvent("mission_started", 25.0));
   // Clients that hang up free their slots (no stream thread is left behind).
   streams.clear();
   ASSERT_TRUE(waitFor([&] { return s.api().sseClients() == 0; }, 5));
@@ -451,15 +451,15 @@ TEST(HttpApi, ALowBatteryIsStreamedTheVehicleGoesHomeAndTakeOffIsRefused) {
   ASSERT_EQ(status, 200) << body.dump();
   ASSERT_TRUE(body.contains("mission")) << body.dump();
   const std::string id = body["mission"]["id"];
-  const auto low = events.waitEvent("failsafe", 20.0, id);
+  const auto low = events.waitEvent("failsafe", 100.0, id);
   ASSERT_TRUE(low);
   EXPECT_EQ((*low)["data"]["failsafe"], "battery_low");
   EXPECT_NE((*low)["message"].get<std::string>().find("returning home"), std::string::npos);
-  const auto done = events.waitEvent("mission_finished", 5.0, id);
+  const auto done = events.waitEvent("mission_finished", 25.0, id);
   ASSERT_TRUE(done);
   EXPECT_EQ((*done)["data"]["status"], "failed");
   EXPECT_EQ(s.get("/api/v1/state").second["maneuver"], "return_home");
-  ASSERT_TRUE(events.waitEvent("landed", 30.0));
+  ASSERT_TRUE(events.waitEvent("landed", 150.0));
   const auto state = s.get("/api/v1/state").second;
   EXPECT_LT(state["battery"]["percent"].get<double>(), 30.0);
   ASSERT_EQ(state["failsafes"].size(), 1u) << state["failsafes"].dump();

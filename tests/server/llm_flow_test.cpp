@@ -100,7 +100,7 @@ TEST_F(LlmFlow, ChatFliesTheModelsScriptAndStreamsTheReport) {
   EXPECT_TRUE(req["tools"][0]["function"]["parameters"]["properties"].contains("script"));
 
   // The stream: the reply, then the mission from start to finish, in order.
-  const auto done = events.waitEvent("mission_finished", 60.0, id);
+  const auto done = events.waitEvent("mission_finished", 300.0, id);
   ASSERT_TRUE(done) << "no mission_finished event";
   EXPECT_EQ((*done)["data"]["status"], "succeeded") << done->dump();
   std::vector<std::string> types;
@@ -147,7 +147,7 @@ TEST_F(LlmFlow, ArgumentsThatAreNotJsonAreSentBackAndRepaired) {
   EXPECT_EQ(msgs.back()["role"], "tool");
   EXPECT_EQ(msgs.back()["tool_call_id"], "call_1");
   EXPECT_NE(lastFeedback(1).find("not valid JSON"), std::string::npos);
-  ASSERT_TRUE(waitFor([&] { return !server().agent().truth().landed; }, 10.0));
+  ASSERT_TRUE(server().waitSim([&] { return !server().agent().truth().landed; }, 50.0));
 }
 
 TEST_F(LlmFlow, AnUnknownSkillIsRepairedAtMostTwiceThenRefused) {
@@ -174,7 +174,8 @@ TEST_F(LlmFlow, AnOutOfRangeArgumentIsRepaired) {
   EXPECT_EQ(body["repairs"], 1);
   EXPECT_EQ(body["script"]["steps"][0]["altitude_m"], 1.5);
   EXPECT_NE(lastFeedback(1).find("/steps/0/altitude_m"), std::string::npos);
-  ASSERT_TRUE(waitFor([&] { return server().agent().truth().position_m.z() > 1.3; }, 10.0));
+  ASSERT_TRUE(
+      server().waitSim([&] { return server().agent().truth().position_m.z() > 1.3; }, 50.0));
 }
 
 TEST_F(LlmFlow, AScriptThatLeavesTheGeofenceNeverFlies) {

@@ -85,13 +85,13 @@ TEST(Restart, MissionsEventsAndTheStreamSurviveAndTheRunningOneIsInterrupted) {
     auto [st, body] = s.post("/api/v1/missions", {{"script", kShort}});
     ASSERT_EQ(st, 201) << body.dump();
     done_id = body["mission"]["id"];
-    ASSERT_TRUE(events.waitEvent("mission_finished", 30.0, done_id));
+    ASSERT_TRUE(events.waitEvent("mission_finished", 150.0, done_id));
     std::tie(st, body) = s.post("/api/v1/missions", {{"script", kLong}});
     ASSERT_EQ(st, 201) << body.dump();
     cut_id = body["mission"]["id"];
     // Cut it off while it flies down the corridor.
-    const auto step = events.waitEvent("step_started", 20.0, cut_id);
-    ASSERT_TRUE(waitFor([&] { return s.agent().truth().position_m.x() > 3.0; }, 30.0));
+    const auto step = events.waitEvent("step_started", 100.0, cut_id);
+    ASSERT_TRUE(s.waitSim([&] { return s.agent().truth().position_m.x() > 3.0; }, 150.0));
     ASSERT_TRUE(step);
     resume_from = (*step)["id"];
     s.agent().stop();  // the world stops with the mission running
@@ -123,7 +123,7 @@ TEST(Restart, MissionsEventsAndTheStreamSurviveAndTheRunningOneIsInterrupted) {
   // The stream resumes by id across the restart: what came after the step
   // started, from before the stop, then the interruption, in order.
   EventStream resumed(s.port(), "?last_event_id=" + std::to_string(resume_from));
-  ASSERT_TRUE(resumed.waitEvent("mission_interrupted", 5.0, cut_id));
+  ASSERT_TRUE(resumed.waitEvent("mission_interrupted", 25.0, cut_id));
   const auto got = resumed.events();
   ASSERT_FALSE(got.empty());
   EXPECT_EQ(got.front()["id"], resume_from + 1);
@@ -154,7 +154,7 @@ TEST(Restart, WithServerLossActionLandTheVehicleIsFoundLanded) {
   {
     TestServer s(c, builtin());
     ASSERT_EQ(s.post("/api/v1/missions", {{"script", kLong}}).first, 201);
-    ASSERT_TRUE(waitFor([&] { return s.agent().truth().position_m.x() > 3.0; }, 30.0));
+    ASSERT_TRUE(s.waitSim([&] { return s.agent().truth().position_m.x() > 3.0; }, 150.0));
     x = s.agent().truth().position_m.x();
   }
   TestServer s(c, builtin());

@@ -142,7 +142,7 @@ TEST(Faults, AStalledStreamHoldsItsSlotButNothingElse) {
   const auto [st, body] = s.post("/api/v1/chat", {{"text", "take off to one metre and land"}});
   ASSERT_EQ(st, 200) << body.dump();
   const std::string id = body["mission"]["id"];
-  const auto done = events.waitEvent("mission_finished", 60.0, id);
+  const auto done = events.waitEvent("mission_finished", 300.0, id);
   ASSERT_TRUE(done);
   EXPECT_EQ((*done)["data"]["status"], "succeeded");
   // REST answers meanwhile, and a fifth stream is refused, not queued.

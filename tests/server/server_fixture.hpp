@@ -3,6 +3,7 @@
 // event-stream client, and a mock OpenAI-compatible LLM server with canned
 // completions.
 
+#include "planner_core/util/wall_clock.hpp"
 #include "server/agent/agent.hpp"
 #include "server/agent/http_api.hpp"
 #include "sim/scenario.hpp"
@@ -14,7 +15,9 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <functional>
+#include <limits>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -25,9 +28,18 @@ namespace sf::server::testing {
 using nlohmann::json;
 const std::string kSource = SAFEFLIGHT_SOURCE_DIR;
 
-/// Polls `done` every 10 ms until it holds or `seconds` pass.
+/// How much longer than on an idle machine a wall-clock wait may take: a
+/// second `make test` on the same cores, or the sanitizers, slow everything
+/// down. A passing test returns as soon as its condition holds, so the bound
+/// only says how long a failing one waits.
+inline constexpr double kWallSlack = 4.0 * (util::kWallClockScale > 1.0 ? 5.0 : 1.0);
+
+/// Polls `done` every 10 ms until it holds or `seconds` (× kWallSlack) pass.
+/// For what takes no simulated time (a connection, a file after its event);
+/// what the world does is waited for in simulated time (waitSim, waitEvent).
 inline bool waitFor(const std::function<bool()>& done, double seconds) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  const auto end =
+      std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds * kWallSlack);
   while (std::chrono::steady_clock::now() < end) {
     if (done()) return true;
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
@@ -62,6 +74,26 @@ class TestServer {
     thread_ = std::thread([this] { api_->listen(); });
     httplib::Client c("127.0.0.1", port_);
     waitFor([&] { return static_cast<bool>(c.Get("/healthz")); }, 5.0);
+  }
+  /// Polls `done` until it holds or the world has flown `sim_seconds` more
+  /// of its simulated time, however slowly it runs (a busy machine, the
+  /// sanitizers); gives up early only when the world stops.
+  bool waitSim(const std::function<bool()>& done, double sim_seconds) const {
+    using clock = std::chrono::steady_clock;
+    const auto stall = std::chrono::duration<double>(60.0 * kWallSlack);
+    const double start = agent_->truth().time_s;
+    double last = start;
+    auto progressed = clock::now();
+    while (!done()) {
+      const double now = agent_->truth().time_s;
+      if (now > last) {
+        last = now;
+        progressed = clock::now();
+      }
+      if (now - start > sim_seconds || clock::now() - progressed > stall) return done();
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return true;
   }
   ~TestServer() {
     api_->stop();
@@ -149,22 +181,42 @@ class EventStream {
     std::lock_guard lock(m_);
     return frames_;
   }
-  /// The first event of `type` (and mission, when given), waiting for it.
-  std::optional<json> waitEvent(const std::string& type, double seconds,
+  /// The server's simulated time as the stream last told it (telemetry comes
+  /// every 200 ms); NaN before the first.
+  double simTime() const {
+    std::lock_guard lock(m_);
+    return sim_t_s_;
+  }
+  /// The first event of `type` (and mission, when given), waiting for it up to
+  /// `sim_seconds` of the server's simulated time (as the stream reports it),
+  /// however slowly the world runs; gives up early only when the world stops
+  /// (no simulated progress for a minute of wall clock, × kWallSlack).
+  std::optional<json> waitEvent(const std::string& type, double sim_seconds,
                                 const std::string& mission = "") {
-    std::optional<json> found;
-    waitFor(
-        [&] {
-          for (const auto& e : events())
-            if (e.value("type", "") == type &&
-                (mission.empty() || e.value("mission_id", "") == mission)) {
-              found = e;
-              return true;
-            }
-          return false;
-        },
-        seconds);
-    return found;
+    auto find = [&]() -> std::optional<json> {
+      for (const auto& e : events())
+        if (e.value("type", "") == type &&
+            (mission.empty() || e.value("mission_id", "") == mission))
+          return e;
+      return std::nullopt;
+    };
+    using clock = std::chrono::steady_clock;
+    const auto stall = std::chrono::duration<double>(60.0 * kWallSlack);
+    double start = simTime(), last = start;
+    auto progressed = clock::now();
+    while (true) {
+      if (auto e = find()) return e;
+      const double now = simTime();
+      if (std::isnan(start)) start = now;
+      if (!std::isnan(now) && now > last) {
+        last = now;
+        progressed = clock::now();
+      }
+      if (!std::isnan(now) && now - start > sim_seconds) break;
+      if (clock::now() - progressed > stall || finished_.load()) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return find();
   }
 
  private:
@@ -194,10 +246,16 @@ class EventStream {
           f.data += value(5);
       }
       if (!f.data.empty() || !f.id.empty()) frames_.push_back(f);
+      if (f.event == "telemetry") {
+        const json t = json::parse(f.data, nullptr, false);
+        if (t.is_object() && t.contains("t_s") && t["t_s"].is_number())
+          sim_t_s_ = t["t_s"].get<double>();
+      }
     }
   }
 
   mutable std::mutex m_;
+  double sim_t_s_ = std::numeric_limits<double>::quiet_NaN();
   std::string buffer_;
   std::vector<Frame> frames_;
   std::atomic<bool> stop_{false}, connected_{false}, finished_{false};

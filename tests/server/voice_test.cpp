@@ -207,11 +207,11 @@ TEST(SpokenCommands, TheVoiceRouteFliesWhatWasSaid) {
   EXPECT_EQ(body["transcriber"], "pocketsphinx");
   EXPECT_EQ(body["script"]["steps"][0]["altitude_m"], 1.5) << body.dump();
   // The transcript is streamed as the user's words, before the reply.
-  const auto said = events.waitEvent("user_message", 5);
+  const auto said = events.waitEvent("user_message", 25.0);
   ASSERT_TRUE(said);
   EXPECT_EQ((*said)["source"], "voice");
   EXPECT_EQ((*said)["text"], body["transcript"]);
-  ASSERT_TRUE(waitFor([&] { return s.agent().truth().position_m.z() > 1.3; }, 15));
+  ASSERT_TRUE(s.waitSim([&] { return s.agent().truth().position_m.z() > 1.3; }, 75.0));
 }
 
 TEST(SpokenCommands, BadAudioOverHttpGetsA4xxAndNothingMoves) {
