@@ -38,6 +38,8 @@ add_library(sf_server
   agent/spoken_commands.cpp
   agent/provider.cpp
   agent/store.cpp
+  agent/mission_book.cpp
+  agent/flight_loop.cpp
   agent/agent.cpp
   agent/requests.cpp
   agent/http_api.cpp

@@ -63,8 +63,8 @@ safeflight_test(agent_server_tests
   server/voice_test.cpp
   server/restart_test.cpp
   server/security_test.cpp
-  server/fair_mutex_test.cpp
-  server/atomic_file_test.cpp)
+  server/atomic_file_test.cpp
+  server/flight_loop_test.cpp)
 target_link_libraries(agent_server_tests PRIVATE sf_server sf_app PkgConfig::HTTPLIB Threads::Threads)
 # The restart test runs the real binary and kills it.
 add_dependencies(agent_server_tests safeflight)

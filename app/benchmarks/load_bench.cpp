@@ -228,12 +228,12 @@ int loadBench(const Args& args) {
   auto overruns = [&](const server::Agent::LoopSamples& l) {
     long long n = 0;
     for (std::size_t i = 0; i < l.tick_ms.size(); ++i)
-      if (l.lock_wait_ms[i] + l.tick_ms[i] > period_ms) ++n;
+      if (l.commands_ms[i] + l.tick_ms[i] > period_ms) ++n;
     return n;
   };
   auto loopJson = [&](const server::Agent::LoopSamples& l, double wall, double sim) {
     return json{{"ticks", l.tick_ms.size()},       {"sim_per_wall", sim / wall},
-                {"tick_ms", quantiles(l.tick_ms)}, {"lock_wait_ms", quantiles(l.lock_wait_ms)},
+                {"tick_ms", quantiles(l.tick_ms)}, {"commands_ms", quantiles(l.commands_ms)},
                 {"late_ms", quantiles(l.late_ms)}, {"over_period", overruns(l)}};
   };
   const json result = {{"benchmark", "load"},
@@ -282,15 +282,15 @@ int loadBench(const Args& args) {
     auto q = [](const std::vector<double>& v, double x) { return bench::quantile(v, x); };
     line("tick work, median ms", q(base.tick_ms, 0.5), q(loaded.tick_ms, 0.5));
     line("tick work, p99 ms", q(base.tick_ms, 0.99), q(loaded.tick_ms, 0.99));
-    line("waiting for the lock, median ms", q(base.lock_wait_ms, 0.5), q(loaded.lock_wait_ms, 0.5));
-    line("waiting for the lock, p99 ms", q(base.lock_wait_ms, 0.99), q(loaded.lock_wait_ms, 0.99));
-    line("waiting for the lock, max ms",
-         base.lock_wait_ms.empty()
+    line("commands before tick, median ms", q(base.commands_ms, 0.5), q(loaded.commands_ms, 0.5));
+    line("commands before tick, p99 ms", q(base.commands_ms, 0.99), q(loaded.commands_ms, 0.99));
+    line("commands before tick, max ms",
+         base.commands_ms.empty()
              ? 0
-             : *std::max_element(base.lock_wait_ms.begin(), base.lock_wait_ms.end()),
-         loaded.lock_wait_ms.empty()
+             : *std::max_element(base.commands_ms.begin(), base.commands_ms.end()),
+         loaded.commands_ms.empty()
              ? 0
-             : *std::max_element(loaded.lock_wait_ms.begin(), loaded.lock_wait_ms.end()));
+             : *std::max_element(loaded.commands_ms.begin(), loaded.commands_ms.end()));
     line("start late vs schedule, p99 ms", q(base.late_ms, 0.99), q(loaded.late_ms, 0.99));
     line("ticks over one period", static_cast<double>(overruns(base)),
          static_cast<double>(overruns(loaded)));

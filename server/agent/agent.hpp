@@ -1,59 +1,33 @@
 #pragma once
-// The agent: the simulated vehicle (world, camera, perception, autopilot),
-// the mission executor over it, the LLM provider and the mission history,
-// behind one lock, with the world advancing on its own thread paced to the
-// wall clock. Every REST operation is a method here returning the status and
-// JSON body the HTTP layer sends; every event goes to the EventHub in order.
+// The agent: the services behind the REST API, composed.
+//   - the flight loop (flight_loop.hpp) owns the vehicle and the executor on
+//     its own thread; requests read its snapshot or send it commands;
+//   - the mission service's records and store (mission_book.hpp);
+//   - chat and voice: the LLM provider (or the builtin interpreter) and the
+//     transcriber turn words into scripts, which start as missions.
+// Every operation returns an ApiReply (a body and a typed error); the HTTP
+// layer maps it to a status. Every event goes to the EventHub in order.
 //
 // Whatever a provider proposes, the executor decides: a script is validated
-// again against the vehicle as it is when the mission starts, one mission runs
-// at a time, and the emergency stop is always accepted.
+// again against the vehicle as it is when the mission starts (on the loop's
+// thread), one mission runs at a time, and the emergency stop is always
+// accepted and goes before every other command.
 
 #include "server/agent/config.hpp"
 #include "server/agent/event_hub.hpp"
-#include "server/agent/fair_mutex.hpp"
+#include "server/agent/flight_loop.hpp"
+#include "server/agent/mission_book.hpp"
 #include "server/agent/provider.hpp"
-#include "server/agent/store.hpp"
+#include "server/agent/reply.hpp"
 #include "server/agent/transcriber.hpp"
 #include "sim/scenario.hpp"
-#include "skills/executor.hpp"
-#include "vehicle/sim_vehicle.hpp"
 
 #include <nlohmann/json.hpp>
 
-#include <atomic>
-#include <condition_variable>
-#include <deque>
 #include <memory>
-#include <mutex>
 #include <string>
-#include <thread>
 
 namespace sf::server {
-
-/// A REST answer: status and JSON body.
-struct ApiReply {
-  int status = 200;
-  nlohmann::json body = nlohmann::json::object();
-};
-/// {"error": {"code", "message", "details"}} with its status.
-ApiReply errorReply(int status, const std::string& code, const std::string& message,
-                    nlohmann::json details = nlohmann::json::array());
-
-/// One mission, from its request to its result.
-struct MissionRecord {
-  std::string id;
-  std::string source;      ///< "chat" or "api"
-  std::string request;     ///< the user's text (chat)
-  std::string created_at;  ///< UTC, ISO 8601
-  nlohmann::json script;
-  std::vector<nlohmann::json> events;  ///< as streamed, with ids
-  std::size_t events_dropped = 0;
-  skills::MissionReport report;
-  nlohmann::json toJson(bool with_events) const;
-  /// Reads toJson(false)'s output back (a record from the store).
-  static MissionRecord fromJson(const nlohmann::json& j);
-};
 
 class Agent {
  public:
@@ -63,7 +37,7 @@ class Agent {
   Agent(const Agent&) = delete;
   Agent& operator=(const Agent&) = delete;
 
-  /// Starts and stops the world's thread (stop also closes the event hub).
+  /// Starts and stops the flight loop (stop also closes the event hub).
   void start();
   void stop();
 
@@ -81,7 +55,7 @@ class Agent {
   nlohmann::json skills() const;
   /// Frequent: pose, velocity, mode, mission, tracks, the plan and the
   /// predictions (for drawing), the simulator's clearance. Built once per
-  /// frame, however many streams ask.
+  /// frame by the flight loop, however many streams ask.
   nlohmann::json telemetry() const;
   /// The static map's occupied cells near flight altitude (for drawing).
   nlohmann::json map() const;
@@ -90,18 +64,9 @@ class Agent {
   const ServerConfig& config() const { return config_; }
   std::string providerName() const { return provider_->name(); }
 
-  /// Ground truth of the simulated world, for tests and the report (never used
-  /// to fly).
-  struct Truth {
-    Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
-    bool landed = true;
-    bool collided = false;
-    double min_person_clearance_m = 1e9;
-    double time_s = 0.0;
-    double distance_m = 0.0;
-    bool mission_running = false;
-  };
-  Truth truth() const;
+  using Truth = server::Truth;
+  /// Ground truth of the simulated world as of the last frame.
+  Truth truth() const { return loop_.snapshot()->truth; }
 
   /// What the start found in the store (none without a data_dir).
   struct Recovery {
@@ -116,36 +81,31 @@ class Agent {
   };
   Recovery recovery() const { return recovery_; }
 
-  /// The flight loop's timing, per tick since the last call (for the load
-  /// benchmark): waiting for the lock, the tick's work, and how late the tick
-  /// started against the wall-clock schedule; milliseconds. Nothing is recorded
-  /// before the first call, so a server that is never benchmarked keeps none.
-  struct LoopSamples {
-    std::vector<double> lock_wait_ms, tick_ms, late_ms;
-    int nice = 0;  ///< the loop thread's nice value (−5 where the process may raise it)
-  };
-  LoopSamples takeLoopSamples();
+  /// The flight loop's timing per tick since the last call (bench load).
+  using LoopSamples = FlightLoop::Samples;
+  LoopSamples takeLoopSamples() { return loop_.takeSamples(); }
 
  private:
-  void recoverLocked(const std::optional<nlohmann::json>& vehicle);
-  void saveVehicleLocked();
-  void persistEvent(const StreamedEvent& e, const nlohmann::json& event);
-  void loop();
-  void tickLocked();
-  void publishLocked(const std::vector<skills::MissionEvent>& events);
-  void publishLocked(nlohmann::json event);
-  ApiReply startLocked(const nlohmann::json& script, const std::string& source,
-                       const std::string& request, const std::string& reply);
-  MissionRecord* findLocked(const std::string& id);
-  const MissionRecord* findLocked(const std::string& id) const;
-  void finishRecordLocked(MissionRecord& r);
-  ChatContext contextLocked() const;
-  std::string vehicleTextLocked() const;
-  nlohmann::json missionBriefLocked() const;
-  nlohmann::json tracksLocked() const;
-  nlohmann::json telemetryLocked() const;
-  nlohmann::json stateExtrasLocked() const;
+  using Flight = FlightLoop::Flight;
+  void recover(const std::optional<nlohmann::json>& vehicle);
+  /// On the loop's thread: the vehicle's state into the store.
+  void saveVehicle(Flight& f);
+  void onTick(Flight& f, std::vector<skills::MissionEvent>&& events);
+  /// Streams the executor's events (on the loop's thread: a finished mission's
+  /// record takes the executor's report).
+  void publish(Flight& f, const std::vector<skills::MissionEvent>& events);
+  /// Streams one event and adds it to its mission's record.
+  void publish(nlohmann::json event);
+  /// A `reply` event: what the user is told, with its fields.
+  void publishReply(const std::string& message, nlohmann::json fields = nlohmann::json::object());
+  /// On the loop's thread: validates against the vehicle now and starts.
+  ApiReply startMission(Flight& f, const nlohmann::json& script, const std::string& source,
+                        const std::string& request, const std::string& reply);
+  /// A stop said in words: the running mission is cancelled (an urgent command).
+  ApiReply stopRequested(const std::string& reply, const std::string& provider, bool say_mission);
+  ChatContext context(const FlightSnapshot& snap) const;
   nlohmann::json worldStatic() const;
+  RunningMission running() const;
 
   const ServerConfig config_;
   const sim::Scenario scenario_;
@@ -153,32 +113,17 @@ class Agent {
   std::unique_ptr<Transcriber> transcriber_;  ///< nullptr: voice is off
   std::string transcriber_error_;             ///< why it is off, when it failed to load
   EventHub hub_;
-
-  mutable FairMutex m_;  ///< the vehicle, executor and records: flight loop and requests, in turn
-  // Telemetry and map of the last frame, built once (under the lock) for every
-  // request that asks, and copied out after the lock is let go.
-  std::shared_ptr<const nlohmann::json> telemetryCachedLocked() const;
-  mutable std::shared_ptr<const nlohmann::json> telemetry_, map_;
+  MissionBook book_;
+  Recovery recovery_;
+  std::optional<nlohmann::json> saved_vehicle_;
+  mutable FlightLoop loop_;      ///< const requests send it commands too (map)
   nlohmann::json world_static_;  ///< the scenario's part of /world, built at the start
   nlohmann::json skills_;        ///< /skills: the library and the script schema
-  mutable double telemetry_t_ = -1.0, map_t_ = -1.0;
-  std::unique_ptr<MissionStore> store_;  ///< nullptr without a data_dir
-  bool store_failed_ = false;            ///< a write failed: said once, then flying on
-  Recovery recovery_;
-  double vehicle_saved_t_ = -1e9;
-  std::unique_ptr<vehicle::SimVehicle> flight_;
-  std::unique_ptr<skills::MissionExecutor> exec_;
-  std::deque<MissionRecord> records_;  ///< oldest first
-  std::string running_id_;             ///< the record the executor's mission writes to
-  int next_mission_ = 1;
 
-  std::mutex samples_m_;
-  LoopSamples samples_;
-  bool sampling_ = false;  ///< set by the first takeLoopSamples()
-  std::thread thread_;
-  std::mutex run_m_;
-  std::condition_variable run_cv_;
-  bool stopping_ = false;
+  // Touched only in the loop's commands (serialized there).
+  double vehicle_saved_t_ = -1e9;
+  mutable std::shared_ptr<const nlohmann::json> map_;
+  mutable double map_t_ = -1.0;
 };
 
 }  // namespace sf::server

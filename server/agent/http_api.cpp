@@ -22,14 +22,45 @@ namespace {
 constexpr auto kTelemetryPeriod = std::chrono::milliseconds(200);
 constexpr auto kKeepAlivePeriod = std::chrono::seconds(5);  // also finds vanished clients
 
-void send(Response& res, const ApiReply& r) {
-  res.status = r.status;
-  res.set_content(r.body.dump(-1, ' ', false, json::error_handler_t::replace), "application/json");
+/// The HTTP status of a service's error (docs/openapi.json lists each).
+int httpStatus(ErrorCode c) {
+  switch (c) {
+    case ErrorCode::kMalformedJson:
+    case ErrorCode::kInvalidRequest:
+    case ErrorCode::kInvalidAudio:
+      return 400;
+    case ErrorCode::kNotFound:
+      return 404;
+    case ErrorCode::kBusy:
+    case ErrorCode::kWrongState:
+    case ErrorCode::kNotRunning:
+      return 409;
+    case ErrorCode::kPayloadTooLarge:
+      return 413;
+    case ErrorCode::kValidationFailed:
+      return 422;
+    case ErrorCode::kLlmUnavailable:
+    case ErrorCode::kTranscriberUnavailable:
+      return 503;
+  }
+  return 500;
 }
 
+void sendJson(Response& res, int status, const json& body) {
+  res.status = status;
+  res.set_content(body.dump(-1, ' ', false, json::error_handler_t::replace), "application/json");
+}
+
+/// A service's answer: its error's status, 201 for what it created, else 200.
+void send(Response& res, const ApiReply& r) {
+  sendJson(res, r.error ? httpStatus(*r.error) : r.created ? 201 : 200, r.body);
+}
+
+/// An error of the HTTP layer itself (authentication, limits, routing).
 void sendError(Response& res, int status, const std::string& code, const std::string& message,
                json details = json::array()) {
-  send(res, errorReply(status, code, message, std::move(details)));
+  sendJson(res, status,
+           {{"error", {{"code", code}, {"message", message}, {"details", std::move(details)}}}});
 }
 
 /// httplib's pool, with its workers below the flight loop's priority: on a
@@ -223,22 +254,19 @@ void HttpApi::registerRoutes() {
   s.set_file_extension_and_mimetype_mapping("css", "text/css; charset=utf-8");
 
   s.Get("/healthz", [this](const Request&, Response& res) {
-    send(res, {200, {{"status", "ok"}, {"provider", agent_.providerName()}}});
+    sendJson(res, 200, {{"status", "ok"}, {"provider", agent_.providerName()}});
   });
 
   s.Get("/api/v1/openapi.json",
         [](const Request&, Response& res) { res.set_content(openApiJson(), "application/json"); });
 
-  s.Get("/api/v1/state", [this](const Request&, Response& res) {
-    send(res, {200, agent_.state()});
-  });
-  s.Get("/api/v1/world", [this](const Request&, Response& res) {
-    send(res, {200, agent_.world()});
-  });
-  s.Get("/api/v1/map", [this](const Request&, Response& res) { send(res, {200, agent_.map()}); });
-  s.Get("/api/v1/skills", [this](const Request&, Response& res) {
-    send(res, {200, agent_.skills()});
-  });
+  s.Get("/api/v1/state",
+        [this](const Request&, Response& res) { sendJson(res, 200, agent_.state()); });
+  s.Get("/api/v1/world",
+        [this](const Request&, Response& res) { sendJson(res, 200, agent_.world()); });
+  s.Get("/api/v1/map", [this](const Request&, Response& res) { sendJson(res, 200, agent_.map()); });
+  s.Get("/api/v1/skills",
+        [this](const Request&, Response& res) { sendJson(res, 200, agent_.skills()); });
 
   s.Post("/api/v1/chat", [this](const Request& req, Response& res) {
     auto text = decodeChatRequest(req.body, config_.limits);

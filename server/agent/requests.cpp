@@ -8,21 +8,22 @@ std::variant<json, ApiReply> decodeJsonObject(std::string_view body, std::size_t
                                               std::initializer_list<const char*> allowed) {
   if (body.size() > limit)
     return errorReply(
-        413, "payload_too_large",
+        ErrorCode::kPayloadTooLarge,
         "the request body is larger than the server's limit (" + std::to_string(limit) + " bytes)");
   if (body.empty())
-    return errorReply(400, "malformed_json", "the body must be a JSON object; it is empty");
+    return errorReply(ErrorCode::kMalformedJson, "the body must be a JSON object; it is empty");
   json j;
   try {
     j = json::parse(body);
   } catch (const json::parse_error& e) {
-    return errorReply(400, "malformed_json",
+    return errorReply(ErrorCode::kMalformedJson,
                       "the body is not valid JSON (at byte " + std::to_string(e.byte) + ")");
   } catch (const json::exception&) {
     // Valid syntax nlohmann cannot hold, such as a number beyond double's range.
-    return errorReply(400, "malformed_json", "the body holds a number out of range");
+    return errorReply(ErrorCode::kMalformedJson, "the body holds a number out of range");
   }
-  if (!j.is_object()) return errorReply(400, "invalid_request", "the body must be a JSON object");
+  if (!j.is_object())
+    return errorReply(ErrorCode::kInvalidRequest, "the body must be a JSON object");
   json unknown = json::array();
   for (const auto& [k, v] : j.items()) {
     bool ok = false;
@@ -32,7 +33,7 @@ std::variant<json, ApiReply> decodeJsonObject(std::string_view body, std::size_t
   if (!unknown.empty()) {
     std::string known;
     for (const char* a : allowed) known += (known.empty() ? "" : ", ") + std::string(a);
-    return errorReply(400, "invalid_request", "unknown field(s); this request takes: " + known,
+    return errorReply(ErrorCode::kInvalidRequest, "unknown field(s); this request takes: " + known,
                       unknown);
   }
   return j;
@@ -45,14 +46,15 @@ std::variant<std::string, ApiReply> decodeChatRequest(std::string_view body,
   const json& j = std::get<json>(decoded);
   if (!j.contains("text") || !j["text"].is_string())
     return errorReply(
-        400, "invalid_request", "\"text\" must be a string",
+        ErrorCode::kInvalidRequest, "\"text\" must be a string",
         json::array({{{"path", "/text"}, {"message", "is required and must be a string"}}}));
   std::string text = j["text"].get<std::string>();
   if (text.find_first_not_of(" \t\r\n") == std::string::npos)
-    return errorReply(400, "invalid_request", "\"text\" is empty: say what the drone should do");
+    return errorReply(ErrorCode::kInvalidRequest,
+                      "\"text\" is empty: say what the drone should do");
   if (text.size() > limits.max_text_chars)
     return errorReply(
-        400, "invalid_request",
+        ErrorCode::kInvalidRequest,
         "\"text\" is longer than " + std::to_string(limits.max_text_chars) + " characters");
   return text;
 }
@@ -64,12 +66,12 @@ std::variant<json, ApiReply> decodeMissionRequest(std::string_view body,
   json& j = std::get<json>(decoded);
   if (!j.contains("script") || !j["script"].is_object())
     return errorReply(
-        400, "invalid_request", "\"script\" must be a skill script object",
+        ErrorCode::kInvalidRequest, "\"script\" must be a skill script object",
         json::array({{{"path", "/script"}, {"message", "is required and must be an object"}}}));
   json script = std::move(j["script"]);
   if (script.dump(-1, ' ', false, json::error_handler_t::replace).size() > limits.script.max_bytes)
     return errorReply(
-        413, "payload_too_large",
+        ErrorCode::kPayloadTooLarge,
         "the script is larger than " + std::to_string(limits.script.max_bytes) + " bytes");
   return script;
 }
@@ -77,7 +79,7 @@ std::variant<json, ApiReply> decodeMissionRequest(std::string_view body,
 std::variant<std::int64_t, ApiReply> decodeLastEventId(const std::string& text) {
   auto bad = [&] {
     std::string shown = text.substr(0, 40);
-    return errorReply(400, "invalid_request",
+    return errorReply(ErrorCode::kInvalidRequest,
                       "Last-Event-ID must be a non-negative whole number (got \"" +
                           json(shown).dump(-1, ' ', false, json::error_handler_t::replace) + "\")");
   };

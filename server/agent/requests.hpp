@@ -4,8 +4,8 @@
 // returns the decoded value or the error reply (status, stable code, message,
 // details) the client gets, and never throws on any input.
 
-#include "server/agent/agent.hpp"
 #include "server/agent/config.hpp"
+#include "server/agent/reply.hpp"
 
 #include <nlohmann/json.hpp>
 
