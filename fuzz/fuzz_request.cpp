@@ -1,17 +1,22 @@
 // The server's request decoding: any bytes as a chat body, a mission body, a
 // Last-Event-ID and a config file. Each gives a value or an error reply with a
-// status and a code (never an exception); a decoded mission goes on to the
+// typed code that the routes send as a 4xx (never an exception); a decoded mission goes on to the
 // validator, as it does in the server.
 #include "fuzz/fuzz_world.hpp"
 #include "server/agent/config.hpp"
+#include "server/agent/http_api.hpp"
 #include "server/agent/requests.hpp"
 
 #include <cstdint>
 
 namespace {
 void checkError(const sf::server::ApiReply& r) {
-  if (r.status < 400 || r.status > 499) sf::fuzz::broken("a decoding error is not a 4xx");
+  if (!r.error) sf::fuzz::broken("a decoding error without an error code");
+  const int status = sf::server::httpStatus(*r.error);
+  if (status < 400 || status > 499) sf::fuzz::broken("a decoding error is not a 4xx");
   const auto& e = r.body["error"];
+  if (e.value("code", "") != sf::server::to_string(*r.error))
+    sf::fuzz::broken("the body's code is not the reply's error");
   if (!e.is_object() || !e["code"].is_string() || !e["message"].is_string())
     sf::fuzz::broken("an error reply without code and message");
   (void)r.body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);

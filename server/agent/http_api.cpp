@@ -17,11 +17,6 @@ using httplib::Request;
 using httplib::Response;
 using nlohmann::json;
 
-namespace {
-
-constexpr auto kTelemetryPeriod = std::chrono::milliseconds(200);
-constexpr auto kKeepAlivePeriod = std::chrono::seconds(5);  // also finds vanished clients
-
 /// The HTTP status of a service's error (docs/openapi.json lists each).
 int httpStatus(ErrorCode c) {
   switch (c) {
@@ -45,6 +40,11 @@ int httpStatus(ErrorCode c) {
   }
   return 500;
 }
+
+namespace {
+
+constexpr auto kTelemetryPeriod = std::chrono::milliseconds(200);
+constexpr auto kKeepAlivePeriod = std::chrono::seconds(5);  // also finds vanished clients
 
 void sendJson(Response& res, int status, const json& body) {
   res.status = status;

@@ -16,6 +16,9 @@ class Server;
 
 namespace sf::server {
 
+/// The HTTP status the routes send for a service's error (docs/openapi.json).
+int httpStatus(ErrorCode c);
+
 struct Route {
   const char* method;
   const char* path;  ///< as in the OpenAPI file: /api/v1/missions/{id}
