@@ -17,6 +17,7 @@
 #include "planner_core/perception/sim_detector.hpp"
 #include "planner_core/perception/udepth_detector.hpp"
 #include "sim/world.hpp"
+#include "vehicle/sim_vehicle.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -44,13 +45,7 @@ enum class Path { kSim, kUDepth };
 std::unique_ptr<perception::Detector> makeDetector(Path path, const sim::Scenario& s,
                                                    std::uint64_t seed) {
   if (path == Path::kUDepth) return std::make_unique<perception::UDepthDetector>();
-  perception::SimDetectorParams p;
-  p.edge_jitter_px = s.detector_noise.edge_jitter_px;
-  p.miss_rate = s.detector_noise.miss_rate;
-  p.false_positives_per_frame = s.detector_noise.false_positives_per_frame;
-  p.latency_frames = s.detector_noise.latency_frames;
-  p.seed = seed;
-  return std::make_unique<perception::SimDetector>(p);
+  return std::make_unique<perception::SimDetector>(vehicle::simDetectorParams(s, seed));
 }
 
 // Flies one trial; calls `per_frame(world, pipeline, capture)` after each frame.
