@@ -73,6 +73,18 @@ async function api(path, body) {
   return res.json();
 }
 
+/// Waits until `done(state)` holds or the server's world has flown `simSeconds`
+/// more of its simulated time (however slowly it runs on a busy machine).
+async function untilSim(done, simSeconds) {
+  const t0 = (await api("/api/v1/state")).time_s;
+  for (;;) {
+    const s = await api("/api/v1/state");
+    if (await done(s)) return true;
+    if (s.time_s - t0 > simSeconds) return false;
+    await new Promise((r) => setTimeout(r, 50));
+  }
+}
+
 /// Waits until the vehicle is idle on the ground again (a previous test may
 /// have left it hovering after its emergency stop).
 async function landed() {
@@ -110,10 +122,12 @@ test("chat: the request streams feedback, the UAV moves on the map, STOP stops i
   await page.waitForSelector('#mission-text[data-status="stopped"]');
   const missions = await api("/api/v1/missions");
   assert.equal(missions.missions[0].status, "stopped");
-  await page.waitForTimeout(800);
-  const xStop = await uavX(page);
-  await page.waitForTimeout(1000);
-  assert.ok(Math.abs((await uavX(page)) - xStop) < 0.3, "the UAV kept moving after STOP");
+  // Braked to a hover within a few simulated seconds, then still for one more.
+  assert.ok(await untilSim((s) => s.speed_mps < 0.05, 5), "the UAV did not brake after STOP");
+  const xStop = (await api("/api/v1/state")).position_m.x;
+  await untilSim(() => false, 1.0);
+  const xLater = (await api("/api/v1/state")).position_m.x;
+  assert.ok(Math.abs(xLater - xStop) < 0.3, "the UAV kept moving after STOP");
   await page.screenshot({ path: join(artifacts, "desktop-stopped.png") });
   assert.deepEqual(foreign, [], "the page fetched something from elsewhere");
   assert.deepEqual(errors, []);
