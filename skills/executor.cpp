@@ -255,6 +255,7 @@ std::vector<MissionEvent> MissionExecutor::tick() {
     emit(pending_brake_->type, pending_brake_->message, pending_brake_->data);
     pending_brake_.reset();
   }
+  reportFaults();
   checkSafety();
   // A dropout holds everything but a landing (which needs no camera).
   const bool blind_ok = phase_ == Phase::kClimb && climb_target_z_ <= 0.0;
@@ -514,6 +515,21 @@ void MissionExecutor::updateStep() {
     startStep();
     if (running() && phase_ == Phase::kNone) finishStep();
   }
+}
+
+void MissionExecutor::reportFaults() {
+  const std::vector<vehicle::Fault> now = vehicle_.faults();
+  auto has = [](const std::vector<vehicle::Fault>& list, const std::string& code) {
+    for (const auto& f : list)
+      if (f.code == code) return true;
+    return false;
+  };
+  for (const auto& f : now)
+    if (!has(faults_, f.code)) emit("vehicle_fault", f.message, {{"fault", f.code}});
+  for (const auto& f : faults_)
+    if (!has(now, f.code))
+      emit("vehicle_fault_cleared", "Cleared: " + f.message, {{"fault", f.code}});
+  faults_ = now;
 }
 
 void MissionExecutor::checkSafety() {

@@ -144,6 +144,8 @@ class MissionExecutor {
   void emit(const std::string& type, const std::string& message,
             nlohmann::json data = nlohmann::json::object());
   void instantSkill(const Step& st);
+  /// Says each fault the vehicle reports when it appears and when it clears.
+  void reportFaults();
 
   vehicle::Vehicle& vehicle_;
   ExecutorParams params_;
@@ -159,6 +161,7 @@ class MissionExecutor {
     double t_s = 0.0;
   };
   std::optional<Pending> pending_brake_;
+  std::vector<vehicle::Fault> faults_;  ///< as last reported
   bool landed_ = true;
   SafetyMonitor monitor_;
   bool paused_ = false;

@@ -118,6 +118,12 @@ void SimVehicle::tick() {
   collided_ |= c.collision();
 }
 
+std::vector<Fault> SimVehicle::faults() const {
+  std::vector<Fault> f;
+  if (camera_dropout_) f.push_back({"camera_dropout", "The depth camera delivers no frames."});
+  return f;
+}
+
 void SimVehicle::gust(const Eigen::Vector3d& v) {
   sim::QuadState q = world_.uav();
   q.velocity_mps = v;

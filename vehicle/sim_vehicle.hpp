@@ -76,6 +76,8 @@ class SimVehicle final : public Vehicle {
   }
   const perception::LocalMap& localMap() const override;
   const std::vector<autopilot::Event>& events() const override { return events_; }
+  /// The injected faults: "camera_dropout" while the camera is cut.
+  std::vector<Fault> faults() const override;
 
   // The simulator behind it: fault injection.
   /// While on, the depth camera delivers no frames (the vehicle still knows

@@ -42,6 +42,13 @@ struct BatteryState {
   bool simulated = false;  ///< a model, not a measurement
 };
 
+/// Something wrong the vehicle reports of itself (a flight controller's health:
+/// a sensor, the link, the estimator), by a stable code.
+struct Fault {
+  std::string code;     ///< e.g. "camera_dropout"
+  std::string message;  ///< in words, for the user
+};
+
 class Vehicle {
  public:
   virtual ~Vehicle() = default;
@@ -99,6 +106,9 @@ class Vehicle {
   virtual const perception::LocalMap& localMap() const = 0;
   /// The autopilot's events of the last tick.
   virtual const std::vector<autopilot::Event>& events() const = 0;
+  /// The faults it reports now; empty when healthy. The executor says each when
+  /// it appears and when it clears; the failsafes act on what they measure.
+  virtual std::vector<Fault> faults() const = 0;
 };
 
 }  // namespace sf::vehicle

@@ -239,6 +239,32 @@ TEST(ExecutorSequencing, EmergencyStopHoldsAtOnceOrLandsAsConfigured) {
   }
 }
 
+TEST(ExecutorSequencing, AFaultTheVehicleReportsIsSaidOnceWhenItComesAndWhenItGoes) {
+  FakeVehicle v(site(), {0, 0, 0});
+  MissionExecutor exec(v);
+  Flown r;
+  auto run = [&](int ticks) {
+    for (int i = 0; i < ticks; ++i) {
+      auto ev = exec.tick();
+      r.events.insert(r.events.end(), ev.begin(), ev.end());
+    }
+  };
+  run(5);
+  EXPECT_EQ(r.find("vehicle_fault"), nullptr);
+  v.setFaults({{"link_degraded", "The radio link is degraded."}});
+  run(20);
+  v.setFaults({});
+  run(5);
+  const auto types = r.types();
+  EXPECT_EQ(std::count(types.begin(), types.end(), "vehicle_fault"), 1);
+  EXPECT_EQ(std::count(types.begin(), types.end(), "vehicle_fault_cleared"), 1);
+  const MissionEvent* raised = r.find("vehicle_fault");
+  ASSERT_NE(raised, nullptr);
+  EXPECT_EQ(raised->message, "The radio link is degraded.");
+  EXPECT_EQ(raised->data.value("fault", ""), "link_degraded");
+  EXPECT_LT(raised->t_s, r.find("vehicle_fault_cleared")->t_s);
+}
+
 TEST(ExecutorSequencing, APersonTheVehicleReportsIsSaidAndCounted) {
   FakeVehicle v(site(), {0, 0, 0});
   MissionExecutor exec(v);

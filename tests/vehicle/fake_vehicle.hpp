@@ -104,6 +104,7 @@ class FakeVehicle final : public Vehicle {
   }
   const perception::LocalMap& localMap() const override { return map_; }
   const std::vector<autopilot::Event>& events() const override { return events_; }
+  std::vector<Fault> faults() const override { return faults_; }
 
   // --- what a test sets ---
   /// The way to the goal is blocked: the autopilot brakes and gets no nearer.
@@ -115,6 +116,7 @@ class FakeVehicle final : public Vehicle {
   /// An autopilot event delivered by the next tick.
   void pushEvent(const autopilot::Event& e) { next_events_.push_back(e); }
   void setTracks(std::vector<perception::Track> tracks) { tracks_ = std::move(tracks); }
+  void setFaults(std::vector<Fault> faults) { faults_ = std::move(faults); }
 
   // --- what a test reads ---
   bool armed() const { return armed_; }
@@ -144,6 +146,7 @@ class FakeVehicle final : public Vehicle {
   geometry::UniformBspline curve_;
   perception::LocalMap map_;
   std::vector<std::string> commands_;
+  std::vector<Fault> faults_;
   long ticks_ = 0;
 };
 
