@@ -148,8 +148,7 @@ void FlightLoop::enqueue(Task task, bool urgent) {
   task(flight_);
 }
 
-bool FlightLoop::runCommands() {
-  bool ran = false;
+void FlightLoop::runCommands() {
   while (true) {
     Task task;
     {
@@ -159,9 +158,7 @@ bool FlightLoop::runCommands() {
       queue_.pop_front();
     }
     task(flight_);  // what it throws goes to its caller
-    ran = true;
   }
-  return ran;
 }
 
 void FlightLoop::publish() {

@@ -129,8 +129,8 @@ class FlightLoop {
  private:
   using Task = std::function<void(Flight&)>;
   void enqueue(Task task, bool urgent);
-  /// Runs what is queued; true when anything ran.
-  bool runCommands();
+  /// Runs what is queued (each command publishes what it changed).
+  void runCommands();
   void loop();
   void publish();
 
