@@ -4,7 +4,8 @@ add_library(sf_sim
   pedestrian.cpp
   quadrotor.cpp
   rgbd_renderer.cpp
-  world.cpp)
+  world.cpp
+  odometry.cpp)
 target_link_libraries(sf_sim
   PUBLIC sf_geometry sf_sensor sf_util
   PRIVATE nlohmann_json::nlohmann_json safeflight_warnings)

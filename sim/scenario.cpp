@@ -229,12 +229,32 @@ void readBody(ObjectReader r, BodyParams& b) {
   r.finish();
 }
 
+void readBodyRanges(ObjectReader r, BodyRanges& b) {
+  auto range = [&](const char* key, double& lo, double& hi, double min, double max) {
+    if (!r.has(key)) return;
+    const auto v = r.vec<2>(key);
+    if (!(v[0] >= min && v[1] <= max && v[0] <= v[1]))
+      r.fail(r.at(key), "expected [low, high] with " + fmt(min) + " <= low <= high <= " + fmt(max));
+    lo = v[0];
+    hi = v[1];
+  };
+  range("width_m", b.width_min_m, b.width_max_m, 0.05, 5.0);
+  range("depth_m", b.depth_min_m, b.depth_max_m, 0.05, 5.0);
+  range("height_m", b.height_min_m, b.height_max_m, 0.1, 5.0);
+  r.finish();
+}
+
 PersonSpec readPerson(ObjectReader r) {
   PersonSpec p;
   p.name = r.string("name", std::nullopt);
   p.speed_mps = r.number("speed_mps", std::nullopt, 0.0, 20.0);
   p.phase = r.number("phase", 0.0, 0.0, 1.0);
   if (p.phase >= 1.0) p.phase = 0.0;
+  if (r.has("body")) {
+    BodyParams b;
+    readBody(r.object("body"), b);
+    p.body = b;
+  }
   const std::string mode = r.string("path", std::string("back_and_forth"));
   if (mode == "back_and_forth") {
     p.mode = PathMode::kBackAndForth;
@@ -289,7 +309,12 @@ Scenario parseScenario(std::string_view json_text, const std::string& source) {
   s.description = root.string("description", std::string());
   s.seed = static_cast<std::uint64_t>(root.integer("seed", 1, 0, 2147483647));
 
-  if (root.has("body")) readBody(root.object("body"), s.body);
+  if (root.has("body")) {
+    BodyParams b;
+    readBody(root.object("body"), b);
+    s.body = b;
+  }
+  if (root.has("body_ranges")) readBodyRanges(root.object("body_ranges"), s.body_ranges);
   if (root.has("vehicle")) readVehicle(root.object("vehicle"), s.vehicle);
   if (root.has("camera")) readCamera(root.object("camera"), s.camera);
   if (root.has("depth_noise")) readDepthNoise(root.object("depth_noise"), s.depth_noise);
@@ -297,7 +322,15 @@ Scenario parseScenario(std::string_view json_text, const std::string& source) {
     readDetectorNoise(root.object("detector_noise"), s.detector_noise);
   if (root.has("pose_noise")) {
     ObjectReader r = root.object("pose_noise");
-    r.update("position_sigma_m", s.pose_noise.position_sigma_m, 0.0, 1.0);
+    PoseNoiseParams& n = s.pose_noise;
+    r.update("position_sigma_m", n.position_sigma_m, 0.0, 1.0);
+    r.update("velocity_sigma_mps", n.velocity_sigma_mps, 0.0, 1.0);
+    r.update("yaw_sigma_rad", n.yaw_sigma_rad, 0.0, 0.5);
+    r.update("drift_m_per_sqrt_s", n.drift_m_per_sqrt_s, 0.0, 1.0);
+    r.update("drift_m_per_sqrt_m", n.drift_m_per_sqrt_m, 0.0, 1.0);
+    r.update("yaw_drift_rad_per_sqrt_s", n.yaw_drift_rad_per_sqrt_s, 0.0, 0.5);
+    r.update("dead_reckoning_mps_per_sqrt_s", n.dead_reckoning_mps_per_sqrt_s, 0.0, 5.0);
+    r.update("recovery_s", n.recovery_s, 0.01, 60.0);
     r.finish();
   }
 

@@ -39,20 +39,30 @@ enum class PathMode {
   kLoop,          ///< walk the waypoints and from the last straight back to the first
 };
 
-struct PersonSpec {
-  std::string name;
-  std::vector<Eigen::Vector2d> waypoints_m;  ///< on the floor, at least 2
-  PathMode mode = PathMode::kBackAndForth;
-  double speed_mps = 1.0;  ///< constant walking speed, >= 0
-  double phase = 0.0;      ///< where on its cycle the person is at t = 0, fraction in [0, 1)
-};
-
 /// A pedestrian's body: a box standing on the floor, `width_m` across the walking
 /// direction and `depth_m` along it.
 struct BodyParams {
   double width_m = 0.5;
   double depth_m = 0.3;
   double height_m = 1.75;
+};
+
+/// Where the bodies of people without a body of their own are drawn from
+/// (uniformly, per person, by the world's seed): adult breadth across the
+/// shoulders and arms, chest depth, standing height.
+struct BodyRanges {
+  double width_min_m = 0.42, width_max_m = 0.60;
+  double depth_min_m = 0.22, depth_max_m = 0.34;
+  double height_min_m = 1.55, height_max_m = 1.95;
+};
+
+struct PersonSpec {
+  std::string name;
+  std::vector<Eigen::Vector2d> waypoints_m;  ///< on the floor, at least 2
+  PathMode mode = PathMode::kBackAndForth;
+  double speed_mps = 1.0;  ///< constant walking speed, >= 0
+  double phase = 0.0;      ///< where on its cycle the person is at t = 0, fraction in [0, 1)
+  std::optional<BodyParams> body;  ///< unset: the scenario's body, else drawn from body_ranges
 };
 
 struct VehicleParams {
@@ -95,8 +105,22 @@ struct DetectorNoiseParams {
   int latency_frames = 1;                   ///< boxes describe the frame this many frames ago
 };
 
+/// The vehicle's own state estimate, as a visual-inertial odometry gives it
+/// (docs/simulator.md): white noise on each reading, and an odometry frame that
+/// drifts slowly from the world (position and heading random walks). Without
+/// camera frames the estimate is dead reckoning: its velocity error walks off
+/// fast, and the position error it integrates stays after the frames return.
+/// The altitude (a downward rangefinder) has white noise only.
 struct PoseNoiseParams {
-  double position_sigma_m = 0.01;  ///< reported camera position = truth + N(0, sigma^2) per axis
+  double position_sigma_m = 0.01;     ///< white, per axis, per reading
+  double velocity_sigma_mps = 0.03;   ///< white, per axis, per reading
+  double yaw_sigma_rad = 0.005;       ///< white, per reading
+  double drift_m_per_sqrt_s = 0.005;  ///< position random walk in time, per horizontal axis
+  double drift_m_per_sqrt_m = 0.03;   ///< position random walk per metre flown, per horizontal axis
+  double yaw_drift_rad_per_sqrt_s = 0.002;
+  double dead_reckoning_mps_per_sqrt_s =
+      0.05;                 ///< velocity error walk without frames, per horizontal axis
+  double recovery_s = 0.5;  ///< time constant of the velocity error once frames return
 };
 
 struct Scenario {
@@ -108,7 +132,8 @@ struct Scenario {
   std::vector<StaticObject> statics;
   std::vector<Landmark> landmarks;
   std::vector<PersonSpec> people;
-  BodyParams body;
+  std::optional<BodyParams> body;  ///< every person's body unless their own is set
+  BodyRanges body_ranges;          ///< otherwise drawn from these
   VehicleParams vehicle;
   UavStart start;
   std::optional<Eigen::Vector3d> goal_m;  ///< the benchmarks' default goal

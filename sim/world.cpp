@@ -39,12 +39,26 @@ std::array<Eigen::Vector3d, 8> aabbCorners(const geometry::Aabb& b) {
           Eigen::Vector3d(b.min.x(), b.max.y(), b.max.z())};
 }
 
+// Person i's body: their own, else the scenario's, else drawn from the ranges.
+BodyParams bodyOf(const Scenario& s, std::size_t i, std::uint64_t seed) {
+  if (s.people[i].body) return *s.people[i].body;
+  if (s.body) return *s.body;
+  util::Rng rng(util::deriveSeed(seed, i, 21));
+  const BodyRanges& r = s.body_ranges;
+  BodyParams b;
+  b.width_m = rng.uniform(r.width_min_m, r.width_max_m);
+  b.depth_m = rng.uniform(r.depth_min_m, r.depth_max_m);
+  b.height_m = rng.uniform(r.height_min_m, r.height_max_m);
+  return b;
+}
+
 }  // namespace
 
 World::World(Scenario scenario, std::uint64_t seed)
     : scenario_(std::move(scenario)),
       seed_(seed),
       quad_(scenario_.vehicle),
+      odometry_(scenario_.pose_noise, scenario_.start.position_m, util::deriveSeed(seed, 0, 3)),
       renderer_(scenario_.camera, scenario_.depth_noise) {
   std::uint16_t next_id = 1;
   objects_.push_back({0, "sky", ObjectClass::kNone});
@@ -56,9 +70,9 @@ World::World(Scenario scenario, std::uint64_t seed)
     appendBoxFaces(aabbCorners(o.box), next_id++, classColor(o.cls), static_faces_);
   }
   first_person_id_ = next_id;
-  for (const auto& p : scenario_.people) {
-    objects_.push_back({next_id++, p.name, ObjectClass::kPerson});
-    paths_.emplace_back(p, scenario_.body);
+  for (std::size_t i = 0; i < scenario_.people.size(); ++i) {
+    objects_.push_back({next_id++, scenario_.people[i].name, ObjectClass::kPerson});
+    paths_.emplace_back(scenario_.people[i], bodyOf(scenario_, i, seed));
   }
   QuadState s;
   s.position_m = scenario_.start.position_m;
@@ -68,9 +82,16 @@ World::World(Scenario scenario, std::uint64_t seed)
 }
 
 void World::step(const Setpoint& sp, double dt_s) {
+  const QuadState before = quad_.state();
   quad_.step(sp, dt_s);
+  odometry_.step(before, quad_.state(), dt_s, visual_odometry_);
   time_s_ += dt_s;
+  ++steps_;
   updatePeople();
+}
+
+QuadState World::estimatedState() const {
+  return odometry_.estimate(quad_.state(), util::deriveSeed(seed_, steps_, 4));
 }
 
 void World::setTime(double t_s) {
@@ -130,11 +151,8 @@ void World::captureFrame(CameraCapture& out) {
   std::swap(f.depth_mm, render_buffer_.depth_mm);
   std::swap(f.rgb, render_buffer_.rgb);
   std::swap(out.object_id, render_buffer_.object_id);
-  util::Rng pose_rng(util::deriveSeed(seed_, useq, 2));
-  const double sigma = scenario_.pose_noise.position_sigma_m;
-  f.T_world_camera = out.T_world_camera_true;
-  f.T_world_camera.translation() += Eigen::Vector3d(
-      pose_rng.normal(0, sigma), pose_rng.normal(0, sigma), pose_rng.normal(0, sigma));
+  out.estimate = odometry_.estimate(quad_.state(), util::deriveSeed(seed_, useq, 2));
+  f.T_world_camera = geometry::forwardCameraPose(out.estimate.position_m, out.estimate.yaw_rad);
 }
 
 }  // namespace sf::sim

@@ -4,6 +4,7 @@
 // UAV. The planner only ever sees what `captureFrame()` returns.
 
 #include "planner_core/sensor/rgbd_frame.hpp"
+#include "sim/odometry.hpp"
 #include "sim/pedestrian.hpp"
 #include "sim/quadrotor.hpp"
 #include "sim/rgbd_renderer.hpp"
@@ -34,7 +35,8 @@ struct Clearance {
 /// One camera capture: the sensor frame a drone would deliver, plus the
 /// simulator's ground truth for the same instant.
 struct CameraCapture {
-  sensor::RgbdFrame frame;                 ///< what perception gets (pose with noise)
+  sensor::RgbdFrame frame;                 ///< what perception gets (the estimated pose)
+  QuadState estimate;                      ///< the odometry's state at the frame (frame's pose)
   sensor::Image<std::uint16_t> object_id;  ///< ground-truth instance mask
   Eigen::Isometry3d T_world_camera_true = Eigen::Isometry3d::Identity();
 };
@@ -47,8 +49,17 @@ class World {
   std::uint64_t seed() const { return seed_; }
   double time() const { return time_s_; }
 
-  /// Advances time by dt_s: people walk, the UAV tracks `sp`.
+  /// Advances time by dt_s: people walk, the UAV tracks `sp` (world frame), the
+  /// odometry drifts.
   void step(const Setpoint& sp, double dt_s);
+  /// The vehicle's odometry (state estimate; docs/simulator.md). A planner's
+  /// setpoint is in its frame: `odometry().toWorld(sp)` is what the UAV flies.
+  const SimOdometry& odometry() const { return odometry_; }
+  /// The odometry's reading now, between frames (white noise seeded by the step count).
+  QuadState estimatedState() const;
+  /// Whether camera frames reach the odometry; without them it dead-reckons.
+  void setVisualOdometry(bool on) { visual_odometry_ = on; }
+  bool visualOdometry() const { return visual_odometry_; }
   /// Jumps to time t_s without moving the UAV (people follow their paths).
   void setTime(double t_s);
 
@@ -62,6 +73,8 @@ class World {
   std::uint16_t personObjectId(std::size_t i) const {
     return first_person_id_ + static_cast<std::uint16_t>(i);
   }
+  /// Person i's path and body (the body as set in the scenario or drawn by the seed).
+  const PedestrianPath& personPath(std::size_t i) const { return paths_[i]; }
 
   Clearance clearance() const;
 
@@ -82,9 +95,12 @@ class World {
   std::uint64_t seed_;
   double time_s_ = 0.0;
   std::int64_t sequence_ = 0;
+  std::uint64_t steps_ = 0;
   std::vector<PedestrianPath> paths_;
   std::vector<PersonState> people_now_;
   QuadrotorModel quad_;
+  SimOdometry odometry_;
+  bool visual_odometry_ = true;
   RgbdRenderer renderer_;
   std::vector<ObjectInfo> objects_;
   std::vector<Face> static_faces_;

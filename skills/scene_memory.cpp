@@ -13,7 +13,8 @@ void SceneMemory::update(const std::vector<perception::Track>& tracks, double t_
     auto it = std::find_if(objects_.begin(), objects_.end(),
                            [&](const SeenObject& o) { return o.track_id == tr.id; });
     if (it == objects_.end()) {
-      objects_.push_back({tr.id, tr.class_id, tr.kf.position(), tr.kf.velocity(), t_s, t_s, false});
+      objects_.push_back({tr.id, tr.class_id, tr.kf.position(), tr.kf.position(), tr.kf.velocity(),
+                          t_s, t_s, false});
       it = objects_.end() - 1;
     }
     it->position_m = tr.kf.position();
@@ -37,14 +38,24 @@ std::vector<SeenObject> SceneMemory::seenBetween(int class_id, double t0, double
     bool merged = false;
     for (auto& p : out) {
       const double gap = o.first_seen_s - p.last_seen_s;
-      if (gap < 0) continue;  // seen at the same time: two objects
+      // Where p was (or would have been) when o was first seen; o is compared
+      // where it started, not where it ended up.
       const Eigen::Vector2d predicted = p.position_m + p.velocity_mps * gap;
-      if ((o.position_m - predicted).norm() <= same_place_m + spread_mps * gap && gap < 10.0) {
-        const int keep_id = p.track_id;
-        const double first = p.first_seen_s;
-        p = o;
-        p.track_id = keep_id;
-        p.first_seen_s = first;
+      const double apart = (o.first_position_m - predicted).norm();
+      // Seen at the same time, two tracks are two objects unless they started on
+      // the same spot (a second track for one person: nobody stands inside another).
+      const bool same =
+          gap < 0 ? apart <= same_spot_m : apart <= same_place_m + spread_mps * gap && gap < 10.0;
+      if (same) {
+        if (o.last_seen_s >= p.last_seen_s) {  // the object as last seen
+          const int keep_id = p.track_id;
+          const double first = p.first_seen_s;
+          const Eigen::Vector2d first_at = p.first_position_m;
+          p = o;
+          p.track_id = keep_id;
+          p.first_seen_s = first;
+          p.first_position_m = first_at;
+        }
         merged = true;
         break;
       }

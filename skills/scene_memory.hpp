@@ -3,7 +3,8 @@
 // after it is lost, with the times it was seen. `detect` and `count` read it,
 // never the simulator's ground truth. A person who leaves the view and comes
 // back gets a new track; a track that starts where an earlier one (no longer
-// seen) was heading counts as the same object.
+// seen) was heading counts as the same object, and so does a second track that
+// starts on the very spot of one still seen.
 
 #include "planner_core/perception/tracker.hpp"
 
@@ -16,7 +17,8 @@ namespace sf::skills {
 struct SeenObject {
   int track_id = 0;
   int class_id = 0;
-  Eigen::Vector2d position_m = Eigen::Vector2d::Zero();  ///< where last seen
+  Eigen::Vector2d position_m = Eigen::Vector2d::Zero();        ///< where last seen
+  Eigen::Vector2d first_position_m = Eigen::Vector2d::Zero();  ///< where first seen
   Eigen::Vector2d velocity_mps = Eigen::Vector2d::Zero();
   double first_seen_s = 0.0, last_seen_s = 0.0;
   bool moving = false;
@@ -31,6 +33,7 @@ class SceneMemory {
 
   double same_place_m = 1.0;  ///< a track starting this close to where another's velocity led ...
   double spread_mps = 0.5;    ///< ... (plus this much per second of gap) continues it
+  double same_spot_m = 0.35;  ///< a track seen beside another, starting this close to it, is it
 
  private:
   std::vector<SeenObject> objects_;  ///< one per track id

@@ -13,7 +13,8 @@ safeflight_test(sim_tests
   sim/pedestrian_test.cpp
   sim/quadrotor_test.cpp
   sim/rgbd_renderer_test.cpp
-  sim/world_test.cpp)
+  sim/world_test.cpp
+  sim/odometry_test.cpp)
 target_link_libraries(sim_tests PRIVATE sf_sim)
 
 find_package(PkgConfig REQUIRED)
@@ -53,7 +54,9 @@ safeflight_test(skills_tests
 target_link_libraries(skills_tests PRIVATE sf_skills sf_sim_vehicle)
 
 # The executor over FakeVehicle: skills and the vehicle interface, no simulator.
-safeflight_test(skills_sequencing_tests skills/executor_sequencing_test.cpp)
+safeflight_test(skills_sequencing_tests
+  skills/executor_sequencing_test.cpp
+  skills/scene_memory_test.cpp)
 target_link_libraries(skills_sequencing_tests PRIVATE sf_skills)
 
 safeflight_test(agent_server_tests

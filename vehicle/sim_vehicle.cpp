@@ -96,20 +96,26 @@ void SimVehicle::tick() {
   autopilot::Reference ref = manual_ ? *manual_ : pilot_->reference(t + dt);
   if (yaw_override_ && !manual_) ref.yaw_rad = *yaw_override_;
   const Eigen::Vector3d before = world_.uav().position_m;
-  world_.step({ref.position_m, ref.velocity_mps, ref.accel_mps2, ref.yaw_rad}, dt);
+  // The reference is in the odometry's frame; the controller flies it on the estimate.
+  world_.setVisualOdometry(!camera_dropout_);
+  world_.step(
+      world_.odometry().toWorld({ref.position_m, ref.velocity_mps, ref.accel_mps2, ref.yaw_rad}),
+      dt);
   const sim::QuadState& q = world_.uav();
   if (camera_dropout_) {
-    state_ = {q.position_m, q.velocity_mps, q.yaw_rad};
+    const sim::QuadState e = world_.estimatedState();  // dead reckoning
+    state_ = {e.position_m, e.velocity_mps, e.yaw_rad};
     events_.clear();
   } else {
     world_.captureFrame(capture_);
     if (sim_detector_)
       sim_detector_->setGroundTruth(capture_.frame.sequence, capture_.object_id, is_person_);
-    state_ = {capture_.frame.T_world_camera.translation(), q.velocity_mps, q.yaw_rad};
+    const sim::QuadState& e = capture_.estimate;
+    state_ = {e.position_m, e.velocity_mps, e.yaw_rad};
     events_ = pilot_->step(capture_.frame, state_);
     last_frame_s_ = world_.time();
   }
-  battery_.update(dt, armed_, state_.velocity_mps.norm());
+  battery_.update(dt, armed_, q.velocity_mps.norm());
 
   distance_m_ += (q.position_m - before).norm();
   const sim::Clearance c = world_.clearance();

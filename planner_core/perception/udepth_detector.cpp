@@ -33,13 +33,18 @@ std::vector<Detection> UDepthDetector::detect(const sensor::RgbdFrame& frame) {
   }
 
   // A cell is an obstacle when its points span min_column_height_m at that depth.
+  // A surface whose depth lies near a bin edge spreads its noisy points over two
+  // bins: a cell counts its fuller neighbour in depth as well.
   std::vector<char> on(umap_.size(), 0);
   for (int b = 0; b < bins; ++b) {
     const double rows_needed =
         P.min_column_height_m * K.fy / binDepth(b) / P.row_stride_px * P.column_group_px;
     for (int c = 0; c < cols; ++c) {
       const std::size_t i = static_cast<std::size_t>(b) * cols + c;
-      on[i] = umap_[i] >= rows_needed;
+      if (umap_[i] <= 0.0f) continue;
+      const float below = b > 0 ? umap_[i - static_cast<std::size_t>(cols)] : 0.0f;
+      const float above = b + 1 < bins ? umap_[i + static_cast<std::size_t>(cols)] : 0.0f;
+      on[i] = umap_[i] + std::max(below, above) >= rows_needed;
     }
   }
 

@@ -66,23 +66,32 @@ TEST(SimDetector, BoxesFollowTheNoiseModel) {
 }
 
 TEST(ObjectLifter, CentroidMatchesGroundTruth) {
-  sim::World w(load("corridor.json"), 2);
-  for (double t : {4.0, 6.0, 7.5, 8.5}) {  // person 7.5 .. 3 m ahead... and closer
-    w.setTime(t);
-    const sim::CameraCapture cap = w.captureFrame();
-    const auto boxes = SimDetector::trueBoxes(cap.object_id, personIds(w), 150, 16);
-    if ((w.people()[0].position_m - w.uav().position_m.head<2>()).norm() > 6.0) {
-      continue;  // beyond the depth range; lifting has nothing to work with
+  // Bodies drawn per seed from the human ranges: the lifter's 0.5 x 0.3 m
+  // footprint is a prior, not the simulator's box.
+  int lifted = 0;
+  for (std::uint64_t seed = 2; seed <= 5; ++seed) {
+    sim::World w(load("corridor.json"), seed);
+    for (double t : {4.0, 6.0, 7.5, 8.5}) {  // the person 7 .. 3.5 m ahead
+      w.setTime(t);
+      const sim::CameraCapture cap = w.captureFrame();
+      const auto boxes = SimDetector::trueBoxes(cap.object_id, personIds(w), 150, 16);
+      if ((w.people()[0].position_m - w.uav().position_m.head<2>()).norm() > 6.0) {
+        continue;  // beyond the depth range; lifting has nothing to work with
+      }
+      ASSERT_EQ(boxes.size(), 1u) << t;
+      Detection d{boxes[0], kClassPerson, 0.9f, cap.frame.sequence};
+      const auto o = liftDetection(d, cap.frame);
+      ASSERT_TRUE(o.has_value()) << t;
+      ++lifted;
+      const sim::PersonState& truth = w.people()[0];
+      EXPECT_NEAR((o->centroid_world.head<2>() - truth.position_m).norm(), 0.0, 0.08)
+          << "seed " << seed << " t=" << t << " body " << truth.body.width_m << " x "
+          << truth.body.length_m;
+      EXPECT_NEAR(o->box_world.max.z(), truth.body.z_max_m, 0.1) << seed << " " << t;
+      EXPECT_NEAR(o->box_world.min.z(), 0.0, 1e-9) << t;
     }
-    ASSERT_EQ(boxes.size(), 1u) << t;
-    Detection d{boxes[0], kClassPerson, 0.9f, cap.frame.sequence};
-    const auto o = liftDetection(d, cap.frame);
-    ASSERT_TRUE(o.has_value()) << t;
-    EXPECT_NEAR((o->centroid_world.head<2>() - w.people()[0].position_m).norm(), 0.0, 0.08)
-        << "t=" << t;
-    EXPECT_NEAR(o->box_world.max.z(), 1.75, 0.1) << t;
-    EXPECT_NEAR(o->box_world.min.z(), 0.0, 1e-9) << t;
   }
+  EXPECT_EQ(lifted, 12) << "three of the four times are in range, for each of four seeds";
 }
 
 TEST(ObjectLifter, IgnoresTheBackgroundInsideTheBox) {
@@ -100,27 +109,32 @@ TEST(ObjectLifter, IgnoresTheBackgroundInsideTheBox) {
 }
 
 TEST(UDepthDetector, FindsThePersonInTheMiddleOfTheCorridor) {
-  sim::World w(load("corridor.json"), 1);
-  UDepthDetector det;
-  int found = 0, frames = 0, spurious = 0;
-  for (double t = 5.5; t < 8.5; t += 0.25) {
-    w.setTime(t);
-    const sim::CameraCapture cap = w.captureFrame();
-    const auto truth = SimDetector::trueBoxes(cap.object_id, personIds(w), 150, 16);
-    if (truth.empty()) continue;
-    ++frames;
-    for (const auto& d : det.detect(cap.frame)) {
-      EXPECT_EQ(d.class_id, kClassUnknown);
-      if (iou(d.box, truth[0]) > 0.5) {
-        ++found;
-      } else {
-        ++spurious;
+  // Four seeds, four bodies drawn from the human ranges (none is the lifter's prior).
+  for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+    sim::World w(load("corridor.json"), seed);
+    UDepthDetector det;
+    int found = 0, frames = 0, spurious = 0;
+    for (double t = 5.5; t < 8.5; t += 0.25) {
+      w.setTime(t);
+      const sim::CameraCapture cap = w.captureFrame();
+      const auto truth = SimDetector::trueBoxes(cap.object_id, personIds(w), 150, 16);
+      if (truth.empty()) continue;
+      ++frames;
+      for (const auto& d : det.detect(cap.frame)) {
+        EXPECT_EQ(d.class_id, kClassUnknown);
+        if (iou(d.box, truth[0]) > 0.5) {
+          ++found;
+        } else {
+          ++spurious;
+        }
       }
     }
+    const auto& body = w.people()[0].body;
+    ASSERT_GT(frames, 5);
+    EXPECT_GE(found, frames - 1) << "seed " << seed << ", body " << body.width_m << " x "
+                                 << body.length_m << " x " << body.z_max_m;
+    EXPECT_EQ(spurious, 0) << "walls and floor are not obstacles of person size";
   }
-  ASSERT_GT(frames, 5);
-  EXPECT_GE(found, frames - 1);
-  EXPECT_EQ(spurious, 0) << "walls and floor are not obstacles of person size";
 }
 
 TEST(UDepthDetector, StrugglesNextToAWallWhereTheRgbPathDoesNot) {

@@ -96,7 +96,10 @@ TEST(Restart, MissionsEventsAndTheStreamSurviveAndTheRunningOneIsInterrupted) {
     resume_from = (*step)["id"];
     s.agent().stop();  // the world stops with the mission running
     before_stop = s.agent().hub().lastId();
-    last_seen = s.agent().truth().position_m;
+    // What the vehicle last said of itself (its odometry's estimate), which the
+    // store keeps; the truth differs from it by the odometry's drift and noise.
+    const auto pos = s.agent().state()["position_m"];
+    last_seen = {pos["x"].get<double>(), pos["y"].get<double>(), pos["z"].get<double>()};
   }
   TestServer s(storedConfig(dir), builtin());
   const Agent::Recovery rec = s.agent().recovery();

@@ -1,4 +1,5 @@
 #include "sim/scenario.hpp"
+#include "sim/world.hpp"
 
 #include <gtest/gtest.h>
 
@@ -72,9 +73,55 @@ TEST(Scenario, DefaultsAreTheCommonSettings) {
   EXPECT_DOUBLE_EQ(s.vehicle.radius_m, 0.2);
   EXPECT_DOUBLE_EQ(s.vehicle.max_speed_mps, 1.5);
   EXPECT_DOUBLE_EQ(s.vehicle.max_accel_mps2, 3.0);
-  EXPECT_DOUBLE_EQ(s.body.width_m, 0.5);
-  EXPECT_DOUBLE_EQ(s.body.depth_m, 0.3);
-  EXPECT_DOUBLE_EQ(s.body.height_m, 1.75);
+  EXPECT_FALSE(s.body.has_value());  // bodies drawn per person from body_ranges
+  EXPECT_DOUBLE_EQ(s.body_ranges.width_min_m, 0.42);
+  EXPECT_DOUBLE_EQ(s.body_ranges.height_max_m, 1.95);
+}
+
+TEST(Scenario, BodiesComeFromThePersonTheSceneOrTheSeed) {
+  std::string text = minimal(R"(
+      {"name": "a", "speed_mps": 1, "waypoints": [[1, 0], [2, 0]]},
+      {"name": "b", "speed_mps": 1, "waypoints": [[1, 0], [2, 0]]},
+      {"name": "c", "speed_mps": 1, "waypoints": [[1, 0], [2, 0]],
+       "body": {"width_m": 0.7, "depth_m": 0.4, "height_m": 1.2}})");
+  text.insert(text.size() - 1, R"(,
+      "body_ranges": {"width_m": [0.4, 0.6], "depth_m": [0.2, 0.3], "height_m": [1.5, 2.0]})");
+  const Scenario s = parseScenario(text, "x.json");
+  const World w1(s, 1), w1again(s, 1), w2(s, 2);
+  std::vector<double> widths;
+  for (const World* w : {&w1, &w2})
+    for (std::size_t i = 0; i < 2; ++i) {
+      const PersonState st = w->personPath(i).at(0.0);
+      EXPECT_GE(st.body.width_m, 0.4);
+      EXPECT_LE(st.body.width_m, 0.6);
+      EXPECT_GE(st.body.length_m, 0.2);
+      EXPECT_LE(st.body.length_m, 0.3);
+      EXPECT_GE(st.body.z_max_m, 1.5);
+      EXPECT_LE(st.body.z_max_m, 2.0);
+      widths.push_back(st.body.width_m);
+    }
+  // Drawn per person and per seed, the same for the same seed.
+  EXPECT_NE(widths[0], widths[1]);
+  EXPECT_NE(widths[0], widths[2]);
+  EXPECT_EQ(w1.personPath(0).at(0.0).body.width_m, w1again.personPath(0).at(0.0).body.width_m);
+  // A person's own body wins.
+  EXPECT_DOUBLE_EQ(w1.personPath(2).at(0.0).body.width_m, 0.7);
+  EXPECT_DOUBLE_EQ(w1.personPath(2).at(0.0).body.z_max_m, 1.2);
+  // The scene's body, when given, is everyone's without their own.
+  text.insert(text.size() - 1, R"(, "body": {"width_m": 0.45, "depth_m": 0.25, "height_m": 1.6})");
+  const World fixed(parseScenario(text, "x.json"), 3);
+  EXPECT_DOUBLE_EQ(fixed.personPath(0).at(0.0).body.width_m, 0.45);
+  EXPECT_DOUBLE_EQ(fixed.personPath(1).at(0.0).body.width_m, 0.45);
+  EXPECT_DOUBLE_EQ(fixed.personPath(2).at(0.0).body.width_m, 0.7);
+  // A reversed range is refused with its field.
+  std::string bad = minimal();
+  bad.insert(bad.size() - 1, R"(, "body_ranges": {"width_m": [0.6, 0.4]})");
+  try {
+    (void)parseScenario(bad, "x.json");
+    ADD_FAILURE() << "accepted a reversed range";
+  } catch (const ScenarioError& e) {
+    EXPECT_EQ(e.field(), "/body_ranges/width_m");
+  }
 }
 
 TEST(Scenario, FileOverridesDefaults) {

@@ -7,8 +7,12 @@
 namespace sf::sim {
 namespace {
 
-Scenario corridor() {
-  return loadScenario(std::string(SAFEFLIGHT_SOURCE_DIR) + "/scenarios/corridor.json");
+// The corridor with every body fixed at 0.5 x 0.3 x 1.75 m (unless `drawn`), so
+// that distances can be written down.
+Scenario corridor(bool drawn = false) {
+  Scenario s = loadScenario(std::string(SAFEFLIGHT_SOURCE_DIR) + "/scenarios/corridor.json");
+  if (!drawn) s.body = BodyParams{0.5, 0.3, 1.75};
+  return s;
 }
 
 QuadState at(double x, double y, double z, double yaw = 0.0) {
@@ -72,20 +76,34 @@ TEST(World, FramesSeeThePersonWhereTheyAre) {
   EXPECT_GT(person_pixels, 100);
 }
 
-TEST(World, PoseNoiseHasTheConfiguredSigma) {
+TEST(World, FramesCarryTheOdometrysPoseWithTheConfiguredWhiteNoise) {
   World w(corridor(), 3);
-  double sum2 = 0;
-  const int n = 1000;
+  const PoseNoiseParams& n = w.scenario().pose_noise;
+  double pos2 = 0, yaw2 = 0, vel2 = 0;
+  const int frames = 1000;
   CameraCapture cap;
-  for (int k = 0; k < n; ++k) {
+  const Setpoint sp = Setpoint::hover(w.uav().position_m + Eigen::Vector3d(0.5, 0, 0), 0.0);
+  for (int k = 0; k < frames; ++k) {
+    w.step(sp, 1.0 / 30);
     w.captureFrame(cap);
-    const Eigen::Vector3d e =
-        cap.frame.T_world_camera.translation() - cap.T_world_camera_true.translation();
-    sum2 += e.squaredNorm();
-    EXPECT_TRUE(cap.frame.T_world_camera.linear().isApprox(cap.T_world_camera_true.linear()));
+    // Against the odometry frame (which drifts), the reading is white noise.
+    const QuadState clean = w.odometry().toOdometry(w.uav());
+    pos2 += (cap.estimate.position_m - clean.position_m).squaredNorm();
+    yaw2 += std::pow(cap.estimate.yaw_rad - clean.yaw_rad, 2);
+    const QuadState between = w.estimatedState();
+    vel2 += (between.velocity_mps - clean.velocity_mps).squaredNorm();
+    // The frame's pose is the estimate's: position and heading.
+    EXPECT_TRUE(cap.frame.T_world_camera.translation().isApprox(cap.estimate.position_m, 1e-12));
+    const Eigen::Vector3d forward = cap.frame.T_world_camera.linear().col(2);
+    EXPECT_NEAR(std::atan2(forward.y(), forward.x()), cap.estimate.yaw_rad, 1e-9);
   }
-  const double sigma = std::sqrt(sum2 / (3.0 * n));
-  EXPECT_NEAR(sigma, 0.01, 0.01 * 0.06);  // se of sigma is 1.3 % here
+  // Standard errors of a sigma from 3,000 (1,000) samples: 1.3 % (2.2 %).
+  EXPECT_NEAR(std::sqrt(pos2 / (3.0 * frames)), n.position_sigma_m, 0.06 * n.position_sigma_m);
+  EXPECT_NEAR(std::sqrt(vel2 / (3.0 * frames)), n.velocity_sigma_mps, 0.06 * n.velocity_sigma_mps);
+  EXPECT_NEAR(std::sqrt(yaw2 / frames), n.yaw_sigma_rad, 0.1 * n.yaw_sigma_rad);
+  // And the odometry frame has moved off the world.
+  EXPECT_GT(w.odometry().positionDrift().norm(), 0.0);
+  EXPECT_NE(w.odometry().yawDrift(), 0.0);
 }
 
 TEST(World, SameSeedSameFramesDifferentSeedDifferentNoise) {
@@ -103,7 +121,10 @@ TEST(World, SameSeedSameFramesDifferentSeedDifferentNoise) {
   EXPECT_TRUE(fa.frame.T_world_camera.isApprox(fb.frame.T_world_camera, 0.0));
   EXPECT_EQ(a.uav().position_m, b.uav().position_m);
   EXPECT_NE(fa.frame.depth_mm.data, fc.frame.depth_mm.data);
-  EXPECT_EQ(fa.object_id.data, fc.object_id.data);  // the world itself does not depend on the seed
+  EXPECT_EQ(fa.object_id.data, fc.object_id.data);  // with bodies fixed, the world does not
+                                                    // depend on the seed
+  World d(corridor(/*drawn=*/true), 11), e(corridor(true), 12);
+  EXPECT_NE(d.people()[0].body.width_m, e.people()[0].body.width_m);  // drawn bodies do
 }
 
 }  // namespace

@@ -252,8 +252,8 @@ TEST(Failsafe, NoDepthFramesBrakeAndHoverThenTheMissionResumes) {
       {"skill": "goto", "landmark": "end_of_corridor"}, {"skill": "land"}]})",
                                     f2, e2)));
   double cut_at = -1, raised_at = -1, cleared_at = -1;
-  Eigen::Vector3d held{0, 0, 0};
-  double max_drift = 0;
+  Eigen::Vector3d held{0, 0, 0}, held_estimate{0, 0, 0};
+  double max_drift = 0, max_estimate_drift = 0;
   const Flown r = fly(e2, f2, 70.0, [&](double) {
     const auto& q = f2.world().uav();
     if (cut_at < 0 && q.position_m.x() > 4.0) {
@@ -264,8 +264,15 @@ TEST(Failsafe, NoDepthFramesBrakeAndHoverThenTheMissionResumes) {
     if (e2.paused()) {
       if (raised_at < 0) raised_at = f2.time();
       if (f2.time() > raised_at + 1.5) {
-        if (held.isZero()) held = q.position_m;
+        // Without frames the estimate is dead reckoning without white noise of
+        // note: hold in it, and let the truth wander by the odometry's error.
+        const Eigen::Vector3d e = f2.world().odometry().toOdometry(q).position_m;
+        if (held.isZero()) {
+          held = q.position_m;
+          held_estimate = e;
+        }
         max_drift = std::max(max_drift, (q.position_m - held).norm());
+        max_estimate_drift = std::max(max_estimate_drift, (e - held_estimate).norm());
       }
     } else if (raised_at > 0 && cleared_at < 0) {
       cleared_at = f2.time();
@@ -278,7 +285,12 @@ TEST(Failsafe, NoDepthFramesBrakeAndHoverThenTheMissionResumes) {
       << raised->message;
   EXPECT_GT(raised->t_s - cut_at, 0.45);  // not before the timeout (0.5 s, one frame's slack)
   EXPECT_LT(raised->t_s - cut_at, 0.6);
-  EXPECT_LT(max_drift, 0.05);  // braked and held still while blind
+  // Braked and held still (in its own estimate) while blind ...
+  EXPECT_LT(max_estimate_drift, 0.05);
+  // ... while the truth drifted with the dead reckoning: its velocity error walks
+  // 0.05 m/s/sqrt(s) per axis, so over the ~3 s held (1 s after the cut) the drift
+  // is ~0.1 m per axis at 1 sigma; 4 sigma of both axes is 0.6 m.
+  EXPECT_LT(max_drift, 0.6);
   const MissionEvent* cleared = r.find("failsafe_cleared", "sensor_dropout");
   ASSERT_NE(cleared, nullptr);
   EXPECT_NE(cleared->message.find("Resuming"), std::string::npos);
@@ -286,7 +298,11 @@ TEST(Failsafe, NoDepthFramesBrakeAndHoverThenTheMissionResumes) {
   // Then the mission went on and ended as planned.
   EXPECT_EQ(e2.status(), MissionStatus::kSucceeded) << e2.report().summary;
   EXPECT_TRUE(e2.landed());
-  EXPECT_NEAR(f2.world().uav().position_m.x(), 14.5, 0.4);
+  // Landed at the goal in the odometry's frame, which now sits off the world by
+  // what the dead reckoning integrated.
+  const auto& odo = f2.world().odometry();
+  EXPECT_NEAR(odo.toOdometry(f2.world().uav()).position_m.x(), 14.5, 0.4);
+  EXPECT_NEAR(f2.world().uav().position_m.x(), 14.5, 0.4 + odo.positionDrift().norm());
   EXPECT_FALSE(f2.collided());
 }
 
@@ -399,8 +415,9 @@ TEST(Failsafe, AGustThroughTheFenceHoldsInside) {
   EXPECT_NE(fence->message.find("inside the limits"), std::string::npos) << fence->message;
   EXPECT_EQ(exec.status(), MissionStatus::kFailed);
   const auto& q = flight.world().uav();
-  EXPECT_GT(max_y, 1.9);                                // the gust did cross the margin
-  EXPECT_LE(q.position_m.y(), 2.0 - 0.1 - 0.2 + 0.02);  // held back inside
+  EXPECT_GT(max_y, 1.9);  // the gust did cross the margin
+  // Held back inside, in its own frame (the odometry's, whose drift the truth carries).
+  EXPECT_LE(flight.world().odometry().toOdometry(q).position_m.y(), 2.0 - 0.1 - 0.2 + 0.02);
   EXPECT_LT(q.velocity_mps.norm(), 0.05);
   EXPECT_NE(r.find("failsafe_cleared", "geofence"), nullptr);
 }

@@ -1,0 +1,72 @@
+// SceneMemory's counting: one person followed by two tracks is one person, two
+// people side by side are two.
+
+#include "skills/scene_memory.hpp"
+
+#include <gtest/gtest.h>
+
+namespace sf::skills {
+namespace {
+
+using perception::Track;
+
+Track track(int id, Eigen::Vector2d p, Eigen::Vector2d v, double t) {
+  Track tr;
+  tr.id = id;
+  tr.status = perception::TrackStatus::kConfirmed;
+  tr.class_id = 0;
+  tr.kf = perception::ConstantVelocityKF::withState(
+      perception::ConstantVelocityKF(perception::KalmanParams{}, p),
+      (Eigen::Vector4d() << p, v).finished());
+  tr.last_update_s = t;
+  return tr;
+}
+
+// Feeds `walkers` (id, start position, velocity, first and last time seen) at 30 Hz.
+struct Walk {
+  int id;
+  Eigen::Vector2d from, v;
+  double t0, t1;
+};
+SceneMemory seen(const std::vector<Walk>& walkers, double until) {
+  SceneMemory m;
+  for (double t = 0; t <= until; t += 1.0 / 30) {
+    std::vector<Track> tracks;
+    for (const Walk& w : walkers)
+      if (t >= w.t0 && t <= w.t1) tracks.push_back(track(w.id, w.from + w.v * (t - w.t0), w.v, t));
+    m.update(tracks, t);
+  }
+  return m;
+}
+
+TEST(SceneMemory, ATrackThatPicksUpWhereAnotherWasHeadingIsTheSamePerson) {
+  // Seen 0-3 s walking -x at 1 m/s, lost for 1 s, then a new track starts where
+  // the walk led and follows the person 5 m further: one person.
+  const SceneMemory m = seen({{1, {8, 0}, {-1, 0}, 0.0, 3.0}, {2, {4, 0}, {-1, 0}, 4.0, 9.0}}, 10);
+  EXPECT_EQ(m.seenBetween(0, 0, 10).size(), 1u);
+  // Starting 3 m off where the walk led (beyond 1 m + 0.5 m/s of gap): someone else.
+  const SceneMemory other =
+      seen({{1, {8, 0}, {-1, 0}, 0.0, 3.0}, {2, {4, 3}, {-1, 0}, 4.0, 9.0}}, 10);
+  EXPECT_EQ(other.seenBetween(0, 0, 10).size(), 2u);
+}
+
+TEST(SceneMemory, ASecondTrackOnTheSameSpotIsTheSamePersonButNeighboursAreTwo) {
+  // A duplicate track starts on the person (0.1 m off) while the first is still seen.
+  const SceneMemory dup =
+      seen({{1, {8, 0}, {-1, 0}, 0.0, 5.0}, {2, {5.1, 0.1}, {-1, 0}, 3.0, 7.0}}, 8);
+  const auto one = dup.seenBetween(0, 0, 8);
+  ASSERT_EQ(one.size(), 1u);
+  EXPECT_NEAR(one[0].last_seen_s, 7.0, 1.0 / 30);  // the object as last seen
+  EXPECT_DOUBLE_EQ(one[0].first_seen_s, 0.0);
+  // Two people walking side by side, 0.6 m apart, are two.
+  const SceneMemory pair =
+      seen({{1, {8, 0}, {-1, 0}, 0.0, 5.0}, {2, {8, 0.6}, {-1, 0}, 0.0, 5.0}}, 6);
+  EXPECT_EQ(pair.seenBetween(0, 0, 6).size(), 2u);
+  // And one joining the other's side later, 0.6 m beside them, is two as well.
+  const SceneMemory joined =
+      seen({{1, {8, 0}, {-1, 0}, 0.0, 5.0}, {2, {6, 0.6}, {-1, 0}, 2.0, 5.0}}, 6);
+  EXPECT_EQ(joined.seenBetween(0, 0, 6).size(), 2u);
+}
+
+}  // namespace
+}  // namespace sf::skills
