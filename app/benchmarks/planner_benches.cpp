@@ -45,7 +45,9 @@ int maxSpeedBench(const Args& args) {
   cli::ArgParser p(
       "safeflight bench max-speed [options]",
       "Paper Table 2: the pedestrian walks back and forth in the corridor at speed v,\n"
-      "from 0 up by --step; at each v one trial per seed. A method's result is the\n"
+      "from 0 up by --step; at each v one trial per seed (a seed sets the noise, the\n"
+      "pedestrian's start phase and the UAV's start, as in bench scenes). A method's result is "
+      "the\n"
       "largest v with no collision in any trial at any speed up to v. Both the full\n"
       "planner and the static baseline (people as static map content, no prediction).\n"
       "A method stops at its first collision unless --all-speeds.");
@@ -99,7 +101,7 @@ int maxSpeedBench(const Args& args) {
         FlightOptions o;
         o.seed = seed0 + static_cast<std::uint64_t>(i);
         o.static_baseline = m.static_baseline;
-        const FlightResult r = fly(s, o);
+        const FlightResult r = fly(varied(s, o.seed), o);
         sim_s += r.sim_s;
         m.runs.push_back({v, o.seed, r.collision, r.freeze, r.min_person_clearance_m});
         collided |= r.collision;
@@ -335,9 +337,12 @@ int cycleBench(const Args& args) {
       "safeflight bench cycle [options]",
       "Wall time of (a) perception per frame and (b) one planning cycle (distance field,\n"
       "search, optimization) over Scene II trials with the full planner,\n"
-      "single-threaded; and (a)+(b) per frame over the 33.3 ms camera period.");
+      "single-threaded; and (a)+(b) per frame over the 33.3 ms camera period. Flown\n"
+      "twice: with SimDetector (its reading of the instance mask happens in the\n"
+      "simulator and is not timed) and with UDepthDetector (detection from the depth\n"
+      "image, timed whole).");
   p.option("scenario", "FILE", "scene", "scenarios/scene2.json")
-      .option("trials", "N", "trials (seeds seed .. seed+N-1)", "5")
+      .option("trials", "N", "trials per detector (seeds seed .. seed+N-1)", "5")
       .option("seed", "N", "first seed", "1")
       .flag("json", "print one JSON object on stdout");
   if (!p.parse(args, std::cout)) return 0;
@@ -345,25 +350,33 @@ int cycleBench(const Args& args) {
   if (trials < 1 || trials > 200) throw cli::UsageError("--trials must be in [1, 200]");
   const auto seed0 = static_cast<std::uint64_t>(p.getInt("seed"));
   const sim::Scenario scene = sim::loadScenario(paths::resolve(p.get("scenario")));
-  std::vector<double> perception, planning, per_frame;
+  struct Timings {
+    std::vector<double> perception, planning, per_frame;
+  };
+  Timings with_sim, with_udepth;
   const auto wall0 = Clock::now();
   double sim_s = 0;
-  ProgressBar bar("cycle", trials);
-  for (int i = 0; i < trials; ++i) {
-    const std::uint64_t seed = seed0 + static_cast<std::uint64_t>(i);
-    FlightOptions o;
-    o.seed = seed;
-    const FlightResult r =
-        fly(varied(scene, seed), o,
-            [&](const sim::World&, const autopilot::Autopilot& a,
-                const std::vector<autopilot::Event>&) {
-              const auto& t = a.lastTimings();
-              per_frame.push_back(t.perception_ms + (t.planned ? t.planning_ms : 0.0));
-            });
-    sim_s += r.sim_s;
-    perception.insert(perception.end(), r.perception_ms.begin(), r.perception_ms.end());
-    planning.insert(planning.end(), r.planning_ms.begin(), r.planning_ms.end());
-    bar.update(i + 1);
+  ProgressBar bar("cycle", 2L * trials);
+  long done = 0;
+  for (bool udepth : {false, true}) {
+    Timings& tm = udepth ? with_udepth : with_sim;
+    for (int i = 0; i < trials; ++i) {
+      const std::uint64_t seed = seed0 + static_cast<std::uint64_t>(i);
+      FlightOptions o;
+      o.seed = seed;
+      o.udepth = udepth;
+      const FlightResult r =
+          fly(varied(scene, seed), o,
+              [&](const sim::World&, const autopilot::Autopilot& a,
+                  const std::vector<autopilot::Event>&) {
+                const auto& t = a.lastTimings();
+                tm.per_frame.push_back(t.perception_ms + (t.planned ? t.planning_ms : 0.0));
+              });
+      sim_s += r.sim_s;
+      tm.perception.insert(tm.perception.end(), r.perception_ms.begin(), r.perception_ms.end());
+      tm.planning.insert(tm.planning.end(), r.planning_ms.begin(), r.planning_ms.end());
+      bar.update(++done);
+    }
   }
   bar.finish();
   const double wall_s = secondsSince(wall0);
@@ -375,28 +388,43 @@ int cycleBench(const Args& args) {
                           {"count", v.size()}};
   };
   const double period_ms = 1000.0 / scene.camera.rate_hz;
-  const double ratio = (quantile(perception, 0.5) + quantile(planning, 0.5)) / period_ms;
-  std::fprintf(stderr, "\n%-22s %8s %8s %8s %8s %8s\n", "", "median", "p90", "p99", "max", "count");
+  auto ratio = [&](const Timings& t) {
+    return (quantile(t.perception, 0.5) + quantile(t.planning, 0.5)) / period_ms;
+  };
+  std::fprintf(stderr, "\n%-44s %8s %8s %8s %8s %8s\n", "", "median", "p90", "p99", "max", "count");
   for (const auto& [name, v] :
-       {std::pair<const char*, const std::vector<double>*>{"perception (ms/frame)", &perception},
-        {"planning (ms/cycle)", &planning},
-        {"both, per frame (ms)", &per_frame}})
-    std::fprintf(stderr, "%-22s %8.2f %8.2f %8.2f %8.2f %8zu\n", name, quantile(*v, 0.5),
+       {std::pair<const char*, const std::vector<double>*>{
+            "SimDetector: perception (ms/frame, no det.)", &with_sim.perception},
+        {"SimDetector: planning (ms/cycle)", &with_sim.planning},
+        {"SimDetector: both, per frame (ms)", &with_sim.per_frame},
+        {"UDepthDetector: perception (ms/frame)", &with_udepth.perception},
+        {"UDepthDetector: planning (ms/cycle)", &with_udepth.planning},
+        {"UDepthDetector: both, per frame (ms)", &with_udepth.per_frame}})
+    std::fprintf(stderr, "%-44s %8.2f %8.2f %8.2f %8.2f %8zu\n", name, quantile(*v, 0.5),
                  quantile(*v, 0.9), quantile(*v, 0.99), quantile(*v, 1.0), v->size());
   std::fprintf(
       stderr,
-      "(median perception + median planning) / %.1f ms frame period = %.3f\n"
+      "(median perception + median planning) / %.1f ms frame period = %.3f (SimDetector), "
+      "%.3f (UDepthDetector)\n"
+      "SimDetector's perception excludes detection (the simulator reads the mask); "
+      "UDepthDetector's includes it.\n"
       "paper: ~200 ms per planning cycle (i5-1145G7); goal: planning median <= 5 ms, p99 <= 20 ms, "
       "perception median <= 5 ms, ratio <= 0.3\nsim_time / wall_time = %.1f\n",
-      period_ms, ratio, sim_s / wall_s);
-  if (p.has("json"))
-    std::cout << nlohmann::json{{"perception_ms", summary(perception)},
-                                {"planning_ms", summary(planning)},
-                                {"per_frame_ms", summary(per_frame)},
-                                {"frame_budget_ratio", ratio},
-                                {"sim_speedup", sim_s / wall_s}}
-                     .dump(2)
-              << "\n";
+      period_ms, ratio(with_sim), ratio(with_udepth), sim_s / wall_s);
+  if (p.has("json")) {
+    auto block = [&](const Timings& t) {
+      return nlohmann::json{{"perception_ms", summary(t.perception)},
+                            {"planning_ms", summary(t.planning)},
+                            {"per_frame_ms", summary(t.per_frame)},
+                            {"frame_budget_ratio", ratio(t)}};
+    };
+    nlohmann::json out = block(with_sim);
+    out["detection_timed"] = false;
+    out["udepth"] = block(with_udepth);
+    out["udepth"]["detection_timed"] = true;
+    out["sim_speedup"] = sim_s / wall_s;
+    std::cout << out.dump(2) << "\n";
+  }
   return 0;
 }
 

@@ -4,8 +4,9 @@
 // (UDepthDetector), the detection rate with the pedestrian 0.5 m from a wall,
 // and the perception time per frame.
 //
-// Until the planner lands, the UAV flies a scripted lane (start -> 1.2 m to the
-// side of the centreline -> goal) at 1 m/s, facing along the corridor.
+// The UAV flies a scripted lane (start -> 1.2 m to the side of the centreline ->
+// goal) at 1 m/s, facing along the corridor, not the planner: every trial sees
+// the same encounter, so the figures measure perception alone.
 
 #include "app/benchmarks/benchmarks.hpp"
 #include "app/cli.hpp"
@@ -33,8 +34,9 @@ namespace {
 
 struct PathResult {
   std::string detector;
-  double pos_sq = 0, vel_sq = 0;
-  std::size_t frames = 0;
+  double pos_sq = 0, vel_sq = 0;  ///< over tracked frames
+  std::size_t in_view = 0;        ///< frames with the pedestrian in range and visible
+  std::size_t frames = 0;         ///< of those, frames with a confirmed track within 1 m
   std::size_t near_wall_in_view = 0, near_wall_detected = 0;
   std::vector<double> perception_ms, detect_ms, lift_ms, track_ms, map_ms;
   double sim_s = 0;
@@ -102,6 +104,7 @@ PathResult runPath(Path path, const sim::Scenario& corridor, const sim::Scenario
                           r.track_ms.push_back(tm.track_ms);
                           r.map_ms.push_back(tm.map_ms);
                           if (!inView(w, cap, 0, corridor.camera.max_range_m)) return;
+                          ++r.in_view;
                           const sim::PersonState& truth = w.people()[0];
                           const perception::Track* best = nullptr;
                           double best_d = 1.0;  // a track farther than 1 m is not this person's
@@ -120,23 +123,22 @@ PathResult runPath(Path path, const sim::Scenario& corridor, const sim::Scenario
                         });
     bar.update(++done);
     // Near-wall detection rate: a lifted detection within 0.5 m of the person.
-    r.sim_s += flyTrial(
-        near_wall, path, seed, params,
-        [&](const sim::World& w, const perception::PerceptionPipeline& p,
-            const sim::CameraCapture& cap) {
-          if (!inView(w, cap, 0, near_wall.camera.max_range_m)) return;
-          ++r.near_wall_in_view;
-          // Detections may describe the previous frame: compare with the truth then.
-          for (const auto& o : p.lastObjects()) {
-            const double t_obs = o.stamp_s;
-            const Eigen::Vector2d truth =
-                sim::PedestrianPath(near_wall.people[0], near_wall.body).at(t_obs).position_m;
-            if ((o.centroid_world.head<2>() - truth).norm() < 0.5) {
-              ++r.near_wall_detected;
-              break;
-            }
-          }
-        });
+    r.sim_s += flyTrial(near_wall, path, seed, params,
+                        [&](const sim::World& w, const perception::PerceptionPipeline& p,
+                            const sim::CameraCapture& cap) {
+                          if (!inView(w, cap, 0, near_wall.camera.max_range_m)) return;
+                          ++r.near_wall_in_view;
+                          // Detections may describe the previous frame: compare with the truth
+                          // then.
+                          for (const auto& o : p.lastObjects()) {
+                            const double t_obs = o.stamp_s;
+                            const Eigen::Vector2d truth = w.personPath(0).at(t_obs).position_m;
+                            if ((o.centroid_world.head<2>() - truth).norm() < 0.5) {
+                              ++r.near_wall_detected;
+                              break;
+                            }
+                          }
+                        });
     bar.update(++done);
   }
   return r;
@@ -149,8 +151,9 @@ int trackingBench(const Args& args) {
       "safeflight bench tracking [options]",
       "Paper Table 1: RMSE of the tracked pedestrian's position and velocity in the\n"
       "corridor (frames with the pedestrian in range and its track confirmed), for the\n"
-      "RGB path (SimDetector) and the depth-only path (UDepthDetector); detection rate\n"
-      "with the pedestrian 0.5 m from the wall; perception time per frame.");
+      "RGB path (SimDetector) and the depth-only path (UDepthDetector), with the\n"
+      "frames in view, the share tracked and an RMSE that charges misses; detection\n"
+      "rate with the pedestrian 0.5 m from the wall; perception time per frame.");
   p.option("scenario", "FILE", "corridor scenario", "scenarios/corridor.json")
       .option("near-wall", "FILE", "near-wall scenario", "scenarios/corridor_near_wall.json")
       .option("trials", "N", "trials per path (seeds seed .. seed+N-1)", "3")
@@ -185,20 +188,28 @@ int trackingBench(const Args& args) {
 
   double sim_s = 0;
   nlohmann::json methods = nlohmann::json::array();
-  std::fprintf(stderr, "\n%-8s %14s %16s %8s %18s %12s %10s\n", "detector", "position RMSE",
-               "velocity RMSE", "frames", "near-wall det.", "perc. med", "perc. p99");
+  std::fprintf(stderr, "\n%-8s %8s %8s %14s %16s %15s %15s %12s %10s\n", "detector", "in view",
+               "tracked", "position RMSE", "velocity RMSE", "misses charged", "near-wall det.",
+               "perc. med", "perc. p99");
   for (const auto& r : results) {
     sim_s += r.sim_s;
     const double pos = rms(r.pos_sq, r.frames), vel = rms(r.vel_sq, r.frames);
+    // Every in-view frame without a track counts as the association gate's 1 m.
+    const double charged = rms(r.pos_sq + double(r.in_view - r.frames) * 1.0, r.in_view);
+    const double share = r.in_view ? double(r.frames) / double(r.in_view) : 0.0;
     const double rate =
         r.near_wall_in_view ? double(r.near_wall_detected) / double(r.near_wall_in_view) : 0.0;
     const double med = quantile(r.perception_ms, 0.5), p99 = quantile(r.perception_ms, 0.99);
-    std::fprintf(stderr, "%-8s %12.3f m %12.3f m/s %8zu %17.1f%% %9.2f ms %7.2f ms\n",
-                 r.detector.c_str(), pos, vel, r.frames, 100 * rate, med, p99);
+    std::fprintf(
+        stderr, "%-8s %8zu %7.1f%% %12.3f m %12.3f m/s %13.3f m %14.1f%% %9.2f ms %7.2f ms\n",
+        r.detector.c_str(), r.in_view, 100 * share, pos, vel, charged, 100 * rate, med, p99);
     methods.push_back({{"detector", r.detector},
+                       {"in_view_frames", r.in_view},
+                       {"tracked_frames", r.frames},
+                       {"tracked_share", share},
                        {"position_rmse_m", pos},
                        {"velocity_rmse_mps", vel},
-                       {"frames", r.frames},
+                       {"position_rmse_misses_charged_m", charged},
                        {"near_wall_detection_rate", rate},
                        {"near_wall_frames", r.near_wall_in_view},
                        {"perception_ms", {{"median", med}, {"p99", p99}}},
@@ -213,6 +224,8 @@ int trackingBench(const Args& args) {
                  quantile(r.map_ms, 0.5));
   }
   std::fprintf(stderr,
+               "RMSE over tracked frames (a confirmed track within 1 m), as the paper reports it;\n"
+               "\"misses charged\": every in-view frame without one counts as 1 m.\n"
                "paper: NanoDet+KF 0.14 m / 0.16 m/s, Method III (U-depth) 0.11 / 0.08; goal <= "
                "0.10 m / 0.07 m/s\n"
                "sim_time / wall_time = %.1f\n",

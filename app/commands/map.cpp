@@ -11,6 +11,7 @@
 #include "planner_core/perception/sim_detector.hpp"
 #include "server/agent/atomic_file.hpp"
 #include "sim/world.hpp"
+#include "vehicle/sim_vehicle.hpp"
 
 #include <fstream>
 #include <iostream>
@@ -37,9 +38,9 @@ int map(const Args& args) {
   server::AtomicFile out(p.get("out"), std::ios::binary);  // named when whole
 
   sim::World world(scenario, seed);
-  perception::SimDetectorParams dp;
-  dp.seed = seed;
-  auto detector = std::make_unique<perception::SimDetector>(dp);
+  // The scenario's detector noise, mapped as every flight maps it.
+  auto detector =
+      std::make_unique<perception::SimDetector>(vehicle::simDetectorParams(scenario, seed));
   perception::SimDetector* sim_detector = detector.get();
   perception::PerceptionPipeline pipeline(perception::PerceptionParams{}, std::move(detector));
   std::vector<bool> is_person(world.objects().size(), false);

@@ -125,7 +125,7 @@ bool Autopilot::evade(double t, const VehicleState& state) {
     double c = 1e9;
     for (const perception::Track* tr : moving)
       for (double tau = 0; tau <= 2.0; tau += 0.25)
-        c = std::min(c, (perception_.predictor().at(*tr, t + tau).position_m - p.head<2>()).norm());
+        c = std::min(c, (expectedPosition(*tr, t + tau) - p.head<2>()).norm());
     candidates.push_back({p, c});
   }
   std::sort(candidates.begin(), candidates.end(),
@@ -171,38 +171,45 @@ void Autopilot::updateHeading(double t, const VehicleState& state) {
   // Look where the danger is (perception-aware heading, after PANTHER): at the
   // tracked person whose predicted path comes closest to the UAV's over the
   // next seconds, when that is close; otherwise where the UAV flies.
+  // The static baseline ranks by where people were seen, as it plans.
   const perception::Track* threat = nullptr;
   double threat_d = params_.threat_distance_m;
-  if (!params_.static_baseline)
-    for (const perception::Track* tr : perception_.dynamicTracks()) {
-      if (tr->status != perception::TrackStatus::kConfirmed) continue;
-      for (double tau = 0.0; tau <= params_.check_horizon_s + 1e-9; tau += 0.1) {
-        const Eigen::Vector3d me =
-            trajectory_.empty() ? state.position_m : trajectory_.position(t + tau);
-        const double d =
-            (perception_.predictor().at(*tr, t + tau).position_m - me.head<2>()).norm();
-        if (d < threat_d) {
-          threat_d = d;
-          threat = tr;
-        }
+  for (const perception::Track* tr : perception_.dynamicTracks()) {
+    if (tr->status != perception::TrackStatus::kConfirmed) continue;
+    for (double tau = 0.0; tau <= params_.check_horizon_s + 1e-9; tau += 0.1) {
+      const Eigen::Vector3d me =
+          trajectory_.empty() ? state.position_m : trajectory_.position(t + tau);
+      const double d = (expectedPosition(*tr, t + tau) - me.head<2>()).norm();
+      if (d < threat_d) {
+        threat_d = d;
+        threat = tr;
       }
     }
+  }
   // With no threat and exactly one person known, keep that person in view while
   // near: one who passed may turn back, and the camera only sees ahead.
   std::vector<const perception::Track*> known;
   for (const perception::Track* tr : perception_.dynamicTracks())
     if (tr->status != perception::TrackStatus::kTentative) known.push_back(tr);
-  if (!threat && known.size() == 1 && !params_.static_baseline &&
-      (known[0]->positionAt(t) - state.position_m.head<2>()).norm() < params_.watch_distance_m)
+  auto now = [&](const perception::Track& tr) -> Eigen::Vector2d {
+    return params_.static_baseline ? tr.kf.position() : tr.positionAt(t);
+  };
+  if (!threat && known.size() == 1 &&
+      (now(*known[0]) - state.position_m.head<2>()).norm() < params_.watch_distance_m)
     threat = known[0];
   if (threat) {
-    const Eigen::Vector2d to = threat->positionAt(t) - state.position_m.head<2>();
+    const Eigen::Vector2d to = now(*threat) - state.position_m.head<2>();
     yaw_ = std::atan2(to.y(), to.x());
     return;
   }
   Eigen::Vector2d dir = state.velocity_mps.head<2>();
   if (!trajectory_.empty()) dir = trajectory_.velocity(t + 0.3).head<2>();
   if (dir.norm() > 0.3) yaw_ = std::atan2(dir.y(), dir.x());
+}
+
+Eigen::Vector2d Autopilot::expectedPosition(const perception::Track& tr, double t) const {
+  if (params_.static_baseline) return tr.kf.position();
+  return perception_.predictor().at(tr, t).position_m;
 }
 
 bool Autopilot::trajectoryIsSafe(double t_now, int* track_hit) const {

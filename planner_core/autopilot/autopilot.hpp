@@ -70,8 +70,11 @@ struct AutopilotParams {
       3.0;  ///< people's prisms constrain the segments up to this far ahead
   double map_region_margin_m =
       2.0;  ///< distance field computed around start and local goal, grown by this
-  bool static_baseline =
-      false;  ///< people as static map content, no prediction (EGO-Planner's assumption)
+  /// People as static map content where seen and no prediction anywhere
+  /// (EGO-Planner's assumption): no moving obstacles in the plan, escape points
+  /// and the heading ranked by where people were last seen, no evasion while
+  /// holding (it needs a prediction of someone walking in).
+  bool static_baseline = false;
   double threat_distance_m = 2.0;   ///< heading: look at a person predicted to come this close
   double watch_distance_m = 6.0;    ///< heading: the only person known is watched while this near
   bool evade_when_holding = true;   ///< hovering, move out of the way of a person coming
@@ -129,6 +132,9 @@ class Autopilot {
   Eigen::Vector3d localGoal(const Eigen::Vector3d& from) const;
   std::vector<planning::MovingObstacle> forecast(double t0, int segments) const;
   void updateHeading(double t, const VehicleState& state);
+  /// Where a tracked person is expected at time t: their prediction, or for the
+  /// static baseline where they were last seen.
+  Eigen::Vector2d expectedPosition(const perception::Track& tr, double t) const;
 
   AutopilotParams params_;
   perception::PerceptionPipeline perception_;
