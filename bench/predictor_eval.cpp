@@ -59,6 +59,30 @@ std::vector<Series> runsOf(const std::vector<TrackSample>& samples, double dt) {
 
 }  // namespace
 
+Eigen::Vector2d leastSquaresExtrapolation(const std::vector<Eigen::Vector2d>& obs, double dt,
+                                          double tau) {
+  const auto n = static_cast<double>(obs.size());
+  if (obs.size() < 2) return obs.empty() ? Eigen::Vector2d::Zero() : obs.back();
+  // Times -(n-1) dt .. 0; the normal equations of the line, centred on the mean time.
+  double t_mean = 0;
+  Eigen::Vector2d p_mean = Eigen::Vector2d::Zero();
+  for (std::size_t k = 0; k < obs.size(); ++k) {
+    t_mean += -static_cast<double>(obs.size() - 1 - k) * dt;
+    p_mean += obs[k];
+  }
+  t_mean /= n;
+  p_mean /= n;
+  double stt = 0;
+  Eigen::Vector2d stp = Eigen::Vector2d::Zero();
+  for (std::size_t k = 0; k < obs.size(); ++k) {
+    const double t = -static_cast<double>(obs.size() - 1 - k) * dt - t_mean;
+    stt += t * t;
+    stp += t * (obs[k] - p_mean);
+  }
+  const Eigen::Vector2d v = stp / stt;
+  return p_mean + v * (tau - t_mean);
+}
+
 PredictorScores evaluatePredictor(const std::vector<TrackSample>& observed,
                                   const std::vector<TrackSample>& truth,
                                   const PredictorEvalParams& P) {
@@ -93,23 +117,28 @@ PredictorScores evaluatePredictor(const std::vector<TrackSample>& observed,
       }
       track.last_update_s = 0.0;
       const Eigen::Vector2d cv_v = (obs[P.obs - 1] - obs[P.obs - 2]) / P.sample_dt_s;
-      double ade = 0, cv_ade = 0, fde = 0, cv_fde = 0;
+      double ade = 0, cv_ade = 0, fde = 0, cv_fde = 0, ls_ade = 0, ls_fde = 0;
       for (int k = 1; k <= P.pred; ++k) {
         const Eigen::Vector2d truth_p = run[start + P.obs - 1 + k].p;
         const double tau = k * P.sample_dt_s;
         const double e = (predictor.at(track, tau).position_m - truth_p).norm();
         const double e_cv = (obs[P.obs - 1] + cv_v * tau - truth_p).norm();
+        const double e_ls = (leastSquaresExtrapolation(obs, P.sample_dt_s, tau) - truth_p).norm();
         ade += e;
         cv_ade += e_cv;
+        ls_ade += e_ls;
         if (k == P.pred) {
           fde = e;
           cv_fde = e_cv;
+          ls_fde = e_ls;
         }
       }
       r.ade_m += ade / P.pred;
       r.cv_ade_m += cv_ade / P.pred;
+      r.ls_ade_m += ls_ade / P.pred;
       r.fde_m += fde;
       r.cv_fde_m += cv_fde;
+      r.ls_fde_m += ls_fde;
       ++r.windows;
     }
   }
@@ -119,6 +148,8 @@ PredictorScores evaluatePredictor(const std::vector<TrackSample>& observed,
     r.fde_m /= n;
     r.cv_ade_m /= n;
     r.cv_fde_m /= n;
+    r.ls_ade_m /= n;
+    r.ls_fde_m /= n;
   }
   return r;
 }

@@ -2,8 +2,10 @@
 // Prediction on real pedestrian tracks (docs/benchmarks.md §5): windows of
 // obs + pred consecutive samples per person; the project's Kalman filter and
 // predictor see the observed part and extrapolate; ADE/FDE against the truth.
-// The constant-velocity model (velocity from the last two observations) is the
-// anchor it is compared with.
+// Two constant-velocity anchors are computed beside it: velocity from the last
+// two observations (what most papers call CV), and a least-squares line through
+// all the observed samples, extrapolated (the strongest simple anchor on noisy
+// observations, where the last two points amplify the noise).
 
 #include "planner_core/perception/kalman_filter.hpp"
 
@@ -40,7 +42,13 @@ struct PredictorScores {
   std::size_t windows = 0;
   double ade_m = 0.0, fde_m = 0.0;        ///< the project's predictor
   double cv_ade_m = 0.0, cv_fde_m = 0.0;  ///< constant velocity from the last two observations
+  double ls_ade_m = 0.0, ls_fde_m = 0.0;  ///< a least-squares line through the observations
 };
+
+/// The least-squares line p(t) = a + b t through `obs` (sampled dt apart, the
+/// last at t = 0), evaluated at t = tau.
+Eigen::Vector2d leastSquaresExtrapolation(const std::vector<Eigen::Vector2d>& obs, double dt,
+                                          double tau);
 
 /// `observed` may carry noise; errors are measured against `truth` (same t and
 /// id). Pass the same vector twice for clean tracks.

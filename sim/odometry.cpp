@@ -13,8 +13,7 @@ Eigen::Vector3d SimOdometry::rotate(const Eigen::Vector3d& v, double angle) cons
   return {c * v.x() - s * v.y(), s * v.x() + c * v.y(), v.z()};
 }
 
-void SimOdometry::step(const QuadState& before, const QuadState& after, double dt_s,
-                       bool visual) {
+void SimOdometry::step(const QuadState& before, const QuadState& after, double dt_s, bool visual) {
   if (dt_s <= 0.0) return;
   // Position drift: a random walk in time and in distance flown, per axis.
   const double flown = (after.position_m - before.position_m).norm();

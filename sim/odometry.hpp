@@ -48,8 +48,8 @@ class SimOdometry {
   PoseNoiseParams noise_;
   Eigen::Vector3d origin_m_;
   util::Rng rng_;
-  Eigen::Vector3d offset_m_ = Eigen::Vector3d::Zero();  ///< frame translation
-  double yaw_drift_rad_ = 0.0;                           ///< frame heading
+  Eigen::Vector3d offset_m_ = Eigen::Vector3d::Zero();            ///< frame translation
+  double yaw_drift_rad_ = 0.0;                                    ///< frame heading
   Eigen::Vector3d velocity_error_mps_ = Eigen::Vector3d::Zero();  ///< dead reckoning's
 };
 

@@ -1,5 +1,5 @@
 // `safeflight eval-predictor`: the project's Kalman filter and predictor on real
-// pedestrian tracks, against the constant-velocity anchor.
+// pedestrian tracks, against two constant-velocity anchors.
 
 #include "app/cli.hpp"
 #include "app/commands/commands.hpp"
@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 
@@ -21,8 +22,9 @@ int evalPredictor(const Args& args) {
       "Windows of OBS + PRED consecutive samples per pedestrian (t_s,id,x_m,y_m CSV);\n"
       "the Kalman filter sees the observed part, the predictor extrapolates, and the\n"
       "errors against the truth are averaged: ADE over the predicted steps, FDE at\n"
-      "the last. The constant-velocity model (last two observations) is reported\n"
-      "beside it. --noise adds Gaussian noise to the observations only.");
+      "the last. Two constant-velocity anchors are reported beside it: the velocity\n"
+      "of the last two observations, and a least-squares line through all of them.\n"
+      "--noise adds Gaussian noise to the observations only.");
   p.option("tracks", "FILE", "observed tracks CSV")
       .option("truth", "FILE", "clean tracks to measure against (default: --tracks)", "")
       .option("obs", "N", "observed samples per window", "8")
@@ -56,15 +58,18 @@ int evalPredictor(const Args& args) {
                params.obs, params.pred, params.sample_dt_s);
   std::fprintf(stderr, "%-22s %8s %8s\n", "predictor", "ADE m", "FDE m");
   std::fprintf(stderr, "%-22s %8.3f %8.3f\n", "Kalman (project)", s.ade_m, s.fde_m);
-  std::fprintf(stderr, "%-22s %8.3f %8.3f\n", "constant velocity", s.cv_ade_m, s.cv_fde_m);
-  if (s.cv_ade_m > 0)
-    std::fprintf(stderr, "ADE %+.1f %% vs constant velocity\n", 100 * (s.ade_m / s.cv_ade_m - 1));
+  std::fprintf(stderr, "%-22s %8.3f %8.3f\n", "CV, last two points", s.cv_ade_m, s.cv_fde_m);
+  std::fprintf(stderr, "%-22s %8.3f %8.3f\n", "CV, least-squares fit", s.ls_ade_m, s.ls_fde_m);
+  const double strongest = std::min(s.cv_ade_m, s.ls_ade_m);
+  if (strongest > 0)
+    std::fprintf(stderr, "ADE %+.1f %% vs the stronger anchor (%s)\n",
+                 100 * (s.ade_m / strongest - 1),
+                 s.ls_ade_m <= s.cv_ade_m ? "least-squares fit" : "last two points");
   if (p.has("json"))
-    std::cout << nlohmann::json{{"windows", s.windows},
-                                {"ade_m", s.ade_m},
-                                {"fde_m", s.fde_m},
-                                {"cv_ade_m", s.cv_ade_m},
-                                {"cv_fde_m", s.cv_fde_m}}
+    std::cout << nlohmann::json{{"windows", s.windows},   {"ade_m", s.ade_m},
+                                {"fde_m", s.fde_m},       {"cv_ade_m", s.cv_ade_m},
+                                {"cv_fde_m", s.cv_fde_m}, {"ls_ade_m", s.ls_ade_m},
+                                {"ls_fde_m", s.ls_fde_m}}
                      .dump(2)
               << "\n";
   return s.windows > 0 ? 0 : 1;

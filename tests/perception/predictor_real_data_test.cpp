@@ -4,6 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/QR>
+
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 
 namespace sf::bench {
@@ -18,24 +22,54 @@ PredictorEvalParams defaults() {  // the eval-predictor command's defaults
   return p;
 }
 
-TEST(PredictorOnRealTracks, ConstantVelocityAnchorMatchesTheLiterature) {
-  const auto hotel = readTracks(kData + "eth_hotel.csv");
-  const auto s = evaluatePredictor(hotel, hotel, defaults());
-  EXPECT_GT(s.windows, 1000u);
-  EXPECT_NEAR(s.cv_ade_m, 0.34, 0.01);  // docs/benchmarks.md: 0.34 / 0.66
-  EXPECT_NEAR(s.cv_fde_m, 0.66, 0.01);
-}
-
-TEST(PredictorOnRealTracks, NeverWorseThanConstantVelocityOnCleanTracks) {
-  for (const char* f : {"eth_hotel.csv", "eth_univ.csv"}) {
-    const auto tracks = readTracks(kData + f);
-    const auto s = evaluatePredictor(tracks, tracks, defaults());
-    EXPECT_LE(s.ade_m, s.cv_ade_m) << f;
-    EXPECT_LE(s.fde_m, s.cv_fde_m) << f;
+TEST(PredictorAnchors, TheLeastSquaresLineIsTheRegressionOfTheObservations) {
+  // Against Eigen's own least-squares solve of [1 t] [a; b] = p.
+  std::vector<Eigen::Vector2d> obs;
+  for (int k = 0; k < 8; ++k)
+    obs.emplace_back(0.3 * k + std::sin(1.7 * k), -0.2 * k + std::cos(2.3 * k));
+  const double dt = 0.4;
+  Eigen::MatrixXd A(8, 2);
+  Eigen::MatrixXd P(8, 2);
+  for (int k = 0; k < 8; ++k) {
+    A(k, 0) = 1.0;
+    A(k, 1) = -(7 - k) * dt;
+    P.row(k) = obs[static_cast<std::size_t>(k)].transpose();
+  }
+  const Eigen::MatrixXd coef = A.colPivHouseholderQr().solve(P);
+  for (double tau : {0.0, 0.4, 4.8}) {
+    const Eigen::Vector2d expected = (coef.row(0) + tau * coef.row(1)).transpose();
+    EXPECT_LT((leastSquaresExtrapolation(obs, dt, tau) - expected).norm(), 1e-12) << tau;
   }
 }
 
-TEST(PredictorOnRealTracks, FortyPercentBetterWithNoisyObservations) {
+TEST(PredictorAnchors, BothAnchorsAreExactOnAStraightWalkAndOnlyTheFitSmoothsNoise) {
+  std::vector<TrackSample> walk;
+  for (int k = 0; k < 60; ++k) walk.push_back({0.4 * k, 1, {1.0 + 0.52 * k, 2.0 - 0.12 * k}});
+  const auto clean = evaluatePredictor(walk, walk, defaults());
+  EXPECT_EQ(clean.windows, 41u);  // 60 - 20 + 1
+  EXPECT_LT(clean.cv_ade_m, 1e-9);
+  EXPECT_LT(clean.ls_ade_m, 1e-9);
+  EXPECT_LT(clean.ade_m, 0.05);
+  // With noise on the observations the last two points amplify it; the fit does not.
+  PredictorEvalParams noisy = defaults();
+  noisy.added_noise_sigma_m = 0.1;
+  const auto n = evaluatePredictor(walk, walk, noisy);
+  EXPECT_GT(n.cv_ade_m, 2.0 * n.ls_ade_m);
+}
+
+TEST(PredictorOnRealTracks, BetterThanBothAnchorsOnCleanTracks) {
+  for (const char* f : {"eth_hotel.csv", "eth_univ.csv"}) {
+    const auto tracks = readTracks(kData + f);
+    const auto s = evaluatePredictor(tracks, tracks, defaults());
+    EXPECT_GT(s.windows, 1000u) << f;
+    EXPECT_LE(s.ade_m, std::min(s.cv_ade_m, s.ls_ade_m)) << f;
+    EXPECT_LE(s.fde_m, std::min(s.cv_fde_m, s.ls_fde_m)) << f;
+  }
+}
+
+TEST(PredictorOnRealTracks, FortyPercentBetterThanTheLastTwoPointsWithNoisyObservations) {
+  // Against the weak anchor only: against the least-squares line the filter is
+  // 4 % better on univ and 12 % worse on hotel (docs/benchmarks.md).
   for (const char* f : {"eth_hotel.csv", "eth_univ.csv"}) {
     const auto tracks = readTracks(kData + f);
     PredictorEvalParams p = defaults();

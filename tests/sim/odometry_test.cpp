@@ -106,7 +106,8 @@ TEST(SimOdometry, SetpointsInItsFrameLandWhereTheEstimateSaysTheyAre) {
   // toWorld undoes toOdometry.
   QuadState truth{Eigen::Vector3d(4, -1, 1.5), Eigen::Vector3d(0.7, 0.2, -0.1), 0.4};
   const QuadState e = odo.toOdometry(truth);
-  const Setpoint w = odo.toWorld({e.position_m, e.velocity_mps, Eigen::Vector3d(0.3, 0, 0), e.yaw_rad});
+  const Setpoint w =
+      odo.toWorld({e.position_m, e.velocity_mps, Eigen::Vector3d(0.3, 0, 0), e.yaw_rad});
   EXPECT_TRUE(w.position_m.isApprox(truth.position_m, 1e-12));
   EXPECT_TRUE(w.velocity_mps.isApprox(truth.velocity_mps, 1e-12));
   EXPECT_NEAR(w.yaw_rad, truth.yaw_rad, 1e-12);
