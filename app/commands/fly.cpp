@@ -71,12 +71,20 @@ int fly(const Args& args) {
       .option("goal", "X,Y,Z", "goal (default: the scenario's)", "")
       .option("seed", "N", "seed", "1")
       .option("record", "FILE", "write the per-frame log here", "")
+      .option("people-speed", "MPS", "every pedestrian walks at this speed (bench max-speed)", "")
+      .flag("varied", "vary the people's phase and the start by the seed (the benchmarks' trials)")
       .flag("static-baseline", "people as static map content, no prediction")
       .flag("udepth", "depth-only detector instead of SimDetector");
   if (!p.parse(args, std::cout)) return 0;
-  const sim::Scenario scenario = sim::loadScenario(paths::resolve(p.get("scenario")));
+  sim::Scenario scenario = sim::loadScenario(paths::resolve(p.get("scenario")));
   FlightOptions o;
   o.seed = static_cast<std::uint64_t>(p.getInt("seed"));
+  if (!p.get("people-speed").empty()) {
+    const double v = p.getDouble("people-speed");
+    if (v < 0 || v > 10) throw cli::UsageError("--people-speed must be in [0, 10]");
+    for (auto& person : scenario.people) person.speed_mps = v;
+  }
+  if (p.has("varied")) scenario = varied(scenario, o.seed);
   o.static_baseline = p.has("static-baseline");
   o.udepth = p.has("udepth");
   if (!p.get("goal").empty()) {

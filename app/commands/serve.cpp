@@ -103,7 +103,7 @@ int serve(const Args& args) {
   g_api = &api;
   std::signal(SIGINT, stopOnSignal);
   std::signal(SIGTERM, stopOnSignal);
-  server::log("config " + server::redacted(c).dump());
+  server::logConfig(c);
   server::log("safeflight serving " + scenario.name + " with the " + agent.providerName() +
               " provider on http://" + c.host + ":" + std::to_string(port) +
               (c.token.empty() ? "" : " (bearer token required)"));

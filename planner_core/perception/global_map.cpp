@@ -49,7 +49,7 @@ void GlobalMap::run() {
     busy_ = true;
     lock.unlock();
 
-    // Build the cloud outside the lock; the tree is touched under it, briefly per job.
+    // Build the cloud outside the locks.
     octomap::Pointcloud cloud;
     cloud.reserve(job.points.size());
     for (const auto& p : job.points)
@@ -58,16 +58,21 @@ void GlobalMap::run() {
     const octomap::point3d origin(static_cast<float>(job.origin.x()),
                                   static_cast<float>(job.origin.y()),
                                   static_cast<float>(job.origin.z()));
-    lock.lock();
-    tree_->insertPointCloud(cloud, origin, params_.max_range_m, false, true);
-    for (const auto& b : job.clear) {
-      const double r = params_.resolution_m;
-      for (double x = b.min.x() + 0.5 * r; x < b.max.x(); x += r)
-        for (double y = b.min.y() + 0.5 * r; y < b.max.y(); y += r)
-          for (double z = b.min.z() + 0.5 * r; z < b.max.z(); z += r)
-            if (octomap::OcTreeNode* n = tree_->search(x, y, z); n && tree_->isNodeOccupied(n))
-              tree_->setNodeValue(x, y, z, tree_->getClampingThresMinLog());
+    {
+      // The octree has its own lock: the flight loop's enqueue() never waits for this.
+      std::lock_guard tree_lock(tree_mutex_);
+      if (params_.before_insert) params_.before_insert();
+      tree_->insertPointCloud(cloud, origin, params_.max_range_m, false, true);
+      for (const auto& b : job.clear) {
+        const double r = params_.resolution_m;
+        for (double x = b.min.x() + 0.5 * r; x < b.max.x(); x += r)
+          for (double y = b.min.y() + 0.5 * r; y < b.max.y(); y += r)
+            for (double z = b.min.z() + 0.5 * r; z < b.max.z(); z += r)
+              if (octomap::OcTreeNode* n = tree_->search(x, y, z); n && tree_->isNodeOccupied(n))
+                tree_->setNodeValue(x, y, z, tree_->getClampingThresMinLog());
+      }
     }
+    lock.lock();
     ++stats_.clouds_inserted;
     busy_ = false;
     if (queue_.empty()) idle_.notify_all();
@@ -75,14 +80,18 @@ void GlobalMap::run() {
 }
 
 bool GlobalMap::isOccupied(const Eigen::Vector3d& p) const {
-  std::lock_guard lock(mutex_);
+  std::lock_guard lock(tree_mutex_);
   const octomap::OcTreeNode* n = tree_->search(p.x(), p.y(), p.z());
   return n && tree_->isNodeOccupied(n);
 }
 
 GlobalMapStats GlobalMap::stats() const {
-  std::lock_guard lock(mutex_);
-  GlobalMapStats s = stats_;
+  GlobalMapStats s;
+  {
+    std::lock_guard lock(mutex_);
+    s = stats_;
+  }
+  std::lock_guard tree_lock(tree_mutex_);
   s.occupied_leaves = 0;
   for (auto it = tree_->begin_leafs(); it != tree_->end_leafs(); ++it)
     if (tree_->isNodeOccupied(*it)) ++s.occupied_leaves;
@@ -90,7 +99,7 @@ GlobalMapStats GlobalMap::stats() const {
 }
 
 bool GlobalMap::writeBinary(std::ostream& out) const {
-  std::lock_guard lock(mutex_);
+  std::lock_guard lock(tree_mutex_);
   return tree_->writeBinaryConst(out);
 }
 

@@ -12,6 +12,7 @@
 #include <condition_variable>
 #include <cstddef>
 #include <deque>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <ostream>
@@ -28,6 +29,9 @@ struct GlobalMapParams {
   double resolution_m = 0.1;
   double max_range_m = 6.0;
   std::size_t max_queued_clouds = 4;  ///< beyond this the oldest waiting cloud is dropped
+  /// Called on the worker with the octree locked, before each cloud is inserted
+  /// (tests use it to hold the worker busy; it stands for a slow insertion).
+  std::function<void()> before_insert;
 };
 
 struct GlobalMapStats {
@@ -65,7 +69,10 @@ class GlobalMap {
 
   GlobalMapParams params_;
   std::unique_ptr<octomap::OcTree> tree_;
-  mutable std::mutex mutex_;  ///< guards tree_, queue_, stats_, busy_, stop_
+  // Two locks, so that enqueue() never waits for an insertion: mutex_ guards
+  // the queue and the counters, tree_mutex_ the octree (held while inserting).
+  mutable std::mutex mutex_;       ///< guards queue_, stats_ (counters), busy_, stop_
+  mutable std::mutex tree_mutex_;  ///< guards tree_
   std::condition_variable wake_, idle_;
   std::deque<Job> queue_;
   GlobalMapStats stats_;

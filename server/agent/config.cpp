@@ -1,5 +1,7 @@
 #include "server/agent/config.hpp"
 
+#include "server/agent/log.hpp"
+
 #include <algorithm>
 #include <fstream>
 #include <set>
@@ -265,6 +267,10 @@ json redacted(const ServerConfig& c) {
             {"max_script_bytes", c.limits.script.max_bytes},
             {"max_script_duration_s", c.limits.script.max_duration_s}}},
           {"safety", skills::safetyJson(c.safety)}};
+}
+
+void logConfig(const ServerConfig& c) {
+  log("config " + redacted(c).dump());
 }
 
 }  // namespace sf::server

@@ -105,5 +105,7 @@ bool isLoopback(const std::string& host);
 
 /// The configuration for logs and /state: secrets replaced by "(set)".
 nlohmann::json redacted(const ServerConfig& config);
+/// Logs the configuration as `serve` starts with it: "config {...}", redacted.
+void logConfig(const ServerConfig& config);
 
 }  // namespace sf::server

@@ -52,10 +52,18 @@ TEST(RenderCommand, WritesImagesThatDecodeToTheScene) {
     if (o["class"] == "person") person_id = o["id"];
   ASSERT_GT(person_id, 0);
   EXPECT_EQ(mask.at(320, 240), person_id);
-  const double z = depth.at(320, 240) / 1000.0;
-  if (z > 0) {  // 1 % of pixels are invalid
-    EXPECT_NEAR(z, 4.35, 0.35);
-  }
+  // The person's near face, 4.5 m minus half the body's depth (0.22-0.34 m drawn)
+  // ahead: the mean of the 5x5 valid pixels around the centre (noise sigma 0.08 m each).
+  double sum = 0;
+  int valid = 0;
+  for (int dv = -2; dv <= 2; ++dv)
+    for (int du = -2; du <= 2; ++du)
+      if (const auto mm = depth.at(320 + du, 240 + dv); mm > 0) {
+        sum += mm / 1000.0;
+        ++valid;
+      }
+  ASSERT_GE(valid, 20);                               // 1 % of pixels are invalid
+  EXPECT_NEAR(sum / valid, 4.5 - 0.14, 0.03 + 0.07);  // half the depth range + 4 sigma of the mean
   EXPECT_NEAR(meta["intrinsics"]["fx"].get<double>(), 320.0 / std::tan(43.5 * M_PI / 180), 1e-9);
   EXPECT_GT(meta["valid_depth_fraction"].get<double>(), 0.5);
   fs::remove_all(dir);

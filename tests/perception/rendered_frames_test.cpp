@@ -60,9 +60,11 @@ TEST(SimDetector, BoxesFollowTheNoiseModel) {
       }
     }
   }
-  EXPECT_NEAR(1.0 - double(reported) / frames, p.miss_rate, 0.012);  // se 0.0035
-  EXPECT_NEAR(std::sqrt(jitter_sq / jitter_n), p.edge_jitter_px, 0.1);
-  EXPECT_NEAR(double(false_boxes) / frames, p.false_positives_per_frame, 0.012);
+  // Each within 3.5 standard errors over 3,999 frames: miss rate (binomial, se
+  // 0.0034), edge jitter (~16,000 edges, se 0.017 px), false boxes (Poisson, se 0.0022).
+  EXPECT_NEAR(1.0 - double(reported) / frames, p.miss_rate, 0.012);
+  EXPECT_NEAR(std::sqrt(jitter_sq / jitter_n), p.edge_jitter_px, 0.06);
+  EXPECT_NEAR(double(false_boxes) / frames, p.false_positives_per_frame, 0.008);
 }
 
 TEST(ObjectLifter, CentroidMatchesGroundTruth) {

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
 
 namespace sf::bench {
 namespace {
@@ -26,7 +27,8 @@ TEST(Autopilot, FliesTheCorridorPastAWalkingPerson) {
   EXPECT_GT(r.min_person_clearance_m, 0.1);
   EXPECT_TRUE(has(r, autopilot::EventType::kPersonDetected));
   EXPECT_TRUE(r.reached);
-  EXPECT_LT(r.time_to_goal_s, 3.0 * 14.0 / 1.5);
+  // 14 m at 1.5 m/s is 9.3 s; allow 3 s for speeding up, slowing down and the detour.
+  EXPECT_LT(r.time_to_goal_s, 14.0 / 1.5 + 3.0);
 }
 
 TEST(Autopilot, BrakesAndHoversWhenTheWayIsBlocked) {
@@ -56,15 +58,18 @@ TEST(Autopilot, StaticBaselinePutsPeopleIntoTheMap) {
     sim::Scenario s = load("corridor.json");
     FlightOptions o;
     o.static_baseline = baseline;
-    int occupied_at_person = 0;
+    int occupied_at_person = 0, frames_in_window = 0;
     fly(s, o, [&](const sim::World& w, const autopilot::Autopilot& a, const auto&) {
       const Eigen::Vector2d p = w.people()[0].position_m;
       const double ahead = p.x() - w.uav().position_m.x();
       if (ahead < 2.0 || ahead > 4.0) return;  // in view, well inside the depth range
+      ++frames_in_window;
       for (double dx = -0.3; dx <= 0.3; dx += 0.1)
         for (double z = 0.5; z <= 1.5; z += 0.1)
           occupied_at_person += a.perception().localMap().isOccupied({p.x() + dx, p.y(), z});
     });
+    // The window came (2 m of closing at up to 2.5 m/s is ~0.8 s, 24 frames).
+    EXPECT_GE(frames_in_window, 20) << (baseline ? "baseline" : "full");
     if (baseline) {
       EXPECT_GT(occupied_at_person, 5) << "the baseline sees the person as map content";
     } else {

@@ -99,10 +99,11 @@ TEST(ControlPointSearch, ReportsNoPathWhenWalledIn) {
   const PillarMap map(ring);
   SearchParams sp;
   sp.max_expansions = 3000;
-  sp.max_time_s = 1.0;
+  sp.max_time_s = 600.0;  // never the limit here: the expansion budget ends it, on any machine
   const SearchResult r =
       searchControlPoints(problem(map, {0, 0, 1.2}, {6, 0, 1.2}), VehicleLimits{}, sp);
-  EXPECT_NE(r.status, SearchStatus::kReachedGoal);
+  EXPECT_EQ(r.status, SearchStatus::kBudgetExhausted) << to_string(r.status);
+  EXPECT_EQ(r.expansions, 3000);
   EXPECT_FALSE(static_cast<bool>(r));
 }
 

@@ -128,8 +128,10 @@ TEST(Prompts, TheExamplesAreValidScripts) {
   for (const char* scenario : {"corridor", "scene2"}) {
     const auto world = skills::worldInfo(vehicle::siteOf(sim::loadScenario(
         std::string(SAFEFLIGHT_SOURCE_DIR) + "/scenarios/" + scenario + ".json")));
+    std::size_t checked = 0;
     for (const auto& ex : p.examples) {
-      if (!ex.contains("script")) continue;
+      if (!ex.contains("script")) continue;  // a reply without a script (a question, a refusal)
+      ++checked;
       skills::VehicleSnapshot v;
       v.position_m =
           world.landmarks.empty() ? Eigen::Vector3d(1, 0, 1.2) : world.landmarks[0].position_m;
@@ -138,6 +140,8 @@ TEST(Prompts, TheExamplesAreValidScripts) {
       const auto r = skills::validateScript(ex["script"], world, v);
       EXPECT_TRUE(r.ok()) << scenario << ": " << ex["user"] << "\n" << skills::toString(r.problems);
     }
+    // The shipped prompts teach two scripts (and one refusal): none checked is a failure.
+    EXPECT_GE(checked, 2u) << "examples with a script";
   }
 }
 

@@ -275,6 +275,18 @@ TEST(Restart, AServerKilledMidMissionRecordsItAsInterruptedOnRestart) {
         30.0));
     p.kill(SIGKILL);  // no chance to write anything more
   }
+  // What the killed server last wrote of the vehicle (its own estimate).
+  Eigen::Vector3d saved;
+  {
+    const MissionStore store(dir + "/safeflight.db");
+    const auto v = store.vehicle();
+    ASSERT_TRUE(v.has_value());
+    saved = {(*v)["position_m"][0].get<double>(), (*v)["position_m"][1].get<double>(),
+             (*v)["position_m"][2].get<double>()};
+  }
+  // Saved every 0.5 s of simulated time, and the kill came after the poll: at
+  // 1.5 m/s at most 0.75 m behind the polled x (plus 0.05 m of estimate noise).
+  EXPECT_GE(saved.x(), x_at_kill - 0.75 - 0.05);
   ServerProcess p(args);
   const int port = p.waitPort(60.0);
   ASSERT_GT(port, 0) << p.log();
@@ -288,8 +300,11 @@ TEST(Restart, AServerKilledMidMissionRecordsItAsInterruptedOnRestart) {
   EXPECT_GE(mission["events"].size(), 3u);  // created, started, step events, interrupted
   const auto state = call(port, "GET", "/api/v1/state").second;
   EXPECT_EQ(state["mode"], "hovering");
-  // Last saved at most half a simulated second before the kill.
-  EXPECT_NEAR(state["position_m"]["x"].get<double>(), x_at_kill, 1.5);
+  // Put back where it was saved (the new estimate's first reading: 0.05 m of noise).
+  const Eigen::Vector3d back(state["position_m"]["x"].get<double>(),
+                             state["position_m"]["y"].get<double>(),
+                             state["position_m"]["z"].get<double>());
+  EXPECT_LT((back - saved).norm(), 0.05) << back.transpose() << " vs " << saved.transpose();
   std::filesystem::remove_all(dir);
 }
 

@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
@@ -71,11 +73,21 @@ TEST(Security, NoSecretReachesAnyLogLineOrResponse) {
     EXPECT_EQ(shown.find(token), std::string::npos);
     EXPECT_EQ(shown.find(llm_key), std::string::npos);
     EXPECT_EQ(shown.find(whisper_key), std::string::npos);
-    log("config " + shown);
+    logConfig(c);  // what `safeflight serve` logs as it starts
     s.post("/api/v1/chat", {{"text", "take off and land"}});
   }
   setLogSink(nullptr);
-  ASSERT_FALSE(lines.empty());
+  // The lines checked are the server's own: its config line, the refused and
+  // the answered requests, the mission it started.
+  auto logged = [&](const std::string& what) {
+    return std::any_of(lines.begin(), lines.end(),
+                       [&](const std::string& l) { return l.find(what) != std::string::npos; });
+  };
+  EXPECT_TRUE(logged("config {"));
+  EXPECT_TRUE(logged("GET /api/v1/state 401"));
+  EXPECT_TRUE(logged("GET /api/v1/state 200"));
+  EXPECT_TRUE(logged("POST /api/v1/chat 200"));
+  EXPECT_TRUE(logged("mission m-1 started"));
   for (const auto& l : lines) {
     EXPECT_EQ(l.find(token), std::string::npos) << l;
     EXPECT_EQ(l.find(llm_key), std::string::npos) << l;

@@ -8,6 +8,7 @@
 #include "skills/interpreter.hpp"
 #include "vehicle/sim_vehicle.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <set>
@@ -83,7 +84,8 @@ TEST(Audio, ReadsEveryPcmLayoutAndMixesChannels) {
   }
   const Audio mixed = decodeWav(wav(1, 2, 16000, 16, stereo));
   EXPECT_EQ(mixed.source_channels, 2);
-  for (auto s : mixed.samples) EXPECT_EQ(s, 0);
+  ASSERT_EQ(mixed.samples.size(), 1600u);
+  EXPECT_EQ(std::count(mixed.samples.begin(), mixed.samples.end(), 0), 1600);
   std::string floats;
   for (int i = 0; i < 1600; ++i) {
     const float f = 0.25f;
@@ -181,8 +183,10 @@ TEST(SpokenCommands, MostSynthesizedCommandsGiveTheIntendedScript) {
     total += r.errors;
     intended += r.intended;
   }
-  EXPECT_LE(total.rate(), 0.15);
-  EXPECT_GE(intended, 19) << "of " << results.size();
+  // Measured (deterministic): WER 0.083, 22 of 24 intended (docs/voice.md); the
+  // margins are one more mistake of each kind.
+  EXPECT_LE(total.rate(), 0.10);
+  EXPECT_GE(intended, 21) << "of " << results.size();
   // Deterministic: the same audio gives the same words.
   const auto again = evaluateSpoken(*ps, world, landed, flying, {spokenCommands()[4]});
   EXPECT_EQ(again[0].transcript, results[4].transcript);

@@ -42,13 +42,28 @@ TEST(Pedestrian, VelocityIsTheDerivativeOfPosition) {
   const PedestrianPath path(p, BodyParams{});
   EXPECT_NEAR(path.cycleLength(), 5 + 6 + std::sqrt(9 + 4), 1e-12);
   const double h = 1e-6;
+  // The corners' times, from the arc lengths of the waypoints (0, 5, 11 m of 11 + sqrt(13)).
+  const double cycle = path.cycleLength();
+  auto nearCorner = [&](double t) {
+    for (double corner_s : {0.0, 5.0, 11.0}) {
+      const double s = std::fmod(p.phase * cycle + p.speed_mps * t - corner_s, cycle);
+      const double off = std::min(std::abs(s), cycle - std::abs(s)) / p.speed_mps;
+      if (off < 2 * h) return true;
+    }
+    return false;
+  };
+  int checked = 0, samples = 0;
   for (double t = 0.05; t < 30; t += 0.71) {
+    ++samples;
+    if (nearCorner(t)) continue;  // the difference straddles a corner (none does on this grid)
     const Eigen::Vector2d fd = (path.at(t + h).position_m - path.at(t - h).position_m) / (2 * h);
     const PersonState s = path.at(t);
-    if ((fd - s.velocity_mps).norm() > 1e-3) continue;  // straddles a corner; skip
+    EXPECT_LT((fd - s.velocity_mps).norm(), 1e-6) << "t = " << t;
     EXPECT_NEAR(s.velocity_mps.norm(), 1.3, 1e-12);
     EXPECT_NEAR(s.heading_rad, std::atan2(s.velocity_mps.y(), s.velocity_mps.x()), 1e-12);
+    ++checked;
   }
+  EXPECT_EQ(checked, samples);
   // Periodic with the cycle.
   const double period = path.cycleLength() / p.speed_mps;
   EXPECT_NEAR((path.at(3.0).position_m - path.at(3.0 + period).position_m).norm(), 0.0, 1e-9);

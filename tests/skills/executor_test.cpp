@@ -9,6 +9,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
+
 namespace sf::skills {
 namespace {
 
@@ -126,12 +129,18 @@ TEST(Executor, CancelMidFlightBrakesAndHovers) {
   ASSERT_TRUE(exec.start("m", stepsOf(json::parse(R"({"version": 1, "steps": [
       {"skill": "takeoff"}, {"skill": "goto", "landmark": "end_of_corridor"}]})"),
                                       exec.world(), exec.snapshot())));
+  double speed = -1;
+  Eigen::Vector3d stopped_at;
   runMission(exec, flight, 6.0, [&](double t) {
-    if (t >= 5.0 && exec.running()) exec.cancel();
+    if (t >= 5.0 && exec.running()) {
+      exec.cancel();
+      speed = flight.world().uav().velocity_mps.norm();
+      stopped_at = flight.world().uav().position_m;
+    }
   });
   ASSERT_EQ(exec.status(), MissionStatus::kCancelled);
   EXPECT_FALSE(exec.landed());
-  const Eigen::Vector3d stopped_at = flight.world().uav().position_m;
+  ASSERT_GT(speed, 0.5) << "cancelled while flying";
   EXPECT_LT(stopped_at.x(), 12.0);  // it did not go on to the goal
   // Braking, then holding still.
   runMission(exec, flight, 3.0, [](double) {});
@@ -140,7 +149,9 @@ TEST(Executor, CancelMidFlightBrakesAndHovers) {
   const Eigen::Vector3d p2 = flight.world().uav().position_m;
   EXPECT_LT((p2 - p1).norm(), 0.05);
   EXPECT_LT(flight.world().uav().velocity_mps.norm(), 0.05);
-  EXPECT_LT((p1 - stopped_at).norm(), 1.5);  // braking distance at 1.5 m/s and 3 m/s² is 0.4 m
+  // The braking distance v^2 / 2a at the 3 m/s^2 limit, plus 0.15 m for the
+  // controller's lag and the odometry's noise.
+  EXPECT_LT((p1 - stopped_at).norm(), speed * speed / (2 * 3.0) + 0.15) << "at " << speed << " m/s";
   EXPECT_GT(p1.z(), 0.8);
 }
 
@@ -241,17 +252,31 @@ TEST(Executor, TurnScanAndRelativeMoves) {
 }
 
 TEST(Executor, SameSeedSameMission) {
-  auto once = [] {
-    vehicle::SimVehicle flight(corridor());
+  auto once = [](std::uint64_t seed) {
+    vehicle::SimVehicleOptions o;
+    o.seed = seed;
+    vehicle::SimVehicle flight(corridor(), o);
     MissionExecutor exec(flight);
-    exec.start("m", stepsOf(json::parse(R"({"version": 1, "steps": [{"skill": "takeoff"},
+    EXPECT_TRUE(
+        exec.start("m", stepsOf(json::parse(R"({"version": 1, "steps": [{"skill": "takeoff"},
         {"skill": "goto", "landmark": "middle_of_corridor"}]})"),
-                            exec.world(), exec.snapshot()));
+                                exec.world(), exec.snapshot())));
+    const MissionRun r = runMission(exec, flight, 60.0);
+    EXPECT_TRUE(r.has("mission_finished"));
+    EXPECT_EQ(exec.status(), MissionStatus::kSucceeded);
     std::string log;
-    for (const auto& e : runMission(exec, flight, 60.0).events) log += e.toJson().dump() + "\n";
-    return log;
+    for (const auto& e : r.events) log += e.toJson().dump() + "\n";
+    // And where it ended, to the last bit: the flight, not only what was said.
+    const auto& q = flight.world().uav();
+    char end[128];
+    std::snprintf(end, sizeof end, "%.17g %.17g %.17g", q.position_m.x(), q.position_m.y(),
+                  q.position_m.z());
+    return log + end;
   };
-  EXPECT_EQ(once(), once());
+  const std::string a = once(1);
+  EXPECT_GT(std::count(a.begin(), a.end(), '\n'), 5);  // takeoff, goto, their steps, the end
+  EXPECT_EQ(a, once(1));
+  EXPECT_NE(a, once(2));  // the seed matters: another seed, other noise, another flight
 }
 
 }  // namespace
