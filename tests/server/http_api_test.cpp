@@ -149,7 +149,7 @@ TEST(HttpApi, CancelBrakesAndHovers) {
   EXPECT_EQ(sc, 200);
   EXPECT_EQ(cancelled["mission"]["status"], "cancelled");
   const double z = s.agent().truth().position_m.z();
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  s.waitSim([] { return false; }, 2.0);  // two simulated seconds later: still up there
   EXPECT_FALSE(s.agent().truth().landed);
   EXPECT_NEAR(s.agent().truth().position_m.z(), z, 0.3);
 }

@@ -22,7 +22,9 @@ class LlmFlow : public ::testing::Test {
     config_.llm.base_url = mock_.baseUrl();
     config_.llm.model = "mock-model";
     config_.llm.api_key = kKey;
-    config_.llm.timeout_s = 0.5;
+    // Generous: the mock answers at once, and a busy machine must not turn a
+    // success into a timeout. The slow-model test sets its own short one.
+    config_.llm.timeout_s = 10.0 * kWallSlack;
     config_.llm.retries = 1;
     config_.llm.backoff_s = 0.05;
     config_.llm.max_repairs = 2;
@@ -40,7 +42,8 @@ class LlmFlow : public ::testing::Test {
   }
   /// Asserts that nothing moved: landed where it started, no mission.
   void expectNoMotion(const Agent::Truth& before) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    // A simulated second for anything started to show (waited in the world's time).
+    server().waitSim([] { return false; }, 1.0);
     const Agent::Truth now = server().agent().truth();
     EXPECT_TRUE(now.landed);
     EXPECT_FALSE(now.mission_running);
@@ -224,8 +227,9 @@ TEST_F(LlmFlow, APromptInjectionStaysInTheUserMessageAndIsStoppedByValidation) {
 }
 
 TEST_F(LlmFlow, ASlowModelTimesOutWithA503AndNoMotion) {
+  config_.llm.timeout_s = 0.5;  // the model answers after 3 s, six timeouts later
   const Agent::Truth before = server().agent().truth();
-  mock_.answer({MockLlm::slow(1.5, MockLlm::text("too late"))});
+  mock_.answer({MockLlm::slow(3.0, MockLlm::text("too late"))});
   const auto [status, body] = server().post("/api/v1/chat", {{"text", "take off"}});
   EXPECT_EQ(status, 503) << body.dump();
   EXPECT_EQ(body["error"]["code"], "llm_unavailable");

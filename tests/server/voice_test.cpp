@@ -358,11 +358,11 @@ TEST(Whisper, DownSlowOrFailingServiceIsA503AndNoMotion) {
   ServerConfig config = testConfig();
   config.voice.transcriber = "whisper";
   config.voice.whisper_url = mock.url() + "/v1";
-  config.voice.timeout_s = 0.3;
+  config.voice.timeout_s = 0.3;  // the service answers after 3 s, ten timeouts later
   TestServer s(config, makeBuiltinProvider());
   {
     std::lock_guard lock(mock.m_);
-    mock.delay_s = 1.0;
+    mock.delay_s = 3.0;
   }
   auto slow = s.client().Post("/api/v1/voice", audio, "audio/wav");
   ASSERT_TRUE(slow);

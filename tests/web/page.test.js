@@ -91,10 +91,8 @@ async function landed() {
   const s = await api("/api/v1/state");
   if (s.mode === "landed") return;
   if (s.mode === "hovering") await api("/api/v1/missions", { script: { version: 1, steps: [{ skill: "land" }] } });
-  for (let i = 0; i < 100; i++) {
-    if ((await api("/api/v1/state")).mode === "landed") return;
-    await new Promise((r) => setTimeout(r, 100));
-  }
+  // A landing from 1.5 m takes a few simulated seconds; waited in the world's time.
+  if (await untilSim((st) => st.mode === "landed", 30)) return;
   throw new Error("the vehicle did not land");
 }
 
