@@ -32,10 +32,18 @@ void SimOdometry::step(const QuadState& before, const QuadState& after, double d
   offset_m_ += velocity_error_mps_ * dt_s;
 }
 
+Eigen::Vector3d SimOdometry::pointToOdometry(const Eigen::Vector3d& p) const {
+  return origin_m_ + rotate(p - origin_m_, yaw_drift_rad_) + offset_m_;
+}
+
+Eigen::Vector3d SimOdometry::vectorToOdometry(const Eigen::Vector3d& v) const {
+  return rotate(v, yaw_drift_rad_);
+}
+
 QuadState SimOdometry::toOdometry(const QuadState& truth) const {
   QuadState e;
-  e.position_m = origin_m_ + rotate(truth.position_m - origin_m_, yaw_drift_rad_) + offset_m_;
-  e.velocity_mps = rotate(truth.velocity_mps, yaw_drift_rad_) + velocity_error_mps_;
+  e.position_m = pointToOdometry(truth.position_m);
+  e.velocity_mps = vectorToOdometry(truth.velocity_mps) + velocity_error_mps_;
   e.yaw_rad = truth.yaw_rad + yaw_drift_rad_;
   return e;
 }

@@ -34,6 +34,10 @@ class SimOdometry {
   QuadState estimate(const QuadState& truth, std::uint64_t sample_seed) const;
   /// The true state in the odometry frame, without white noise.
   QuadState toOdometry(const QuadState& truth) const;
+  /// A world point (e.g. a person's true position) in the odometry frame.
+  Eigen::Vector3d pointToOdometry(const Eigen::Vector3d& p_world) const;
+  /// A world direction or velocity in the odometry frame (rotated only).
+  Eigen::Vector3d vectorToOdometry(const Eigen::Vector3d& v_world) const;
   /// A setpoint given in the odometry frame, in world coordinates: what the
   /// flight controller, closing its loop on the estimate, flies to.
   Setpoint toWorld(const Setpoint& sp) const;

@@ -34,7 +34,8 @@ namespace {
 
 struct PathResult {
   std::string detector;
-  double pos_sq = 0, vel_sq = 0;  ///< over tracked frames
+  double pos_sq = 0, vel_sq = 0;  ///< over tracked frames, in the vehicle's (odometry) frame
+  double world_pos_sq = 0;         ///< the same against the world (the odometry's drift included)
   std::size_t in_view = 0;        ///< frames with the pedestrian in range and visible
   std::size_t frames = 0;         ///< of those, frames with a confirmed track within 1 m
   std::size_t near_wall_in_view = 0, near_wall_detected = 0;
@@ -105,20 +106,32 @@ PathResult runPath(Path path, const sim::Scenario& corridor, const sim::Scenario
                           r.map_ms.push_back(tm.map_ms);
                           if (!inView(w, cap, 0, corridor.camera.max_range_m)) return;
                           ++r.in_view;
-                          const sim::PersonState& truth = w.people()[0];
+                          // The truth where the vehicle's odometry puts it: the tracker's
+                          // job; against the world the odometry's drift is added.
+                          const sim::PersonState& person = w.people()[0];
+                          const auto& odo = w.odometry();
+                          const Eigen::Vector2d truth =
+                              odo.pointToOdometry({person.position_m.x(), person.position_m.y(), 0})
+                                  .head<2>();
+                          const Eigen::Vector2d truth_v =
+                              odo.vectorToOdometry(
+                                     {person.velocity_mps.x(), person.velocity_mps.y(), 0})
+                                  .head<2>();
                           const perception::Track* best = nullptr;
                           double best_d = 1.0;  // a track farther than 1 m is not this person's
                           for (const auto& t : p.tracker().tracks()) {
                             if (t.status != perception::TrackStatus::kConfirmed) continue;
-                            const double d = (t.positionAt(w.time()) - truth.position_m).norm();
+                            const double d = (t.positionAt(w.time()) - truth).norm();
                             if (d < best_d) {
                               best_d = d;
                               best = &t;
                             }
                           }
                           if (!best) return;
-                          r.pos_sq += (best->positionAt(w.time()) - truth.position_m).squaredNorm();
-                          r.vel_sq += (best->kf.velocity() - truth.velocity_mps).squaredNorm();
+                          r.pos_sq += (best->positionAt(w.time()) - truth).squaredNorm();
+                          r.vel_sq += (best->kf.velocity() - truth_v).squaredNorm();
+                          r.world_pos_sq +=
+                              (best->positionAt(w.time()) - person.position_m).squaredNorm();
                           ++r.frames;
                         });
     bar.update(++done);
@@ -188,21 +201,24 @@ int trackingBench(const Args& args) {
 
   double sim_s = 0;
   nlohmann::json methods = nlohmann::json::array();
-  std::fprintf(stderr, "\n%-8s %8s %8s %14s %16s %15s %15s %12s %10s\n", "detector", "in view",
-               "tracked", "position RMSE", "velocity RMSE", "misses charged", "near-wall det.",
-               "perc. med", "perc. p99");
+  std::fprintf(stderr, "\n%-8s %8s %8s %14s %16s %15s %13s %15s %12s %10s\n", "detector",
+               "in view", "tracked", "position RMSE", "velocity RMSE", "misses charged",
+               "world frame", "near-wall det.", "perc. med", "perc. p99");
   for (const auto& r : results) {
     sim_s += r.sim_s;
     const double pos = rms(r.pos_sq, r.frames), vel = rms(r.vel_sq, r.frames);
+    const double world_pos = rms(r.world_pos_sq, r.frames);
     // Every in-view frame without a track counts as the association gate's 1 m.
     const double charged = rms(r.pos_sq + double(r.in_view - r.frames) * 1.0, r.in_view);
     const double share = r.in_view ? double(r.frames) / double(r.in_view) : 0.0;
     const double rate =
         r.near_wall_in_view ? double(r.near_wall_detected) / double(r.near_wall_in_view) : 0.0;
     const double med = quantile(r.perception_ms, 0.5), p99 = quantile(r.perception_ms, 0.99);
-    std::fprintf(
-        stderr, "%-8s %8zu %7.1f%% %12.3f m %12.3f m/s %13.3f m %14.1f%% %9.2f ms %7.2f ms\n",
-        r.detector.c_str(), r.in_view, 100 * share, pos, vel, charged, 100 * rate, med, p99);
+    std::fprintf(stderr,
+                 "%-8s %8zu %7.1f%% %12.3f m %12.3f m/s %13.3f m %11.3f m %14.1f%% %9.2f ms "
+                 "%7.2f ms\n",
+                 r.detector.c_str(), r.in_view, 100 * share, pos, vel, charged, world_pos,
+                 100 * rate, med, p99);
     methods.push_back({{"detector", r.detector},
                        {"in_view_frames", r.in_view},
                        {"tracked_frames", r.frames},
@@ -210,6 +226,7 @@ int trackingBench(const Args& args) {
                        {"position_rmse_m", pos},
                        {"velocity_rmse_mps", vel},
                        {"position_rmse_misses_charged_m", charged},
+                       {"position_rmse_world_frame_m", world_pos},
                        {"near_wall_detection_rate", rate},
                        {"near_wall_frames", r.near_wall_in_view},
                        {"perception_ms", {{"median", med}, {"p99", p99}}},
@@ -224,8 +241,10 @@ int trackingBench(const Args& args) {
                  quantile(r.map_ms, 0.5));
   }
   std::fprintf(stderr,
-               "RMSE over tracked frames (a confirmed track within 1 m), as the paper reports it;\n"
-               "\"misses charged\": every in-view frame without one counts as 1 m.\n"
+               "RMSE over tracked frames (a confirmed track within 1 m), as the paper reports it,\n"
+               "against the truth in the vehicle's odometry frame; \"world frame\": against the\n"
+               "world, the odometry's drift included; \"misses charged\": every in-view frame\n"
+               "without a track counts as 1 m.\n"
                "paper: NanoDet+KF 0.14 m / 0.16 m/s, Method III (U-depth) 0.11 / 0.08; goal <= "
                "0.10 m / 0.07 m/s\n"
                "sim_time / wall_time = %.1f\n",
