@@ -35,7 +35,7 @@ namespace {
 struct PathResult {
   std::string detector;
   double pos_sq = 0, vel_sq = 0;  ///< over tracked frames, in the vehicle's (odometry) frame
-  double world_pos_sq = 0;         ///< the same against the world (the odometry's drift included)
+  double world_pos_sq = 0;        ///< the same against the world (the odometry's drift included)
   std::size_t in_view = 0;        ///< frames with the pedestrian in range and visible
   std::size_t frames = 0;         ///< of those, frames with a confirmed track within 1 m
   std::size_t near_wall_in_view = 0, near_wall_detected = 0;
@@ -95,45 +95,42 @@ PathResult runPath(Path path, const sim::Scenario& corridor, const sim::Scenario
   r.detector = path == Path::kSim ? "sim" : "udepth";
   for (int trial = 0; trial < trials; ++trial) {
     const std::uint64_t seed = seed0 + static_cast<std::uint64_t>(trial);
-    r.sim_s += flyTrial(corridor, path, seed, params,
-                        [&](const sim::World& w, const perception::PerceptionPipeline& p,
-                            const sim::CameraCapture& cap) {
-                          const auto& tm = p.lastTimings();
-                          r.perception_ms.push_back(tm.total());
-                          r.detect_ms.push_back(tm.detect_ms);
-                          r.lift_ms.push_back(tm.lift_ms);
-                          r.track_ms.push_back(tm.track_ms);
-                          r.map_ms.push_back(tm.map_ms);
-                          if (!inView(w, cap, 0, corridor.camera.max_range_m)) return;
-                          ++r.in_view;
-                          // The truth where the vehicle's odometry puts it: the tracker's
-                          // job; against the world the odometry's drift is added.
-                          const sim::PersonState& person = w.people()[0];
-                          const auto& odo = w.odometry();
-                          const Eigen::Vector2d truth =
-                              odo.pointToOdometry({person.position_m.x(), person.position_m.y(), 0})
-                                  .head<2>();
-                          const Eigen::Vector2d truth_v =
-                              odo.vectorToOdometry(
-                                     {person.velocity_mps.x(), person.velocity_mps.y(), 0})
-                                  .head<2>();
-                          const perception::Track* best = nullptr;
-                          double best_d = 1.0;  // a track farther than 1 m is not this person's
-                          for (const auto& t : p.tracker().tracks()) {
-                            if (t.status != perception::TrackStatus::kConfirmed) continue;
-                            const double d = (t.positionAt(w.time()) - truth).norm();
-                            if (d < best_d) {
-                              best_d = d;
-                              best = &t;
-                            }
-                          }
-                          if (!best) return;
-                          r.pos_sq += (best->positionAt(w.time()) - truth).squaredNorm();
-                          r.vel_sq += (best->kf.velocity() - truth_v).squaredNorm();
-                          r.world_pos_sq +=
-                              (best->positionAt(w.time()) - person.position_m).squaredNorm();
-                          ++r.frames;
-                        });
+    r.sim_s += flyTrial(
+        corridor, path, seed, params,
+        [&](const sim::World& w, const perception::PerceptionPipeline& p,
+            const sim::CameraCapture& cap) {
+          const auto& tm = p.lastTimings();
+          r.perception_ms.push_back(tm.total());
+          r.detect_ms.push_back(tm.detect_ms);
+          r.lift_ms.push_back(tm.lift_ms);
+          r.track_ms.push_back(tm.track_ms);
+          r.map_ms.push_back(tm.map_ms);
+          if (!inView(w, cap, 0, corridor.camera.max_range_m)) return;
+          ++r.in_view;
+          // The truth where the vehicle's odometry puts it: the tracker's
+          // job; against the world the odometry's drift is added.
+          const sim::PersonState& person = w.people()[0];
+          const auto& odo = w.odometry();
+          const Eigen::Vector2d truth =
+              odo.pointToOdometry({person.position_m.x(), person.position_m.y(), 0}).head<2>();
+          const Eigen::Vector2d truth_v =
+              odo.vectorToOdometry({person.velocity_mps.x(), person.velocity_mps.y(), 0}).head<2>();
+          const perception::Track* best = nullptr;
+          double best_d = 1.0;  // a track farther than 1 m is not this person's
+          for (const auto& t : p.tracker().tracks()) {
+            if (t.status != perception::TrackStatus::kConfirmed) continue;
+            const double d = (t.positionAt(w.time()) - truth).norm();
+            if (d < best_d) {
+              best_d = d;
+              best = &t;
+            }
+          }
+          if (!best) return;
+          r.pos_sq += (best->positionAt(w.time()) - truth).squaredNorm();
+          r.vel_sq += (best->kf.velocity() - truth_v).squaredNorm();
+          r.world_pos_sq += (best->positionAt(w.time()) - person.position_m).squaredNorm();
+          ++r.frames;
+        });
     bar.update(++done);
     // Near-wall detection rate: a lifted detection within 0.5 m of the person.
     r.sim_s += flyTrial(near_wall, path, seed, params,
@@ -201,9 +198,9 @@ int trackingBench(const Args& args) {
 
   double sim_s = 0;
   nlohmann::json methods = nlohmann::json::array();
-  std::fprintf(stderr, "\n%-8s %8s %8s %14s %16s %15s %13s %15s %12s %10s\n", "detector",
-               "in view", "tracked", "position RMSE", "velocity RMSE", "misses charged",
-               "world frame", "near-wall det.", "perc. med", "perc. p99");
+  std::fprintf(stderr, "\n%-8s %8s %8s %14s %16s %15s %13s %15s %12s %10s\n", "detector", "in view",
+               "tracked", "position RMSE", "velocity RMSE", "misses charged", "world frame",
+               "near-wall det.", "perc. med", "perc. p99");
   for (const auto& r : results) {
     sim_s += r.sim_s;
     const double pos = rms(r.pos_sq, r.frames), vel = rms(r.vel_sq, r.frames);
