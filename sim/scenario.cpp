@@ -222,6 +222,18 @@ void readDetectorNoise(ObjectReader r, DetectorNoiseParams& n) {
   r.finish();
 }
 
+void readPoseNoise(ObjectReader r, PoseNoiseParams& n) {
+  r.update("position_sigma_m", n.position_sigma_m, 0.0, 1.0);
+  r.update("velocity_sigma_mps", n.velocity_sigma_mps, 0.0, 1.0);
+  r.update("yaw_sigma_rad", n.yaw_sigma_rad, 0.0, 0.5);
+  r.update("drift_m_per_sqrt_s", n.drift_m_per_sqrt_s, 0.0, 1.0);
+  r.update("drift_m_per_sqrt_m", n.drift_m_per_sqrt_m, 0.0, 1.0);
+  r.update("yaw_drift_rad_per_sqrt_s", n.yaw_drift_rad_per_sqrt_s, 0.0, 0.5);
+  r.update("dead_reckoning_mps_per_sqrt_s", n.dead_reckoning_mps_per_sqrt_s, 0.0, 5.0);
+  r.update("recovery_s", n.recovery_s, 0.01, 60.0);
+  r.finish();
+}
+
 void readBody(ObjectReader r, BodyParams& b) {
   r.update("width_m", b.width_m, 0.05, 5.0);
   r.update("depth_m", b.depth_m, 0.05, 5.0);
@@ -320,19 +332,7 @@ Scenario parseScenario(std::string_view json_text, const std::string& source) {
   if (root.has("depth_noise")) readDepthNoise(root.object("depth_noise"), s.depth_noise);
   if (root.has("detector_noise"))
     readDetectorNoise(root.object("detector_noise"), s.detector_noise);
-  if (root.has("pose_noise")) {
-    ObjectReader r = root.object("pose_noise");
-    PoseNoiseParams& n = s.pose_noise;
-    r.update("position_sigma_m", n.position_sigma_m, 0.0, 1.0);
-    r.update("velocity_sigma_mps", n.velocity_sigma_mps, 0.0, 1.0);
-    r.update("yaw_sigma_rad", n.yaw_sigma_rad, 0.0, 0.5);
-    r.update("drift_m_per_sqrt_s", n.drift_m_per_sqrt_s, 0.0, 1.0);
-    r.update("drift_m_per_sqrt_m", n.drift_m_per_sqrt_m, 0.0, 1.0);
-    r.update("yaw_drift_rad_per_sqrt_s", n.yaw_drift_rad_per_sqrt_s, 0.0, 0.5);
-    r.update("dead_reckoning_mps_per_sqrt_s", n.dead_reckoning_mps_per_sqrt_s, 0.0, 5.0);
-    r.update("recovery_s", n.recovery_s, 0.01, 60.0);
-    r.finish();
-  }
+  if (root.has("pose_noise")) readPoseNoise(root.object("pose_noise"), s.pose_noise);
 
   {
     ObjectReader g = root.object("geofence");

@@ -59,7 +59,6 @@ class World {
   QuadState estimatedState() const;
   /// Whether camera frames reach the odometry; without them it dead-reckons.
   void setVisualOdometry(bool on) { visual_odometry_ = on; }
-  bool visualOdometry() const { return visual_odometry_; }
   /// Jumps to time t_s without moving the UAV (people follow their paths).
   void setTime(double t_s);
 
