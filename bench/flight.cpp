@@ -22,7 +22,7 @@ FlightResult fly(const sim::Scenario& scenario, const FlightOptions& options,
   vehicle::SimVehicleOptions vo;
   vo.seed = options.seed;
   vo.start_landed = false;  // in the air at the scenario's start
-  vo.detector = options.udepth ? vehicle::SimDetectorKind::kUDepth : vehicle::SimDetectorKind::kSim;
+  vo.detector = options.detector;
   vo.autopilot = options.autopilot;
   vo.autopilot.static_baseline = options.static_baseline;
   const Eigen::Vector3d goal = options.goal.value_or(

@@ -5,6 +5,7 @@
 
 #include "planner_core/autopilot/autopilot.hpp"
 #include "sim/world.hpp"
+#include "vehicle/sim_vehicle.hpp"
 
 #include <functional>
 #include <optional>
@@ -15,7 +16,7 @@ namespace sf::bench {
 struct FlightOptions {
   std::uint64_t seed = 1;
   bool static_baseline = false;
-  bool udepth = false;                   ///< depth-only detector instead of SimDetector
+  vehicle::SimDetectorKind detector = vehicle::SimDetectorKind::kSim;
   std::optional<Eigen::Vector3d> goal;   ///< default: the scenario's goal
   autopilot::AutopilotParams autopilot;  ///< static_baseline above overrides its flag
 };

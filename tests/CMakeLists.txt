@@ -30,7 +30,8 @@ safeflight_test(perception_tests
   perception/tracker_test.cpp
   perception/predictor_test.cpp
   perception/local_map_test.cpp
-  perception/rendered_frames_test.cpp)
+  perception/rendered_frames_test.cpp
+  perception/sim_detector_test.cpp)
 target_link_libraries(perception_tests PRIVATE sf_perception sf_sim)
 
 safeflight_test(perception_io_tests

@@ -22,16 +22,76 @@ perception::SimDetectorParams simDetectorParams(const sim::Scenario& scenario, s
   return dp;
 }
 
+const char* to_string(SimDetectorKind k) {
+  switch (k) {
+    case SimDetectorKind::kSim:
+      return "sim";
+    case SimDetectorKind::kSimRealistic:
+      return "sim-realistic";
+    case SimDetectorKind::kUDepth:
+      return "udepth";
+  }
+  return "?";
+}
+
+std::optional<SimDetectorKind> simDetectorKindFromString(std::string_view name) {
+  for (SimDetectorKind k :
+       {SimDetectorKind::kSim, SimDetectorKind::kSimRealistic, SimDetectorKind::kUDepth})
+    if (name == to_string(k)) return k;
+  return std::nullopt;
+}
+
+std::unique_ptr<perception::Detector> makeSimDetector(SimDetectorKind kind,
+                                                      const sim::Scenario& scenario,
+                                                      std::uint64_t seed) {
+  switch (kind) {
+    case SimDetectorKind::kUDepth:
+      return std::make_unique<perception::UDepthDetector>();
+    case SimDetectorKind::kSimRealistic:
+      return std::make_unique<perception::SimDetector>(
+          perception::realisticSimDetectorParams(seed));
+    case SimDetectorKind::kSim:
+      break;
+  }
+  return std::make_unique<perception::SimDetector>(simDetectorParams(scenario, seed));
+}
+
+std::vector<perception::TruthClass> truthClasses(const sim::World& world) {
+  std::vector<perception::TruthClass> c;
+  for (const auto& o : world.objects()) {
+    if (o.id >= c.size()) c.resize(o.id + 1u, perception::TruthClass::kNone);
+    switch (o.cls) {
+      case sim::ObjectClass::kPerson:
+        c[o.id] = perception::TruthClass::kPerson;
+        break;
+      case sim::ObjectClass::kPillar:
+        c[o.id] = perception::TruthClass::kLookalike;
+        break;
+      case sim::ObjectClass::kWall:
+      case sim::ObjectClass::kBox:
+        c[o.id] = perception::TruthClass::kStructure;
+        break;
+      case sim::ObjectClass::kFloor:
+        c[o.id] = perception::TruthClass::kFloor;
+        break;
+      case sim::ObjectClass::kNone:
+        break;
+    }
+  }
+  return c;
+}
+
+void feedGroundTruth(perception::Detector& detector, const sim::CameraCapture& capture,
+                     const std::vector<perception::TruthClass>& classes) {
+  if (auto* d = dynamic_cast<perception::SimDetector*>(&detector))
+    d->setGroundTruth(capture.frame.sequence, capture.object_id, capture.frame.depth_mm, classes);
+}
+
 SimVehicle::SimVehicle(const sim::Scenario& scenario, const SimVehicleOptions& options)
     : world_(scenario, options.seed), site_(siteOf(scenario)), battery_(options.battery) {
-  std::unique_ptr<perception::Detector> detector;
-  if (options.detector == SimDetectorKind::kUDepth) {
-    detector = std::make_unique<perception::UDepthDetector>();
-  } else {
-    auto d = std::make_unique<perception::SimDetector>(simDetectorParams(scenario, options.seed));
-    sim_detector_ = d.get();
-    detector = std::move(d);
-  }
+  std::unique_ptr<perception::Detector> detector =
+      makeSimDetector(options.detector, scenario, options.seed);
+  sim_detector_ = dynamic_cast<perception::SimDetector*>(detector.get());
   autopilot::AutopilotParams ap = options.autopilot;
   ap.perception.use_global_map = false;
   ap.planner.limits.max_speed_mps = scenario.vehicle.max_speed_mps;
@@ -39,8 +99,7 @@ SimVehicle::SimVehicle(const sim::Scenario& scenario, const SimVehicleOptions& o
   ap.planner.limits.radius_m = scenario.vehicle.radius_m;
   pilot_ = std::make_unique<autopilot::Autopilot>(ap, std::move(detector), scenario.geofence);
 
-  is_person_.assign(world_.objects().size(), false);
-  for (const auto& o : world_.objects()) is_person_[o.id] = o.cls == sim::ObjectClass::kPerson;
+  truth_classes_ = truthClasses(world_);
 
   sim::QuadState q = world_.uav();
   if (options.start_position_m || options.start_yaw_rad) {
@@ -109,7 +168,8 @@ void SimVehicle::tick() {
   } else {
     world_.captureFrame(capture_);
     if (sim_detector_)
-      sim_detector_->setGroundTruth(capture_.frame.sequence, capture_.object_id, is_person_);
+      sim_detector_->setGroundTruth(capture_.frame.sequence, capture_.object_id,
+                                    capture_.frame.depth_mm, truth_classes_);
     const sim::QuadState& e = capture_.estimate;
     state_ = {e.position_m, e.velocity_mps, e.yaw_rad};
     events_ = pilot_->step(capture_.frame, state_);

@@ -15,14 +15,19 @@
 
 #include <memory>
 #include <optional>
+#include <string_view>
 #include <vector>
 
 namespace sf::vehicle {
 
 enum class SimDetectorKind {
-  kSim,     ///< SimDetector: boxes from the simulator's instance mask, with noise
-  kUDepth,  ///< UDepthDetector: depth only, no ground truth
+  kSim,           ///< SimDetector, the scenario's `detector_noise` (the basic profile)
+  kSimRealistic,  ///< SimDetector, the realistic profile (calibrated to the paper's NanoDet)
+  kUDepth,        ///< UDepthDetector: depth only, no ground truth
 };
+/// "sim", "sim-realistic", "udepth".
+const char* to_string(SimDetectorKind k);
+std::optional<SimDetectorKind> simDetectorKindFromString(std::string_view name);
 
 struct SimVehicleOptions {
   std::uint64_t seed = 1;
@@ -101,7 +106,7 @@ class SimVehicle final : public Vehicle {
   Site site_;
   perception::SimDetector* sim_detector_ = nullptr;  ///< null with UDepthDetector
   std::unique_ptr<autopilot::Autopilot> pilot_;
-  std::vector<bool> is_person_;
+  std::vector<perception::TruthClass> truth_classes_;
   sim::CameraCapture capture_;
   autopilot::VehicleState state_;
   std::optional<autopilot::Reference> manual_;
@@ -118,6 +123,16 @@ class SimVehicle final : public Vehicle {
 
 /// SimDetector's noise as the scenario sets it (missions and benchmarks alike).
 perception::SimDetectorParams simDetectorParams(const sim::Scenario& scenario, std::uint64_t seed);
+/// The detector a simulated flight of this kind uses (a SimDetector is fed by
+/// feedGroundTruth()).
+std::unique_ptr<perception::Detector> makeSimDetector(SimDetectorKind kind,
+                                                      const sim::Scenario& scenario,
+                                                      std::uint64_t seed);
+/// What each instance id of the world is, as SimDetector's ground truth.
+std::vector<perception::TruthClass> truthClasses(const sim::World& world);
+/// Hands a capture's ground truth to `detector` when it is a SimDetector.
+void feedGroundTruth(perception::Detector& detector, const sim::CameraCapture& capture,
+                     const std::vector<perception::TruthClass>& classes);
 
 /// The site a scenario describes: geofence, speed limit, landmarks.
 Site siteOf(const sim::Scenario& scenario);

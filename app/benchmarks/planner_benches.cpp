@@ -5,6 +5,7 @@
 
 #include "app/benchmarks/benchmarks.hpp"
 #include "app/cli.hpp"
+#include "app/detector_option.hpp"
 #include "app/paths.hpp"
 #include "bench/flight.hpp"
 #include "bench/progress.hpp"
@@ -39,6 +40,15 @@ const char* methodName(bool static_baseline) {
   return static_baseline ? "static" : "full";
 }
 
+// --planner full|static|both: the methods a bench flies.
+std::vector<bool> plannerOption(const cli::ArgParser& p) {
+  const std::string v = p.get("planner");
+  if (v == "both") return {false, true};
+  if (v == "full") return {false};
+  if (v == "static") return {true};
+  throw cli::UsageError("--planner must be full, static or both, not '" + v + "'");
+}
+
 }  // namespace
 
 int maxSpeedBench(const Args& args) {
@@ -57,6 +67,8 @@ int maxSpeedBench(const Args& args) {
       .option("step", "MPS", "speed increment", "0.1")
       .option("max", "MPS", "highest speed tried", "3.5")
       .option("plot", "FILE.svg", "pedestrian speed vs minimum clearance", "")
+      .option("detector", "KIND", kDetectorHelp, "sim")
+      .option("planner", "WHICH", "full, static or both", "both")
       .flag("all-speeds", "keep going after a method's first collision")
       .flag("json", "print one JSON object on stdout");
   if (!p.parse(args, std::cout)) return 0;
@@ -82,10 +94,12 @@ int maxSpeedBench(const Args& args) {
     int freezes = 0;
     bool stopped = false;
   };
-  std::vector<Method> methods = {{false, {}}, {true, {}}};
+  const vehicle::SimDetectorKind detector = detectorOption(p);
+  std::vector<Method> methods;
+  for (bool baseline : plannerOption(p)) methods.push_back({baseline, {}});
   const auto wall0 = Clock::now();
   double sim_s = 0;
-  ProgressBar bar("max-speed", 2L * speeds * trials);
+  ProgressBar bar("max-speed", static_cast<long>(methods.size()) * speeds * trials);
   long done = 0;
   for (int k = 0; k < speeds; ++k) {
     const double v = k * step;
@@ -101,6 +115,7 @@ int maxSpeedBench(const Args& args) {
         FlightOptions o;
         o.seed = seed0 + static_cast<std::uint64_t>(i);
         o.static_baseline = m.static_baseline;
+        o.detector = detector;
         const FlightResult r = fly(varied(s, o.seed), o);
         sim_s += r.sim_s;
         m.runs.push_back({v, o.seed, r.collision, r.freeze, r.min_person_clearance_m});
@@ -145,8 +160,9 @@ int maxSpeedBench(const Args& args) {
     std::fprintf(stderr, "%-26s %.1f m/s (%d freezes)\n",
                  m.static_baseline ? "static baseline (ours)" : "full planner (ours)", m.max_speed,
                  m.freezes);
-  std::fprintf(stderr, "goal >= 3.0 m/s with zero freezing; sim_time / wall_time = %.1f\n",
-               sim_s / wall_s);
+  std::fprintf(stderr,
+               "detector: %s; goal >= 3.0 m/s with zero freezing; sim_time / wall_time = %.1f\n",
+               vehicle::to_string(detector), sim_s / wall_s);
 
   if (!p.get("plot").empty()) {
     Svg svg(0, -0.5, std::max(1.0, vmax), 2.0, 640, 400);
@@ -174,7 +190,11 @@ int maxSpeedBench(const Args& args) {
                     {"freezes", m.freezes},
                     {"runs", runs}});
     }
-    std::cout << nlohmann::json{{"methods", ms}, {"sim_speedup", sim_s / wall_s}}.dump(2) << "\n";
+    std::cout << nlohmann::json{{"methods", ms},
+                                {"detector", vehicle::to_string(detector)},
+                                {"sim_speedup", sim_s / wall_s}}
+                     .dump(2)
+              << "\n";
   }
   return 0;
 }
@@ -243,6 +263,8 @@ int scenesBench(const Args& args) {
       .option("seed", "N", "first seed", "1")
       .option("plot", "FILE.svg",
               "top-down view of the first trial of the last scene (full planner)", "")
+      .option("detector", "KIND", kDetectorHelp, "sim")
+      .option("planner", "WHICH", "full, static or both", "both")
       .flag("json", "print one JSON object on stdout");
   if (!p.parse(args, std::cout)) return 0;
   const int trials = static_cast<int>(p.getInt("trials"));
@@ -253,10 +275,13 @@ int scenesBench(const Args& args) {
   for (std::string item; std::getline(list, item, ',');)
     scenes.push_back(sim::loadScenario(paths::resolve(item)));
   if (scenes.empty()) throw cli::UsageError("--scenario names no file");
+  const vehicle::SimDetectorKind detector = detectorOption(p);
+  const std::vector<bool> planners = plannerOption(p);
 
   const auto wall0 = Clock::now();
   double sim_s = 0;
-  ProgressBar bar("scenes", 2L * trials * static_cast<long>(scenes.size()));
+  ProgressBar bar("scenes",
+                  static_cast<long>(planners.size()) * trials * static_cast<long>(scenes.size()));
   long done = 0;
   nlohmann::json rows = nlohmann::json::array();
   std::fprintf(stderr, "\n");
@@ -265,8 +290,8 @@ int scenesBench(const Args& args) {
   };
   std::vector<std::string> lines;
   for (const auto& scene : scenes) {
-    for (bool baseline : {false, true}) {
-      int collisions = 0, freezes = 0, successes = 0;
+    for (bool baseline : planners) {
+      int collisions = 0, freezes = 0, successes = 0, wall_hits = 0;
       double min_d = 1e9, mean_d = 0, ttg = 0, len = 0;
       std::vector<double> planning;
       for (int i = 0; i < trials; ++i) {
@@ -274,9 +299,11 @@ int scenesBench(const Args& args) {
         FlightOptions o;
         o.seed = seed;
         o.static_baseline = baseline;
+        o.detector = detector;
         const FlightResult r = fly(varied(scene, seed), o);
         sim_s += r.sim_s;
         collisions += r.collision;
+        wall_hits += r.collision && r.min_static_clearance_m <= 0.0;
         freezes += r.freeze;
         successes += r.success();
         min_d = std::min(min_d, r.min_person_clearance_m);
@@ -292,7 +319,9 @@ int scenesBench(const Args& args) {
       rows.push_back({{"scene", scene.name},
                       {"planner", methodName(baseline)},
                       {"trials", trials},
+                      {"detector", vehicle::to_string(detector)},
                       {"collision", collisions},
+                      {"collision_static", wall_hits},
                       {"freezing", freezes},
                       {"success", successes},
                       {"min_distance_m", min_d},
@@ -302,29 +331,31 @@ int scenesBench(const Args& args) {
                       {"planning_ms",
                        {{"median", quantile(planning, 0.5)}, {"p99", quantile(planning, 0.99)}}}});
       char buf[256];
-      std::snprintf(buf, sizeof buf,
-                    "%-8s %-7s %3d / %3d / %3d   %6.2f m %7.2f m %8.1f s %8.1f m %7.2f / %6.2f ms",
-                    scene.name.c_str(), methodName(baseline), collisions, freezes, successes, min_d,
-                    mean_d, ttg / n_ok, len / n_ok, quantile(planning, 0.5),
-                    quantile(planning, 0.99));
+      std::snprintf(
+          buf, sizeof buf,
+          "%-8s %-7s %3d / %3d / %3d %6d %8.2f m %7.2f m %8.1f s %8.1f m %7.2f / %6.2f ms",
+          scene.name.c_str(), methodName(baseline), collisions, freezes, successes, wall_hits,
+          min_d, mean_d, ttg / n_ok, len / n_ok, quantile(planning, 0.5), quantile(planning, 0.99));
       lines.push_back(buf);
     }
   }
   bar.finish();
   const double wall_s = secondsSince(wall0);
-  std::fprintf(stderr, "\n%-8s %-7s %-17s %9s %9s %10s %10s %18s\n", "scene", "method",
-               "coll / frz / succ", "min dist", "mean dist", "to goal", "path", "planning med/p99");
+  std::fprintf(stderr, "\n%-8s %-7s %-17s %6s %10s %9s %10s %10s %18s\n", "scene", "method",
+               "coll / frz / succ", "walls", "min dist", "mean dist", "to goal", "path",
+               "planning med/p99");
   for (const auto& l : lines) std::fprintf(stderr, "%s\n", l.c_str());
   std::fprintf(
       stderr,
       "paper (EGO-Planner | ours): Scene I 13/0/2 | 0/0/15, Scene II 15/0/0 | 3/0/12; goal 0/0/15 "
       "both\n"
       "(distances are surface to surface, min over trials; time and path over successful trials)\n"
-      "sim_time / wall_time = %.1f\n",
-      sim_s / wall_s);
+      "detector: %s; sim_time / wall_time = %.1f\n",
+      vehicle::to_string(detector), sim_s / wall_s);
   if (!p.get("plot").empty()) {
     FlightOptions o;
     o.seed = seed0;
+    o.detector = detector;
     writeFile(p.get("plot"), topDown(varied(scenes.back(), seed0), o));
   }
   if (p.has("json"))
@@ -364,7 +395,7 @@ int cycleBench(const Args& args) {
       const std::uint64_t seed = seed0 + static_cast<std::uint64_t>(i);
       FlightOptions o;
       o.seed = seed;
-      o.udepth = udepth;
+      o.detector = udepth ? vehicle::SimDetectorKind::kUDepth : vehicle::SimDetectorKind::kSim;
       const FlightResult r =
           fly(varied(scene, seed), o,
               [&](const sim::World&, const autopilot::Autopilot& a,

@@ -16,7 +16,6 @@
 #include "bench/stats.hpp"
 #include "planner_core/perception/pipeline.hpp"
 #include "planner_core/perception/sim_detector.hpp"
-#include "planner_core/perception/udepth_detector.hpp"
 #include "sim/world.hpp"
 #include "vehicle/sim_vehicle.hpp"
 
@@ -25,6 +24,7 @@
 #include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <sstream>
 
 namespace sf::app {
 
@@ -43,13 +43,7 @@ struct PathResult {
   double sim_s = 0;
 };
 
-enum class Path { kSim, kUDepth };
-
-std::unique_ptr<perception::Detector> makeDetector(Path path, const sim::Scenario& s,
-                                                   std::uint64_t seed) {
-  if (path == Path::kUDepth) return std::make_unique<perception::UDepthDetector>();
-  return std::make_unique<perception::SimDetector>(vehicle::simDetectorParams(s, seed));
-}
+using Path = vehicle::SimDetectorKind;
 
 // Flies one trial; calls `per_frame(world, pipeline, capture)` after each frame.
 template <typename F>
@@ -57,10 +51,8 @@ double flyTrial(const sim::Scenario& scenario, Path path, std::uint64_t seed,
                 perception::PerceptionParams params, F&& per_frame) {
   sim::World world(scenario, seed);
   params.use_global_map = false;  // the global map runs off the flight loop; not timed here
-  perception::PerceptionPipeline pipeline(params, makeDetector(path, scenario, seed));
-  auto* sim_detector = dynamic_cast<perception::SimDetector*>(&pipeline.detector());
-  std::vector<bool> is_person(world.objects().size(), false);
-  for (const auto& o : world.objects()) is_person[o.id] = o.cls == sim::ObjectClass::kPerson;
+  perception::PerceptionPipeline pipeline(params, vehicle::makeSimDetector(path, scenario, seed));
+  const std::vector<perception::TruthClass> classes = vehicle::truthClasses(world);
 
   const Eigen::Vector3d start = scenario.start.position_m;
   const Eigen::Vector3d goal = scenario.goal_m.value_or(start + Eigen::Vector3d(10, 0, 0));
@@ -73,7 +65,7 @@ double flyTrial(const sim::Scenario& scenario, Path path, std::uint64_t seed,
   for (int k = 0; k < frames; ++k) {
     world.step(lane.at((k + 1) * dt), dt);
     world.captureFrame(cap);
-    if (sim_detector) sim_detector->setGroundTruth(cap.frame.sequence, cap.object_id, is_person);
+    vehicle::feedGroundTruth(pipeline.detector(), cap, classes);
     pipeline.process(cap.frame);
     per_frame(world, pipeline, cap);
   }
@@ -92,7 +84,7 @@ PathResult runPath(Path path, const sim::Scenario& corridor, const sim::Scenario
                    int trials, std::uint64_t seed0, const perception::PerceptionParams& params,
                    ProgressBar& bar, long& done) {
   PathResult r;
-  r.detector = path == Path::kSim ? "sim" : "udepth";
+  r.detector = vehicle::to_string(path);
   for (int trial = 0; trial < trials; ++trial) {
     const std::uint64_t seed = seed0 + static_cast<std::uint64_t>(trial);
     r.sim_s += flyTrial(
@@ -133,22 +125,27 @@ PathResult runPath(Path path, const sim::Scenario& corridor, const sim::Scenario
         });
     bar.update(++done);
     // Near-wall detection rate: a lifted detection within 0.5 m of the person.
-    r.sim_s += flyTrial(near_wall, path, seed, params,
-                        [&](const sim::World& w, const perception::PerceptionPipeline& p,
-                            const sim::CameraCapture& cap) {
-                          if (!inView(w, cap, 0, near_wall.camera.max_range_m)) return;
-                          ++r.near_wall_in_view;
-                          // Detections may describe the previous frame: compare with the truth
-                          // then.
-                          for (const auto& o : p.lastObjects()) {
-                            const double t_obs = o.stamp_s;
-                            const Eigen::Vector2d truth = w.personPath(0).at(t_obs).position_m;
-                            if ((o.centroid_world.head<2>() - truth).norm() < 0.5) {
-                              ++r.near_wall_detected;
-                              break;
-                            }
-                          }
-                        });
+    r.sim_s +=
+        flyTrial(near_wall, path, seed, params,
+                 [&](const sim::World& w, const perception::PerceptionPipeline& p,
+                     const sim::CameraCapture& cap) {
+                   if (!inView(w, cap, 0, near_wall.camera.max_range_m)) return;
+                   // A detector slower than the camera is counted per run.
+                   if (const auto* d = dynamic_cast<const perception::SimDetector*>(&p.detector());
+                       d && !d->deliversAt(cap.frame.sequence))
+                     return;
+                   ++r.near_wall_in_view;
+                   // Detections may describe the previous frame: compare with the truth
+                   // then.
+                   for (const auto& o : p.lastObjects()) {
+                     const double t_obs = o.stamp_s;
+                     const Eigen::Vector2d truth = w.personPath(0).at(t_obs).position_m;
+                     if ((o.centroid_world.head<2>() - truth).norm() < 0.5) {
+                       ++r.near_wall_detected;
+                       break;
+                     }
+                   }
+                 });
     bar.update(++done);
   }
   return r;
@@ -171,6 +168,8 @@ int trackingBench(const Args& args) {
       .option("accel-sigma", "MPS2", "tracker: Kalman acceleration noise", "")
       .option("meas-sigma", "M", "tracker: Kalman measurement sigma", "")
       .option("confirm-sigma", "MPS", "tracker: velocity sigma needed to confirm a track", "")
+      .option("detector", "KINDS", "comma-separated: sim, sim-realistic, udepth",
+              "sim,sim-realistic,udepth")
       .flag("json", "print one JSON object on stdout");
   if (!p.parse(args, std::cout)) return 0;
   const int trials = static_cast<int>(p.getInt("trials"));
@@ -186,11 +185,20 @@ int trackingBench(const Args& args) {
   if (!p.get("confirm-sigma").empty())
     params.tracker.confirm_speed_sigma_mps = p.getDouble("confirm-sigma");
 
+  std::vector<Path> paths;
+  std::stringstream list(p.get("detector"));
+  for (std::string item; std::getline(list, item, ',');) {
+    const auto k = vehicle::simDetectorKindFromString(item);
+    if (!k) throw cli::UsageError("--detector: '" + item + "' is not sim, sim-realistic or udepth");
+    paths.push_back(*k);
+  }
+  if (paths.empty()) throw cli::UsageError("--detector names no detector");
+
   const auto wall0 = std::chrono::steady_clock::now();
-  ProgressBar bar("tracking", 4L * trials);
+  ProgressBar bar("tracking", 2L * trials * static_cast<long>(paths.size()));
   long done = 0;
   std::vector<PathResult> results;
-  for (Path path : {Path::kSim, Path::kUDepth})
+  for (Path path : paths)
     results.push_back(runPath(path, corridor, near_wall, trials, seed, params, bar, done));
   bar.finish();
   const double wall_s =
@@ -198,9 +206,9 @@ int trackingBench(const Args& args) {
 
   double sim_s = 0;
   nlohmann::json methods = nlohmann::json::array();
-  std::fprintf(stderr, "\n%-8s %8s %8s %14s %16s %15s %13s %15s %12s %10s\n", "detector", "in view",
-               "tracked", "position RMSE", "velocity RMSE", "misses charged", "world frame",
-               "near-wall det.", "perc. med", "perc. p99");
+  std::fprintf(stderr, "\n%-13s %8s %8s %14s %16s %15s %13s %15s %12s %10s\n", "detector",
+               "in view", "tracked", "position RMSE", "velocity RMSE", "misses charged",
+               "world frame", "near-wall det.", "perc. med", "perc. p99");
   for (const auto& r : results) {
     sim_s += r.sim_s;
     const double pos = rms(r.pos_sq, r.frames), vel = rms(r.vel_sq, r.frames);
@@ -212,7 +220,7 @@ int trackingBench(const Args& args) {
         r.near_wall_in_view ? double(r.near_wall_detected) / double(r.near_wall_in_view) : 0.0;
     const double med = quantile(r.perception_ms, 0.5), p99 = quantile(r.perception_ms, 0.99);
     std::fprintf(stderr,
-                 "%-8s %8zu %7.1f%% %12.3f m %12.3f m/s %13.3f m %11.3f m %14.1f%% %9.2f ms "
+                 "%-13s %8zu %7.1f%% %12.3f m %12.3f m/s %13.3f m %11.3f m %14.1f%% %9.2f ms "
                  "%7.2f ms\n",
                  r.detector.c_str(), r.in_view, 100 * share, pos, vel, charged, world_pos,
                  100 * rate, med, p99);
@@ -233,7 +241,7 @@ int trackingBench(const Args& args) {
                          {"track", quantile(r.track_ms, 0.5)},
                          {"map", quantile(r.map_ms, 0.5)}}}});
     std::fprintf(stderr,
-                 "         stages (median ms): detect %.2f, lift %.2f, track %.3f, map %.2f\n",
+                 "              stages (median ms): detect %.2f, lift %.2f, track %.3f, map %.2f\n",
                  quantile(r.detect_ms, 0.5), quantile(r.lift_ms, 0.5), quantile(r.track_ms, 0.5),
                  quantile(r.map_ms, 0.5));
   }

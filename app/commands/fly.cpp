@@ -4,6 +4,7 @@
 
 #include "app/cli.hpp"
 #include "app/commands/commands.hpp"
+#include "app/detector_option.hpp"
 #include "app/paths.hpp"
 #include "bench/flight.hpp"
 #include "server/agent/atomic_file.hpp"
@@ -74,7 +75,8 @@ int fly(const Args& args) {
       .option("people-speed", "MPS", "every pedestrian walks at this speed (bench max-speed)", "")
       .flag("varied", "vary the people's phase and the start by the seed (the benchmarks' trials)")
       .flag("static-baseline", "people as static map content, no prediction")
-      .flag("udepth", "depth-only detector instead of SimDetector");
+      .option("detector", "KIND", kDetectorHelp, "sim")
+      .flag("udepth", "the same as --detector udepth");
   if (!p.parse(args, std::cout)) return 0;
   sim::Scenario scenario = sim::loadScenario(paths::resolve(p.get("scenario")));
   FlightOptions o;
@@ -86,7 +88,7 @@ int fly(const Args& args) {
   }
   if (p.has("varied")) scenario = varied(scenario, o.seed);
   o.static_baseline = p.has("static-baseline");
-  o.udepth = p.has("udepth");
+  o.detector = p.has("udepth") ? vehicle::SimDetectorKind::kUDepth : detectorOption(p);
   if (!p.get("goal").empty()) {
     const auto g = p.getDoubles("goal", 3);
     o.goal = Eigen::Vector3d(g[0], g[1], g[2]);
@@ -112,6 +114,7 @@ int fly(const Args& args) {
                           {"scenario", scenario.name},
                           {"seed", o.seed},
                           {"planner", o.static_baseline ? "static" : "full"},
+                          {"detector", vehicle::to_string(o.detector)},
                           {"goal", vec(o.goal.value_or(*scenario.goal_m))},
                           {"geofence",
                            {{"min", vec(scenario.geofence.min)},

@@ -3,6 +3,7 @@
 
 #include "app/cli.hpp"
 #include "app/commands/commands.hpp"
+#include "app/detector_option.hpp"
 #include "app/paths.hpp"
 #include "app/png_io.hpp"
 #include "bench/lane_reference.hpp"
@@ -29,6 +30,7 @@ int map(const Args& args) {
   p.option("scenario", "FILE", "scenario JSON file")
       .option("out", "FILE", "OctoMap binary file to write (.bt)")
       .option("seed", "N", "seed", "1")
+      .option("detector", "KIND", kDetectorHelp, "sim")
       .option("offset", "M", "lane offset to the right of the start-goal line", "1.2")
       .option("topdown", "FILE.png",
               "also write a top-down picture: map black, true walls grey, people red", "");
@@ -38,13 +40,10 @@ int map(const Args& args) {
   server::AtomicFile out(p.get("out"), std::ios::binary);  // named when whole
 
   sim::World world(scenario, seed);
-  // The scenario's detector noise, mapped as every flight maps it.
-  auto detector =
-      std::make_unique<perception::SimDetector>(vehicle::simDetectorParams(scenario, seed));
-  perception::SimDetector* sim_detector = detector.get();
-  perception::PerceptionPipeline pipeline(perception::PerceptionParams{}, std::move(detector));
-  std::vector<bool> is_person(world.objects().size(), false);
-  for (const auto& o : world.objects()) is_person[o.id] = o.cls == sim::ObjectClass::kPerson;
+  // The detector, with the noise every flight of that kind has.
+  perception::PerceptionPipeline pipeline(
+      perception::PerceptionParams{}, vehicle::makeSimDetector(detectorOption(p), scenario, seed));
+  const std::vector<perception::TruthClass> classes = vehicle::truthClasses(world);
 
   const Eigen::Vector3d start = scenario.start.position_m;
   const Eigen::Vector3d goal = scenario.goal_m.value_or(start + Eigen::Vector3d(10, 0, 0));
@@ -56,7 +55,7 @@ int map(const Args& args) {
   for (int k = 0; k < frames; ++k) {
     world.step(lane.at((k + 1) * dt), dt);
     world.captureFrame(cap);
-    sim_detector->setGroundTruth(cap.frame.sequence, cap.object_id, is_person);
+    vehicle::feedGroundTruth(pipeline.detector(), cap, classes);
     pipeline.process(cap.frame);
     bar.update(k + 1);
   }

@@ -49,6 +49,7 @@ class PerceptionPipeline {
   void process(const sensor::RgbdFrame& frame);
 
   Detector& detector() { return *detector_; }
+  const Detector& detector() const { return *detector_; }
   const Tracker& tracker() const { return tracker_; }
   const LocalMap& localMap() const { return local_map_; }
   LocalMap& localMap() { return local_map_; }
