@@ -23,6 +23,7 @@ FlightResult fly(const sim::Scenario& scenario, const FlightOptions& options,
   vo.seed = options.seed;
   vo.start_landed = false;  // in the air at the scenario's start
   vo.detector = options.detector;
+  vo.sim_detector_params = options.sim_detector_params;
   vo.autopilot = options.autopilot;
   vo.autopilot.static_baseline = options.static_baseline;
   const Eigen::Vector3d goal = options.goal.value_or(

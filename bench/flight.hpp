@@ -17,6 +17,7 @@ struct FlightOptions {
   std::uint64_t seed = 1;
   bool static_baseline = false;
   vehicle::SimDetectorKind detector = vehicle::SimDetectorKind::kSim;
+  std::optional<perception::SimDetectorParams> sim_detector_params;  ///< overrides the kind's
   std::optional<Eigen::Vector3d> goal;   ///< default: the scenario's goal
   autopilot::AutopilotParams autopilot;  ///< static_baseline above overrides its flag
 };

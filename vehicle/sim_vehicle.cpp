@@ -90,7 +90,9 @@ void feedGroundTruth(perception::Detector& detector, const sim::CameraCapture& c
 SimVehicle::SimVehicle(const sim::Scenario& scenario, const SimVehicleOptions& options)
     : world_(scenario, options.seed), site_(siteOf(scenario)), battery_(options.battery) {
   std::unique_ptr<perception::Detector> detector =
-      makeSimDetector(options.detector, scenario, options.seed);
+      options.sim_detector_params && options.detector != SimDetectorKind::kUDepth
+          ? std::make_unique<perception::SimDetector>(*options.sim_detector_params)
+          : makeSimDetector(options.detector, scenario, options.seed);
   sim_detector_ = dynamic_cast<perception::SimDetector*>(detector.get());
   autopilot::AutopilotParams ap = options.autopilot;
   ap.perception.use_global_map = false;

@@ -39,6 +39,8 @@ struct SimVehicleOptions {
   /// without one the vehicle holds where it starts.
   std::optional<Eigen::Vector3d> goal_m;
   SimDetectorKind detector = SimDetectorKind::kSim;
+  /// Replaces a SimDetector kind's noise (tests: a detector told a pillar is a person).
+  std::optional<perception::SimDetectorParams> sim_detector_params;
   /// The autopilot's parameters; the scenario's vehicle limits (speed,
   /// acceleration, radius) replace the planner's, and the global OctoMap is
   /// off (it runs off the flight loop and is not needed to fly).

@@ -70,6 +70,7 @@ LocalMap::LocalMap(const LocalMapParams& params) : params_(params) {
   const std::size_t n = static_cast<std::size_t>(params.size_voxels.prod());
   logodds_.assign(n, 0);
   stamp_.assign(n, 0);
+  age_.assign(n, 0);
   origin_ = Eigen::Vector3i(-params.size_voxels.x() / 2, -params.size_voxels.y() / 2,
                             floorDiv(params.window_z_min_m / params.resolution_m));
 }
@@ -111,6 +112,7 @@ void LocalMap::clearSlab(int axis, int from, int to) {
   const Eigen::Vector3i& S = params_.size_voxels;
   if (to - from >= S[axis]) {
     std::fill(logodds_.begin(), logodds_.end(), 0);
+    std::fill(age_.begin(), age_.end(), 0);
     return;
   }
   for (int g = from; g < to; ++g) {
@@ -118,7 +120,11 @@ void LocalMap::clearSlab(int axis, int from, int to) {
     r[axis] = g & (S[axis] - 1);
     const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
     for (r[a1] = 0; r[a1] < S[a1]; ++r[a1])
-      for (r[a2] = 0; r[a2] < S[a2]; ++r[a2]) logodds_[ringIndex(r[0], r[1], r[2])] = 0;
+      for (r[a2] = 0; r[a2] < S[a2]; ++r[a2]) {
+        const std::size_t i = ringIndex(r[0], r[1], r[2]);
+        logodds_[i] = 0;
+        age_[i] = 0;
+      }
   }
 }
 
@@ -222,6 +228,7 @@ void LocalMap::integrate(const sensor::RgbdFrame& frame, std::span<const geometr
       if (st == end_mark) continue;  // another ray's end: evidence of an obstacle, not freed
       st = done_mark;
       addLogOdds(s_idx, miss_q_);
+      if (logodds_[s_idx] <= occupied_q_) age_[s_idx] = 0;
     }
   }
   // Obstacles: the end voxels, unless they belong to a moving object.
@@ -234,20 +241,34 @@ void LocalMap::integrate(const sensor::RgbdFrame& frame, std::span<const geometr
     } else {
       addLogOdds(s, miss_q_);
     }
+    if (logodds_[s] > occupied_q_) {
+      if (e.hit && age_[s] < 255) ++age_[s];
+    } else {
+      age_[s] = 0;
+    }
     stamp_[s] = done_mark;
   }
 }
 
-void LocalMap::clear(std::span<const geometry::Aabb> boxes) {
+void LocalMap::clear(std::span<const geometry::Aabb> boxes, int keep_seen_frames) {
   for (const auto& b : boxes) {
     const Eigen::Vector3i lo = toIndex(b.min).cwiseMax(origin_);
     const Eigen::Vector3i hi =
         toIndex(b.max).cwiseMin(origin_ + params_.size_voxels - Eigen::Vector3i::Ones());
     for (int x = lo.x(); x <= hi.x(); ++x)
       for (int y = lo.y(); y <= hi.y(); ++y)
-        for (int z = lo.z(); z <= hi.z(); ++z)
-          logodds_[storage({x, y, z})] = static_cast<std::int8_t>(min_q_);
+        for (int z = lo.z(); z <= hi.z(); ++z) {
+          const std::size_t i = storage({x, y, z});
+          if (keep_seen_frames > 0 && age_[i] >= keep_seen_frames) continue;
+          logodds_[i] = static_cast<std::int8_t>(min_q_);
+          age_[i] = 0;
+        }
   }
+}
+
+int LocalMap::occupiedFrames(const Eigen::Vector3d& p) const {
+  const Eigen::Vector3i g = toIndex(p);
+  return inWindow(g) ? age_[storage(g)] : 0;
 }
 
 bool LocalMap::isOccupied(const Eigen::Vector3d& p) const {

@@ -45,8 +45,14 @@ class LocalMap final : public geometry::DistanceMap {
   /// Integrates a depth frame. Points inside any of `exclude` boxes are free-space
   /// evidence up to the object but never an obstacle.
   void integrate(const sensor::RgbdFrame& frame, std::span<const geometry::Aabb> exclude);
-  /// Marks every voxel inside the boxes as free (people's current positions).
-  void clear(std::span<const geometry::Aabb> boxes);
+  /// Marks every voxel inside the boxes as free (where people walked). With
+  /// `keep_seen_frames` > 0, a voxel seen occupied in that many frames is kept:
+  /// what stood there before the track claimed it (a wall, a pillar taken
+  /// for a person) is not erased by the claim.
+  void clear(std::span<const geometry::Aabb> boxes, int keep_seen_frames = 0);
+  /// Frames in which the voxel at p was hit while occupied, since it last was
+  /// free (saturating at 255).
+  int occupiedFrames(const Eigen::Vector3d& p) const;
 
   /// Inside the window and occupied. Unknown and outside count as free.
   bool isOccupied(const Eigen::Vector3d& p_world) const override;
@@ -105,6 +111,7 @@ class LocalMap final : public geometry::DistanceMap {
   Eigen::Vector3i distance_dims_ = Eigen::Vector3i::Zero();
   Eigen::Vector3i valid_lo_ = Eigen::Vector3i::Zero(), valid_hi_ = Eigen::Vector3i::Constant(-1);
   std::vector<std::uint8_t> stamp_;  ///< per-voxel frame stamp, to update each voxel once per frame
+  std::vector<std::uint8_t> age_;    ///< per-voxel frames hit while occupied, since last free
   int frame_stamp_ = 0;
   std::vector<Eigen::Vector3d> last_hits_;
 };

@@ -29,6 +29,10 @@ std::vector<const Track*> PerceptionPipeline::movingTracks() const {
   return out;
 }
 
+bool PerceptionPipeline::sweeps(const Track& t) const {
+  return t.isMoving() && t.travelled_m >= params_.swept_min_travel_m;
+}
+
 std::vector<const Track*> PerceptionPipeline::dynamicTracks(int min_hits) const {
   std::vector<const Track*> out;
   for (const Track& t : tracker_.tracks())
@@ -80,19 +84,43 @@ void PerceptionPipeline::process(const sensor::RgbdFrame& frame) {
   tracker_.update(objects_, measured_at);
   timings_.track_ms = msSince(t0);
 
-  // People, or anything not known to stand still, stay out of the static map:
-  // every person (one standing still may walk off at any moment; the planner
-  // avoids them through their prediction) and every other track not classified
-  // static, at its position now.
+  // What a moving track's body occupies now is left out of the static map,
+  // and where its body is and was (since its first sighting) is cleared, except
+  // space seen occupied over time. A track that has not moved (a person
+  // standing, a pillar taken for one) claims nothing: the map keeps what the
+  // camera sees, and the planner avoids the person through the prediction too.
   t0 = Clock::now();
   exclusions_.clear();
-  if (params_.keep_people_out_of_map)
-    for (const Track& t : tracker_.tracks())
-      if (t.class_id == kClassPerson || t.motion != MotionState::kStatic)
-        exclusions_.push_back(t.boxAt(frame.stamp_s, params_.exclusion_margin_m));
+  cleared_.clear();
+  if (params_.keep_people_out_of_map) {
+    for (const Track& t : tracker_.tracks()) {
+      if (!sweeps(t)) continue;
+      const geometry::Aabb now = t.boxAt(frame.stamp_s, params_.exclusion_margin_m);
+      exclusions_.push_back(now);
+      cleared_.push_back(now);
+      // Once, when it starts to count as moving: where its body stood and
+      // walked before (from its first position to here), whose points went in.
+      auto [it, fresh] = swept_since_.try_emplace(t.id, t.resets);
+      if (!fresh && it->second == t.resets) continue;
+      it->second = t.resets;
+      const Eigen::Vector2d a = t.born_m, b = t.positionAt(frame.stamp_s);
+      const int n = static_cast<int>((b - a).norm() / params_.trail_spacing_m) + 1;
+      const double h = 0.5 * t.width_m + params_.exclusion_margin_m;
+      for (int k = 0; k <= n; ++k) {
+        const Eigen::Vector2d q = a + (b - a) * (static_cast<double>(k) / n);
+        cleared_.push_back(
+            {Eigen::Vector3d(q.x() - h, q.y() - h, 0.0),
+             Eigen::Vector3d(q.x() + h, q.y() + h, t.height_m + params_.exclusion_margin_m)});
+      }
+    }
+    std::erase_if(swept_since_, [&](const auto& kv) {
+      return std::none_of(tracker_.tracks().begin(), tracker_.tracks().end(),
+                          [&](const Track& t) { return t.id == kv.first; });
+    });
+  }
   local_map_.recenter(frame.T_world_camera.translation());
   local_map_.integrate(frame, exclusions_);
-  local_map_.clear(exclusions_);
+  local_map_.clear(cleared_, params_.keep_seen_frames);
   timings_.map_ms = msSince(t0);
 
   if (global_map_ && frames_ % std::max(1, params_.global_map_every_n_frames) == 0) {
@@ -101,7 +129,7 @@ void PerceptionPipeline::process(const sensor::RgbdFrame& frame) {
     cloud.reserve(local_map_.lastHits().size());
     for (const auto& p : local_map_.lastHits())
       if (local_map_.logOdds(p) >= params_.global_map_min_logodds) cloud.push_back(p);
-    global_map_->enqueue(std::move(cloud), frame.T_world_camera.translation(), exclusions_);
+    global_map_->enqueue(std::move(cloud), frame.T_world_camera.translation(), cleared_);
   }
   ++frames_;
 }

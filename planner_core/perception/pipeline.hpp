@@ -13,6 +13,7 @@
 #include "planner_core/perception/tracker.hpp"
 
 #include <deque>
+#include <map>
 #include <memory>
 #include <vector>
 
@@ -32,7 +33,15 @@ struct PerceptionParams {
   float min_detection_score = 0.3f;
   double exclusion_margin_m = 0.2;  ///< people's boxes grow by this before excluding/clearing
   bool keep_people_out_of_map =
-      true;                ///< false: people go into the map like walls (the static baseline)
+      true;  ///< false: people go into the map like walls (the static baseline)
+  /// A track keeps its body out of the map once it is moving and has walked
+  /// this far: a claim without motion (a pillar taken for a person, someone
+  /// standing) leaves the map as the camera sees it.
+  double swept_min_travel_m = 0.5;
+  double trail_spacing_m = 0.15;  ///< where it walked before that is cleared at this spacing
+  /// A voxel seen occupied in this many frames is never cleared by a track
+  /// (space occupied over time, without motion, is static).
+  int keep_seen_frames = 30;
   int history_frames = 4;  ///< frames kept to lift late detections
 };
 
@@ -57,8 +66,13 @@ class PerceptionPipeline {
   const Predictor& predictor() const { return predictor_; }
   const std::vector<Object3D>& lastObjects() const { return objects_; }
   const PerceptionTimings& lastTimings() const { return timings_; }
-  /// Boxes excluded from / cleared in the map in the last frame.
+  /// Boxes excluded from the map in the last frame (moving tracks' bodies now).
   const std::vector<geometry::Aabb>& lastExclusions() const { return exclusions_; }
+  /// Boxes cleared in the last frame (moving tracks' bodies now, and once the
+  /// way a track walked before it counted as moving).
+  const std::vector<geometry::Aabb>& lastCleared() const { return cleared_; }
+  /// Whether a track's body is kept out of the map (moving, and walked far enough).
+  bool sweeps(const Track& t) const;
   double lastFrameTime() const { return last_stamp_s_; }
 
   /// Confirmed or lost tracks classified as moving (what the user is told about).
@@ -79,7 +93,8 @@ class PerceptionPipeline {
   std::unique_ptr<GlobalMap> global_map_;
   std::deque<sensor::RgbdFrame> history_;  ///< recent frames (depth and pose; RGB dropped)
   std::vector<Object3D> objects_;
-  std::vector<geometry::Aabb> exclusions_;
+  std::vector<geometry::Aabb> exclusions_, cleared_;
+  std::map<int, int> swept_since_;  ///< track id -> its reset count when it began to sweep
   PerceptionTimings timings_;
   double last_stamp_s_ = 0.0;
   std::int64_t frames_ = 0;

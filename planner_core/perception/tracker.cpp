@@ -44,6 +44,7 @@ void Tracker::startTrack(const Object3D& o, double stamp_s) {
   Track t;
   t.id = next_id_++;
   t.kf = ConstantVelocityKF(params_.kf, o.centroid_world.head<2>());
+  t.born_m = o.centroid_world.head<2>();
   t.class_id = o.class_id;
   t.created_s = t.last_update_s = stamp_s;
   t.hits = 1;
@@ -59,6 +60,8 @@ void Tracker::fuse(Track& t, const Object3D& o, double stamp_s) {
   if (t.kf.mahalanobis2(z) > params_.reset_mahalanobis2) {
     // A tracking error (paper §3.2): forget the history and start again here.
     t.kf = ConstantVelocityKF(params_.kf, z);
+    t.born_m = z;
+    t.travelled_m = 0.0;
     t.status = TrackStatus::kTentative;
     t.motion = MotionState::kUnknown;
     t.hits = 1;
@@ -68,6 +71,7 @@ void Tracker::fuse(Track& t, const Object3D& o, double stamp_s) {
   }
   t.kf.update(z);
   ++t.hits;
+  t.travelled_m = std::max(t.travelled_m, (t.kf.position() - t.born_m).norm());
   const double speed_sigma = std::sqrt(std::max(t.kf.covariance()(2, 2), t.kf.covariance()(3, 3)));
   if (t.status == TrackStatus::kLost ||
       (t.status == TrackStatus::kTentative && t.hits >= params_.confirm_hits &&

@@ -45,8 +45,10 @@ struct Track {
   int hits = 0;
   int resets = 0;
   int above_vd = 0, below_vd = 0;
-  double width_m = 0.5;   ///< smoothed horizontal extent of the body, m
-  double height_m = 1.7;  ///< smoothed top of the body above the floor, m
+  Eigen::Vector2d born_m = Eigen::Vector2d::Zero();  ///< first position (since the last reset)
+  double travelled_m = 0.0;  ///< farthest the filtered position has been from born_m
+  double width_m = 0.5;      ///< smoothed horizontal extent of the body, m
+  double height_m = 1.7;     ///< smoothed top of the body above the floor, m
 
   /// Position and velocity extrapolated to time t (no state change).
   Eigen::Vector2d positionAt(double t_s) const {

@@ -60,6 +60,25 @@ TEST(LocalMap, ExcludedBoxesAreNeverObstaclesAndClearingEmpties) {
   EXPECT_LT(map.logOdds({2.05, 0.0, 1.2}), 0.0f);
 }
 
+TEST(LocalMap, AClaimDoesNotEraseWhatWasSeenOccupiedOverTime) {
+  const geometry::Aabb claim{Eigen::Vector3d(1.8, -0.4, 0), Eigen::Vector3d(2.3, 0.4, 1.9)};
+  for (int seen : {5, 40}) {
+    LocalMap map(smallMap());
+    map.recenter({0, 0, 1.2});
+    for (int k = 0; k < seen; ++k) map.integrate(wallFrame(2.0), {});
+    EXPECT_EQ(map.occupiedFrames({2.05, 0.0, 1.2}), seen);
+    map.clear(std::span(&claim, 1), 30);
+    if (seen >= 30) {
+      EXPECT_TRUE(map.isOccupied({2.05, 0.0, 1.2})) << "a wall seen for " << seen << " frames";
+    } else {
+      EXPECT_FALSE(map.isOccupied({2.05, 0.0, 1.2})) << "a body seen for " << seen << " frames";
+    }
+    map.clear(std::span(&claim, 1));  // without protection: cleared
+    EXPECT_FALSE(map.isOccupied({2.05, 0.0, 1.2}));
+    EXPECT_EQ(map.occupiedFrames({2.05, 0.0, 1.2}), 0);
+  }
+}
+
 TEST(LocalMap, RingBufferKeepsWhatStaysAndForgetsWhatLeaves) {
   LocalMapParams p = smallMap();
   LocalMap map(p);

@@ -139,37 +139,65 @@ TEST(UDepthDetector, FindsThePersonInTheMiddleOfTheCorridor) {
   }
 }
 
-TEST(UDepthDetector, StrugglesNextToAWallWhereTheRgbPathDoesNot) {
-  // Paper Fig. 5-6: 0.5 m from the wall, depth alone merges person and wall.
-  sim::World w(load("corridor_near_wall.json"), 1);
-  UDepthDetector udepth;
-  SimDetectorParams p;
-  p.latency_frames = 0;
-  SimDetector rgb(p);
-  int frames = 0, udepth_found = 0, rgb_found = 0;
-  for (double t = 5.0; t < 8.5; t += 0.1) {
-    w.setTime(t);
-    w.setFrameSequence(static_cast<std::int64_t>(t * 30));
-    const sim::CameraCapture cap = w.captureFrame();
-    const auto truth = SimDetector::trueBoxes(cap.object_id, personIds(w), 300, 16);
-    if (truth.empty()) continue;
-    ++frames;
-    for (const auto& d : udepth.detect(cap.frame))
-      if (iou(d.box, truth[0]) > 0.5) {
-        ++udepth_found;
-        break;
-      }
-    rgb.setGroundTruth(cap.frame.sequence, cap.object_id, personIds(w));
-    for (const auto& d : rgb.detect(cap.frame))
-      if (iou(d.box, truth[0]) > 0.5) {
-        ++rgb_found;
-        break;
-      }
+TEST(UDepthDetector, SeparatesAPersonFromTheWallBesideThem) {
+  // Paper Fig. 5-6: 0.5 m from the wall, a U-map's connected components merge
+  // person and wall; the front profile cuts them at the depth step of the
+  // person's edge and at the bend where the body's side meets the wall.
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    sim::World w(load("corridor_near_wall.json"), seed);
+    UDepthDetector udepth;
+    int frames = 0, found = 0;
+    for (double t = 2.0; t < 8.5; t += 0.1) {
+      w.setTime(t);
+      // The UAV 1.2 m to the other side of the centreline, 2.5-5.5 m behind the walker.
+      sim::QuadState q = w.uav();
+      q.position_m =
+          Eigen::Vector3d(w.people()[0].position_m.x() - 2.5 - 0.5 * (t - 2.0), -1.2, 1.2);
+      w.setUav(q);
+      const sim::CameraCapture cap = w.captureFrame();
+      const auto truth = SimDetector::trueBoxes(cap.object_id, personIds(w), 300, 16);
+      if (truth.empty() || truth[0].u0 <= 0 || truth[0].width() < 20)
+        continue;  // cut by the border
+      ++frames;
+      for (const auto& d : udepth.detect(cap.frame))
+        if (auto o = liftDetection(d, cap.frame))
+          if ((o->centroid_world.head<2>() - w.people()[0].position_m).norm() < 0.3) {
+            ++found;
+            break;
+          }
+    }
+    ASSERT_GT(frames, 30);
+    EXPECT_GE(found, 0.9 * frames) << "seed " << seed;
   }
-  ASSERT_GT(frames, 20);
-  EXPECT_GT(rgb_found, 0.85 * frames);
-  EXPECT_LT(udepth_found, 0.8 * frames);
-  EXPECT_GT(rgb_found - udepth_found, 0.15 * frames);
+}
+
+TEST(UDepthDetector, APillarIsNotAPersonAndAWallIsNot) {
+  // Scene I's pillars (0.6 m square, 3 m tall) seen from 1.5-5 m: the
+  // profile finds them, their height rules them out.
+  sim::World w(load("scene1.json"), 1);
+  UDepthDetector udepth;
+  int pillar_views = 0;
+  for (double x = -0.5; x < 3.0; x += 0.25) {
+    sim::QuadState q = w.uav();
+    q.position_m = Eigen::Vector3d(x, 2.2, 1.2);  // pillar_1 at x 4.2-4.8, y 1.9-2.5
+    q.yaw_rad = 0.0;
+    w.setUav(q);
+    w.setTime(100.0);
+    const sim::CameraCapture cap = w.captureFrame();
+    for (const auto& d : udepth.detect(cap.frame)) {
+      const auto o = liftDetection(d, cap.frame);
+      ASSERT_TRUE(o);
+      double nearest_person = 1e9;
+      for (const auto& p : w.people())
+        nearest_person =
+            std::min(nearest_person, (o->centroid_world.head<2>() - p.position_m).norm());
+      EXPECT_LT(nearest_person, 0.6) << "a detection at " << o->centroid_world.transpose()
+                                     << " from x = " << x << " is no person";
+    }
+    for (const auto& c : udepth.lastCandidates())
+      if (c.height_m > 2.05 && c.width_m > 0.4 && c.width_m < 1.0) ++pillar_views;
+  }
+  EXPECT_GT(pillar_views, 5) << "the pillar was seen as an object and ruled out by its height";
 }
 
 TEST(PerceptionPipeline, WalkingPersonLeavesNoTrailAndWallsStay) {

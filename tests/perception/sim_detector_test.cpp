@@ -22,7 +22,8 @@ struct Scene {
   Mask ids{160, 120}, depth{160, 120};
   std::vector<TruthClass> cls{TruthClass::kNone, TruthClass::kFloor, TruthClass::kPerson,
                               TruthClass::kStructure};
-  explicit Scene(int u0 = 60, std::uint16_t other_mm = 0, TruthClass other = TruthClass::kStructure) {
+  explicit Scene(int u0 = 60, std::uint16_t other_mm = 0,
+                 TruthClass other = TruthClass::kStructure) {
     cls[kOther] = other;
     for (int v = 0; v < 120; ++v)
       for (int u = 0; u < 160; ++u) {

@@ -78,5 +78,40 @@ TEST(Autopilot, StaticBaselinePutsPeopleIntoTheMap) {
   }
 }
 
+TEST(Autopilot, APillarTakenForAPersonStaysInTheMapAndIsNotHit) {
+  // Scene I without its walker; the goal straight behind pillar_1 (x 4.2-4.8,
+  // y 1.9-2.5). The detector takes the pillar for a person in streaks (half
+  // of its runs start one, ten runs long), on top of the realistic profile's
+  // box errors: tracks come, drift and are lost beside the pillar.
+  sim::Scenario s = load("scene1.json");
+  s.people.clear();
+  s.start.position_m = Eigen::Vector3d(0.5, 2.2, 1.2);
+  FlightOptions o;
+  o.goal = Eigen::Vector3d(8.0, 2.2, 1.2);
+  o.detector = vehicle::SimDetectorKind::kSimRealistic;
+  perception::SimDetectorParams fooled = perception::realisticSimDetectorParams(3);
+  fooled.lookalike_start_rate = 0.5;
+  fooled.lookalike_mean_frames = 10;
+  o.sim_detector_params = fooled;
+  int frames_near = 0, pillar_occupied = 0, false_people = 0;
+  const FlightResult r =
+      fly(s, o, [&](const sim::World& w, const autopilot::Autopilot& a, const auto&) {
+        const auto& map = a.perception().localMap();
+        for (const auto& t : a.perception().tracker().tracks())
+          false_people += t.class_id == perception::kClassPerson;
+        const double ahead = 4.2 - w.uav().position_m.x();
+        if (ahead < 1.0 || ahead > 3.0) return;
+        ++frames_near;
+        // The pillar's face toward the UAV, at the camera's height.
+        pillar_occupied += map.isOccupied({4.25, 2.2, 1.2}) || map.isOccupied({4.25, 2.1, 1.2}) ||
+                           map.isOccupied({4.25, 2.3, 1.2});
+      });
+  ASSERT_GT(false_people, 0) << "the detector was told the pillar is a person";
+  EXPECT_FALSE(r.collision) << "min static clearance " << r.min_static_clearance_m;
+  EXPECT_TRUE(r.reached);
+  ASSERT_GT(frames_near, 10);
+  EXPECT_GE(pillar_occupied, frames_near - 5) << "the claim did not erase the pillar";
+}
+
 }  // namespace
 }  // namespace sf::bench
