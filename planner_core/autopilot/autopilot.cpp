@@ -167,6 +167,25 @@ std::vector<planning::MovingObstacle> Autopilot::forecast(double t0, int segment
   return out;
 }
 
+double Autopilot::seenFreeAhead(double t, const VehicleState& state) const {
+  // Along the committed trajectory (else straight along the velocity), the
+  // length of path whose voxels the camera has seen (free) before the first
+  // one it has not, or an obstacle.
+  const auto& map = perception_.localMap();
+  Eigen::Vector3d prev = state.position_m;
+  double length = 0.0;
+  const double dt = 0.05;
+  for (double tau = dt; tau <= params_.check_horizon_s + 1e-9; tau += dt) {
+    const Eigen::Vector3d p = trajectory_.empty()
+                                  ? state.position_m + state.velocity_mps * tau
+                                  : trajectory_.position(std::min(t + tau, trajectory_.endTime()));
+    if (!map.inWindow(p) || map.logOdds(p) >= 0.0f) return length;  // unknown, or an obstacle
+    length += (p - prev).norm();
+    prev = p;
+  }
+  return 1e9;  // seen free over the whole horizon
+}
+
 void Autopilot::updateHeading(double t, const VehicleState& state) {
   // Look where the danger is (perception-aware heading, after PANTHER): at the
   // tracked person whose predicted path comes closest to the UAV's over the
@@ -187,24 +206,47 @@ void Autopilot::updateHeading(double t, const VehicleState& state) {
     }
   }
   // With no threat and exactly one person known, keep that person in view while
-  // near: one who passed may turn back, and the camera only sees ahead.
+  // near: one who passed may turn back, and the camera only sees ahead. A lost
+  // track is watched only while it is fresh: the longer unseen, the less it
+  // says where anyone is (a false person beside a pillar is lost for good).
   std::vector<const perception::Track*> known;
   for (const perception::Track* tr : perception_.dynamicTracks())
-    if (tr->status != perception::TrackStatus::kTentative) known.push_back(tr);
+    if (tr->status == perception::TrackStatus::kConfirmed ||
+        (tr->status == perception::TrackStatus::kLost &&
+         t - tr->last_update_s <= params_.watch_lost_s))
+      known.push_back(tr);
   auto now = [&](const perception::Track& tr) -> Eigen::Vector2d {
     return params_.static_baseline ? tr.kf.position() : tr.positionAt(t);
   };
   if (!threat && known.size() == 1 &&
       (now(*known[0]) - state.position_m.head<2>()).norm() < params_.watch_distance_m)
     threat = known[0];
-  if (threat) {
-    const Eigen::Vector2d to = now(*threat) - state.position_m.head<2>();
-    yaw_ = std::atan2(to.y(), to.x());
-    return;
-  }
+
   Eigen::Vector2d dir = state.velocity_mps.head<2>();
   if (!trajectory_.empty()) dir = trajectory_.velocity(t + 0.3).head<2>();
-  if (dir.norm() > 0.3) yaw_ = std::atan2(dir.y(), dir.x());
+  const bool travelling = dir.norm() > 0.3;
+  const double travel_yaw = travelling ? std::atan2(dir.y(), dir.x()) : yaw_;
+  if (!threat) {
+    yaw_ = travel_yaw;
+    return;
+  }
+  const Eigen::Vector2d to = now(*threat) - state.position_m.head<2>();
+  double want = std::atan2(to.y(), to.x());
+  // Fly where you have looked: faster than it could stop within the space seen
+  // free ahead, the direction of travel stays in view; the threat is watched
+  // with what is left of the field of view.
+  const double v = state.velocity_mps.head<2>().norm();
+  if (travelling && hfov_rad_ > 0) {
+    const double a = params_.planner.limits.max_accel_mps2;
+    const double stop = v * v / (2.0 * a) + v * params_.look_latency_s +
+                        params_.planner.limits.radius_m + params_.look_margin_m;
+    if (seenFreeAhead(t, state) < stop) {
+      const double half = std::max(0.0, 0.5 * hfov_rad_ - params_.look_edge_rad);
+      const double off = std::remainder(want - travel_yaw, 2.0 * M_PI);
+      want = travel_yaw + std::clamp(off, -half, half);
+    }
+  }
+  yaw_ = want;
 }
 
 Eigen::Vector2d Autopilot::expectedPosition(const perception::Track& tr, double t) const {
@@ -315,6 +357,8 @@ std::vector<Event> Autopilot::step(const sensor::RgbdFrame& frame, const Vehicle
   auto t0 = Clock::now();
   perception_.process(frame);
   timings_.perception_ms = msSince(t0);
+  if (frame.intrinsics.fx > 0)
+    hfov_rad_ = 2.0 * std::atan(0.5 * frame.intrinsics.width / frame.intrinsics.fx);
   updateHeading(t, state);
 
   for (const perception::Track* tr : perception_.movingTracks()) {

@@ -75,8 +75,16 @@ struct AutopilotParams {
   /// and the heading ranked by where people were last seen, no evasion while
   /// holding (it needs a prediction of someone walking in).
   bool static_baseline = false;
-  double threat_distance_m = 2.0;   ///< heading: look at a person predicted to come this close
-  double watch_distance_m = 6.0;    ///< heading: the only person known is watched while this near
+  double threat_distance_m = 2.0;  ///< heading: look at a person predicted to come this close
+  double watch_distance_m = 6.0;   ///< heading: the only person known is watched while this near
+  double watch_lost_s = 1.0;       ///< ... a lost track only this long after it was last seen
+  /// Fly where you have looked: when the space seen free ahead is shorter than
+  /// the stopping distance (v^2 / 2a + v * look_latency_s + radius +
+  /// look_margin_m), the direction of travel stays within the field of view,
+  /// look_edge_rad inside its edge.
+  double look_latency_s = 0.2;
+  double look_margin_m = 0.5;
+  double look_edge_rad = 0.17;
   bool evade_when_holding = true;   ///< hovering, move out of the way of a person coming
   bool reversal_hypothesis = true;  ///< a person out of view may have turned back: plan around both
   double evade_radius_m =
@@ -132,6 +140,8 @@ class Autopilot {
   Eigen::Vector3d localGoal(const Eigen::Vector3d& from) const;
   std::vector<planning::MovingObstacle> forecast(double t0, int segments) const;
   void updateHeading(double t, const VehicleState& state);
+  /// Path length ahead (along the trajectory) the camera has seen free.
+  double seenFreeAhead(double t, const VehicleState& state) const;
   /// Where a tracked person is expected at time t: their prediction, or for the
   /// static baseline where they were last seen.
   Eigen::Vector2d expectedPosition(const perception::Track& tr, double t) const;
@@ -149,6 +159,7 @@ class Autopilot {
   double last_plan_t_ = -1e9;
   double speed_limit_mps_ = 0.0;  ///< 0: the vehicle's limit
   double yaw_ = 0.0;
+  double hfov_rad_ = 0.0;  ///< the camera's, from the frames
   std::set<int> announced_tracks_;
   CycleTimings timings_;
 };

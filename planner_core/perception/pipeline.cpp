@@ -121,6 +121,32 @@ void PerceptionPipeline::process(const sensor::RgbdFrame& frame) {
   local_map_.recenter(frame.T_world_camera.translation());
   local_map_.integrate(frame, exclusions_);
   local_map_.clear(cleared_, params_.keep_seen_frames);
+
+  // A person is not seen through a wall: a track just measured with a wall
+  // (seen occupied over time) on the line of sight before its body is a lift
+  // gone wrong (depth from behind an edge, a box on the background).
+  if (params_.drop_tracks_behind_walls && !objects_.empty()) {
+    const Eigen::Vector3d cam = frame.T_world_camera.translation();
+    std::vector<int> impossible;
+    for (const Track& t : tracker_.tracks()) {
+      if (t.last_update_s != measured_at) continue;
+      const Eigen::Vector2d p = t.positionAt(frame.stamp_s);
+      const Eigen::Vector2d d = p - cam.head<2>();
+      const double reach = d.norm() - (0.5 * t.width_m + 0.3);
+      const double z = std::clamp(cam.z(), 0.4, std::max(0.4, t.height_m - 0.3));
+      const double step = 0.5 * local_map_.params().resolution_m;
+      for (double s = 0.3; s < reach; s += step) {
+        const Eigen::Vector2d q = cam.head<2>() + d * (s / d.norm());
+        const Eigen::Vector3d x(q.x(), q.y(), z);
+        if (local_map_.isOccupied(x) && local_map_.occupiedFrames(x) >= params_.keep_seen_frames) {
+          impossible.push_back(t.id);
+          break;
+        }
+      }
+    }
+    for (int id : impossible) tracker_.drop(id);
+    dropped_tracks_ += static_cast<int>(impossible.size());
+  }
   timings_.map_ms = msSince(t0);
 
   if (global_map_ && frames_ % std::max(1, params_.global_map_every_n_frames) == 0) {

@@ -42,6 +42,9 @@ struct PerceptionParams {
   /// A voxel seen occupied in this many frames is never cleared by a track
   /// (space occupied over time, without motion, is static).
   int keep_seen_frames = 30;
+  /// A track measured through a wall (a wall seen for keep_seen_frames lies
+  /// between the camera and it) is impossible: the lift went wrong; dropped.
+  bool drop_tracks_behind_walls = true;
   int history_frames = 4;  ///< frames kept to lift late detections
 };
 
@@ -74,6 +77,8 @@ class PerceptionPipeline {
   /// Whether a track's body is kept out of the map (moving, and walked far enough).
   bool sweeps(const Track& t) const;
   double lastFrameTime() const { return last_stamp_s_; }
+  /// Tracks dropped as impossible, since the start.
+  int droppedTracks() const { return dropped_tracks_; }
 
   /// Confirmed or lost tracks classified as moving (what the user is told about).
   std::vector<const Track*> movingTracks() const;
@@ -98,6 +103,7 @@ class PerceptionPipeline {
   PerceptionTimings timings_;
   double last_stamp_s_ = 0.0;
   std::int64_t frames_ = 0;
+  int dropped_tracks_ = 0;
 };
 
 }  // namespace sf::perception

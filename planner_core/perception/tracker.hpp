@@ -69,6 +69,10 @@ class Tracker {
 
   const std::vector<Track>& tracks() const { return tracks_; }
   const TrackerParams& params() const { return params_; }
+  /// Forgets a track (one perception has found impossible).
+  void drop(int id) {
+    std::erase_if(tracks_, [&](const Track& t) { return t.id == id; });
+  }
   /// For each object of the last update, the id of the track it fed (or created), -1 if none.
   const std::vector<int>& lastAssignment() const { return last_assignment_; }
 

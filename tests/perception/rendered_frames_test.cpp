@@ -1,6 +1,7 @@
 // Perception on frames rendered by the simulator: the detectors, 3D lifting
 // against ground truth, and the map keeping people out.
 
+#include "planner_core/geometry/pose.hpp"
 #include "planner_core/perception/object_lifter.hpp"
 #include "planner_core/perception/pipeline.hpp"
 #include "planner_core/perception/sim_detector.hpp"
@@ -240,6 +241,52 @@ TEST(PerceptionPipeline, WalkingPersonLeavesNoTrailAndWallsStay) {
   const auto [trail_without, wall_without] = run(false);
   EXPECT_GT(trail_without, 20) << "control: without exclusion the person does leave voxels";
   (void)wall_without;
+}
+
+// A detector that reports one person box in the middle of every frame.
+class FixedBoxDetector final : public Detector {
+ public:
+  std::vector<Detection> detect(const sensor::RgbdFrame& f) override {
+    return {{{70, 20, 90, 100}, kClassPerson, 0.9f, f.sequence}};
+  }
+  std::string_view name() const override { return "FixedBoxDetector"; }
+};
+
+// Every pixel at depth d, the camera at the origin looking along +x.
+sensor::RgbdFrame flatFrame(double d, std::int64_t seq) {
+  sensor::RgbdFrame f;
+  f.sequence = seq;
+  f.stamp_s = seq / 30.0;
+  f.intrinsics =
+      sensor::PinholeIntrinsics::fromFov(160, 120, geometry::deg2rad(87), geometry::deg2rad(58));
+  f.depth_mm = sensor::DepthImageMm(160, 120, 1, static_cast<std::uint16_t>(std::lround(d * 1000)));
+  f.T_world_camera = geometry::forwardCameraPose(Eigen::Vector3d(0, 0, 1.2), 0.0);
+  return f;
+}
+
+TEST(PerceptionPipeline, APersonMeasuredThroughAWallIsDropped) {
+  PerceptionParams params;
+  params.use_global_map = false;
+  params.local_map.pixel_stride = 1;
+  PerceptionPipeline pipeline(params, std::make_unique<FixedBoxDetector>());
+  // A wall at 2 m, seen for 40 frames, with the box on it: a person standing
+  // in front of the wall (the lift puts them at the wall's face) is kept.
+  std::int64_t k = 0;
+  for (; k < 40; ++k) pipeline.process(flatFrame(2.0, k));
+  ASSERT_EQ(pipeline.tracker().tracks().size(), 1u);
+  EXPECT_EQ(pipeline.droppedTracks(), 0);
+  // Now the depth behind the box reads 5 m while the map still holds the wall
+  // (a reading through an edge): a person measured there is impossible.
+  for (int n = 0; n < 3; ++n, ++k) pipeline.process(flatFrame(5.0, k));
+  EXPECT_GT(pipeline.droppedTracks(), 0);
+  for (const Track& t : pipeline.tracker().tracks())
+    EXPECT_LT(t.positionAt(k / 30.0).x(), 2.5) << "no track stays behind the wall";
+
+  params.drop_tracks_behind_walls = false;  // the rule is what drops it
+  PerceptionPipeline without(params, std::make_unique<FixedBoxDetector>());
+  for (std::int64_t j = 0; j < 40; ++j) without.process(flatFrame(2.0, j));
+  for (std::int64_t j = 40; j < 43; ++j) without.process(flatFrame(5.0, j));
+  EXPECT_EQ(without.droppedTracks(), 0);
 }
 
 }  // namespace

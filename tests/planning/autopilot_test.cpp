@@ -1,10 +1,12 @@
 // The autopilot flying in the simulator, through the same driver the benchmarks use.
 
 #include "bench/flight.hpp"
+#include "planner_core/geometry/pose.hpp"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 namespace sf::bench {
@@ -111,6 +113,55 @@ TEST(Autopilot, APillarTakenForAPersonStaysInTheMapAndIsNotHit) {
   EXPECT_TRUE(r.reached);
   ASSERT_GT(frames_near, 10);
   EXPECT_GE(pillar_occupied, frames_near - 5) << "the claim did not erase the pillar";
+}
+
+TEST(Autopilot, KeepsTheWayAheadInViewWhenItCannotStopInWhatItHasSeen) {
+  // The corridor, the UAV at x = 4 looking back at a person standing at x = 2
+  // (the one person known, whom the heading watches while near), the goal
+  // ahead at x = 13: the way there was never seen. Whenever the path seen free
+  // ahead has been shorter than the stopping distance for 1 s (time for the
+  // yaw limit to turn the camera), the direction of travel is in the field of
+  // view; without the rule the camera keeps watching the person.
+  sim::Scenario s = load("corridor.json");
+  s.people.resize(1);
+  s.people[0].waypoints_m = {Eigen::Vector2d(2.0, 0.3), Eigen::Vector2d(2.0, 0.4)};
+  s.people[0].speed_mps = 0.0;
+  s.start.position_m = Eigen::Vector3d(4.0, 0.0, 1.2);
+  s.start.yaw_rad = M_PI;
+  const double half_fov = 0.5 * geometry::deg2rad(s.camera.hfov_deg);
+  FlightOptions o;
+  o.goal = Eigen::Vector3d(13.0, 0.0, 1.2);
+  int blind_frames = 0, checked = 0, looked_away = 0;
+  const FlightResult r =
+      fly(s, o, [&](const sim::World& w, const autopilot::Autopilot& a, const auto&) {
+        const auto& map = a.perception().localMap();
+        const Eigen::Vector3d v = w.uav().velocity_mps;
+        const double speed = v.head<2>().norm();
+        if (speed < 0.5 || a.trajectory().empty()) {
+          blind_frames = 0;
+          return;
+        }
+        double seen = 0;
+        Eigen::Vector3d prev = w.uav().position_m;
+        const double t = w.time();
+        for (double tau = 0.05; tau <= a.params().check_horizon_s; tau += 0.05) {
+          const Eigen::Vector3d p =
+              a.trajectory().position(std::min(t + tau, a.trajectory().endTime()));
+          if (!map.inWindow(p) || map.logOdds(p) >= 0.0f) break;
+          seen += (p - prev).norm();
+          prev = p;
+        }
+        const auto& lim = a.params().planner.limits;
+        const double stop = speed * speed / (2 * lim.max_accel_mps2) + 0.2 * speed + lim.radius_m;
+        blind_frames = seen < stop ? blind_frames + 1 : 0;
+        if (blind_frames < 30) return;
+        ++checked;
+        const double off = std::remainder(std::atan2(v.y(), v.x()) - w.uav().yaw_rad, 2 * M_PI);
+        looked_away += std::abs(off) > half_fov;
+      });
+  EXPECT_TRUE(r.reached);
+  EXPECT_FALSE(r.collision);
+  EXPECT_EQ(looked_away, 0) << checked << " frames checked";
 }
 
 }  // namespace
