@@ -129,6 +129,34 @@ void Tracker::update(std::span<const Object3D> objects, double stamp_s) {
     startTrack(objects[j], stamp_s);
     last_assignment_[j] = tracks_.back().id;
   }
+  mergeDuplicates(stamp_s);
+}
+
+void Tracker::mergeDuplicates(double stamp_s) {
+  // A track measured now explains another near it, moving alike: the other is
+  // the same person under an older or newer id. The one kept is the measured
+  // one with more history; a lost track's history lives on in the found one.
+  std::vector<int> drop;
+  for (const Track& a : tracks_) {
+    if (a.last_update_s != stamp_s) continue;
+    for (const Track& b : tracks_) {
+      if (a.id == b.id || std::find(drop.begin(), drop.end(), a.id) != drop.end()) continue;
+      const bool b_live = b.last_update_s == stamp_s;
+      if (b_live && b.hits > a.hits) continue;  // b is kept; a is dropped in b's turn
+      if (b_live && b.hits == a.hits && b.id < a.id) continue;
+      const double near = b_live ? params_.duplicate_m : params_.duplicate_lost_m;
+      if ((b.positionAt(stamp_s) - a.kf.position()).norm() >= near) continue;
+      if ((b.kf.velocity() - a.kf.velocity()).norm() >= params_.duplicate_speed_mps &&
+          b.hits >= params_.confirm_hits && a.hits >= params_.confirm_hits)
+        continue;  // both velocities known and different: two people passing
+      drop.push_back(b.id);
+    }
+  }
+  std::erase_if(tracks_, [&](const Track& t) {
+    return std::find(drop.begin(), drop.end(), t.id) != drop.end();
+  });
+  for (int& id : last_assignment_)
+    if (std::find(drop.begin(), drop.end(), id) != drop.end()) id = -1;
 }
 
 }  // namespace sf::perception

@@ -32,6 +32,12 @@ struct TrackerParams {
   double moving_speed_mps = 0.3;      ///< v_d: above it a track is moving
   int motion_frames = 5;              ///< consecutive updates above/below v_d to change the verdict
   double size_smoothing = 0.2;  ///< weight of a new measurement in the smoothed body size, (0, 1]
+  /// One person under two ids (found again after a miss, or a second track
+  /// started beside a coasting one) is merged: a track is dropped when one
+  /// measured now is within this of it (two bodies are never this close) ...
+  double duplicate_m = 0.4;
+  double duplicate_lost_m = 0.7;     ///< ... or, for a lost track, of where it would be ...
+  double duplicate_speed_mps = 0.8;  ///< ... walking alike (velocities differ by less)
 };
 
 struct Track {
@@ -79,6 +85,7 @@ class Tracker {
  private:
   void startTrack(const Object3D& o, double stamp_s);
   void fuse(Track& t, const Object3D& o, double stamp_s);
+  void mergeDuplicates(double stamp_s);
 
   TrackerParams params_;
   std::vector<Track> tracks_;

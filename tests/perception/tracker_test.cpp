@@ -107,5 +107,48 @@ TEST(Tracker, BeyondTheGateStartsANewTrack) {
   EXPECT_EQ(tracker.tracks().size(), 2u);
 }
 
+TEST(Tracker, OnePersonUnderTwoIdsBecomesOne) {
+  // A walker at 1.2 m/s; for one frame a second box 0.3 m off starts a
+  // second track on the same body. No two bodies are that close: one track
+  // stays, the one with the history.
+  Tracker tracker;
+  double t = 0;
+  for (int k = 0; k < 30; ++k, t += kDt) {
+    const Object3D o[] = {at(1.2 * t, 0)};
+    tracker.update(o, t);
+  }
+  // Two boxes on the one person for a frame (a false second box 0.3 m off).
+  const Object3D two[] = {at(1.2 * t, 0), at(1.2 * t + 0.3, 0.0)};
+  tracker.update(two, t);
+  ASSERT_EQ(tracker.tracks().size(), 1u) << "merged at once";
+  const int kept = tracker.tracks()[0].id;
+  EXPECT_EQ(tracker.tracks()[0].hits, 31);
+  t += kDt;
+  for (int k = 0; k < 10; ++k, t += kDt) {
+    const Object3D o[] = {at(1.2 * t, 0)};
+    tracker.update(o, t);
+  }
+  ASSERT_EQ(tracker.tracks().size(), 1u);
+  EXPECT_EQ(tracker.tracks()[0].id, kept);
+
+  // Two people walking side by side 0.6 m apart stay two.
+  Tracker pair;
+  for (int k = 0; k < 60; ++k) {
+    const double tk = k * kDt;
+    const Object3D o[] = {at(1.2 * tk, 0), at(1.2 * tk, 0.6)};
+    pair.update(o, tk);
+  }
+  EXPECT_EQ(pair.tracks().size(), 2u);
+
+  // Two people passing each other closely (0.35 m, opposite ways) stay two.
+  Tracker passing;
+  for (int k = 0; k < 150; ++k) {
+    const double tk = k * kDt;
+    const Object3D o[] = {at(1.2 * tk, 0), at(5 - 1.2 * tk, 0.35)};
+    passing.update(o, tk);
+    ASSERT_EQ(passing.tracks().size(), 2u) << "frame " << k;
+  }
+}
+
 }  // namespace
 }  // namespace sf::perception
