@@ -169,8 +169,8 @@ std::vector<planning::MovingObstacle> Autopilot::forecast(double t0, int segment
 
 double Autopilot::seenFreeAhead(double t, const VehicleState& state) const {
   // Along the committed trajectory (else straight along the velocity), the
-  // length of path whose voxels the camera has seen (free) before the first
-  // one it has not, or an obstacle.
+  // length of path whose voxels the camera has seen free lately, up to the
+  // first one it has not.
   const auto& map = perception_.localMap();
   Eigen::Vector3d prev = state.position_m;
   double length = 0.0;
@@ -179,7 +179,10 @@ double Autopilot::seenFreeAhead(double t, const VehicleState& state) const {
     const Eigen::Vector3d p = trajectory_.empty()
                                   ? state.position_m + state.velocity_mps * tau
                                   : trajectory_.position(std::min(t + tau, trajectory_.endTime()));
-    if (!map.inWindow(p) || map.logOdds(p) >= 0.0f) return length;  // unknown, or an obstacle
+    // Unknown, an obstacle, or not seen lately (someone may have walked in).
+    if (!map.inWindow(p) || map.logOdds(p) >= 0.0f ||
+        map.framesSinceSeen(p) > params_.look_recent_frames)
+      return length;
     length += (p - prev).norm();
     prev = p;
   }

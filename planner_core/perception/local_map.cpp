@@ -71,6 +71,7 @@ LocalMap::LocalMap(const LocalMapParams& params) : params_(params) {
   logodds_.assign(n, 0);
   stamp_.assign(n, 0);
   age_.assign(n, 0);
+  seen_.assign(n, kNeverSeen);
   origin_ = Eigen::Vector3i(-params.size_voxels.x() / 2, -params.size_voxels.y() / 2,
                             floorDiv(params.window_z_min_m / params.resolution_m));
 }
@@ -113,6 +114,7 @@ void LocalMap::clearSlab(int axis, int from, int to) {
   if (to - from >= S[axis]) {
     std::fill(logodds_.begin(), logodds_.end(), 0);
     std::fill(age_.begin(), age_.end(), 0);
+    std::fill(seen_.begin(), seen_.end(), kNeverSeen);
     return;
   }
   for (int g = from; g < to; ++g) {
@@ -124,6 +126,7 @@ void LocalMap::clearSlab(int axis, int from, int to) {
         const std::size_t i = ringIndex(r[0], r[1], r[2]);
         logodds_[i] = 0;
         age_[i] = 0;
+        seen_[i] = kNeverSeen;
       }
   }
 }
@@ -148,6 +151,8 @@ void LocalMap::recenter(const Eigen::Vector3d& p) {
 void LocalMap::integrate(const sensor::RgbdFrame& frame, std::span<const geometry::Aabb> exclude) {
   // Stamps (one byte per voxel, to keep the array small in cache): 2k + 1 = end
   // voxel of a ray in frame k, 2k + 2 = already updated in frame k; k cycles 0..126.
+  ++frames_;
+  const auto seen_mark = static_cast<std::uint16_t>(frames_ & 0x7fff);
   if (++frame_stamp_ >= 127) {
     std::fill(stamp_.begin(), stamp_.end(), 0);
     frame_stamp_ = 0;
@@ -227,6 +232,7 @@ void LocalMap::integrate(const sensor::RgbdFrame& frame, std::span<const geometr
       if (st == done_mark) break;    // joined an earlier ray
       if (st == end_mark) continue;  // another ray's end: evidence of an obstacle, not freed
       st = done_mark;
+      seen_[s_idx] = seen_mark;
       addLogOdds(s_idx, miss_q_);
       if (logodds_[s_idx] <= occupied_q_) age_[s_idx] = 0;
     }
@@ -241,6 +247,7 @@ void LocalMap::integrate(const sensor::RgbdFrame& frame, std::span<const geometr
     } else {
       addLogOdds(s, miss_q_);
     }
+    seen_[s] = seen_mark;
     if (logodds_[s] > occupied_q_) {
       if (e.hit && age_[s] < 255) ++age_[s];
     } else {
@@ -264,6 +271,16 @@ void LocalMap::clear(std::span<const geometry::Aabb> boxes, int keep_seen_frames
           age_[i] = 0;
         }
   }
+}
+
+int LocalMap::framesSinceSeen(const Eigen::Vector3d& p) const {
+  const Eigen::Vector3i g = toIndex(p);
+  if (!inWindow(g)) return std::numeric_limits<int>::max();
+  const std::uint16_t s = seen_[storage(g)];
+  if (s == kNeverSeen) return std::numeric_limits<int>::max();
+  // Marks are frame numbers modulo 2^15: an age beyond that (18 min at 30 Hz)
+  // reads as its remainder.
+  return static_cast<int>((static_cast<std::uint32_t>(frames_) - s) & 0x7fff);
 }
 
 int LocalMap::occupiedFrames(const Eigen::Vector3d& p) const {

@@ -53,6 +53,9 @@ class LocalMap final : public geometry::DistanceMap {
   /// Frames in which the voxel at p was hit while occupied, since it last was
   /// free (saturating at 255).
   int occupiedFrames(const Eigen::Vector3d& p) const;
+  /// Frames integrated since a ray last reached the voxel at p (0: in the
+  /// last one); INT_MAX when never, or outside the window.
+  int framesSinceSeen(const Eigen::Vector3d& p) const;
 
   /// Inside the window and occupied. Unknown and outside count as free.
   bool isOccupied(const Eigen::Vector3d& p_world) const override;
@@ -112,6 +115,9 @@ class LocalMap final : public geometry::DistanceMap {
   Eigen::Vector3i valid_lo_ = Eigen::Vector3i::Zero(), valid_hi_ = Eigen::Vector3i::Constant(-1);
   std::vector<std::uint8_t> stamp_;  ///< per-voxel frame stamp, to update each voxel once per frame
   std::vector<std::uint8_t> age_;    ///< per-voxel frames hit while occupied, since last free
+  static constexpr std::uint16_t kNeverSeen = 0xffff;
+  std::vector<std::uint16_t> seen_;  ///< per-voxel frame (mod 2^15) a ray last reached it
+  std::int64_t frames_ = 0;          ///< frames integrated
   int frame_stamp_ = 0;
   std::vector<Eigen::Vector3d> last_hits_;
 };
