@@ -101,8 +101,9 @@ class LocalMap final : public geometry::DistanceMap {
   Eigen::Vector3i origin_ = Eigen::Vector3i::Zero();  ///< global index of the window's min corner
   bool centered_ = false;
 
-  // Log-odds in units of 1/16 (int8): two bytes per voxel with the stamp keep the
-  // window (512 k voxels) cache-resident for the ray casting. Voxels are stored
+  // Log-odds in units of 1/16 (int8): small per-voxel arrays (log-odds, stamp,
+  // occupied age, last-seen frame: 5 bytes) keep the window (512 k voxels)
+  // close to cache for the ray casting. Voxels are stored
   // in 8 x 8 x 8 blocks so that a ray's consecutive voxels share cache lines.
   static constexpr float kLogOddsUnit = 1.0f / 16.0f;
   std::vector<std::int8_t> logodds_;
