@@ -3,14 +3,31 @@
 #include "planner_core/util/rng.hpp"
 #include "vehicle/sim_vehicle.hpp"
 
+#include "sim/pedestrian.hpp"
+
 #include <cmath>
+#include <map>
+#include <string>
 
 namespace sf::bench {
 
 sim::Scenario varied(const sim::Scenario& s, std::uint64_t seed) {
   sim::Scenario out = s;
   util::Rng rng(util::deriveSeed(seed, 0, 11));
-  for (auto& p : out.people) p.phase = rng.uniform();
+  // A person alone starts anywhere on their cycle; a group is shifted by one
+  // time, its first member's random phase, so that it keeps walking in step.
+  std::map<std::string, double> group_shift_s;
+  for (auto& p : out.people) {
+    const double u = rng.uniform();
+    if (p.group.empty()) {
+      p.phase = u;
+      continue;
+    }
+    const double cycle = sim::PedestrianPath(p, sim::BodyParams{}).cycleTime();
+    if (cycle <= 0.0) continue;
+    const double shift_s = group_shift_s.emplace(p.group, u * cycle).first->second;
+    p.phase = std::fmod(p.phase + shift_s / cycle, 1.0);
+  }
   const double r = 0.3 * std::sqrt(rng.uniform()), a = rng.uniform(0, 6.283185307179586);
   out.start.position_m += Eigen::Vector3d(r * std::cos(a), r * std::sin(a), 0.0);
   return out;

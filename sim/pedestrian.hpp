@@ -26,8 +26,13 @@ class PedestrianPath {
   PersonState at(double t_s) const;
   /// Length of one full cycle, metres (there and back for back-and-forth).
   double cycleLength() const { return cycle_m_; }
+  /// Duration of one full cycle, pauses included (0 for a person standing still).
+  double cycleTime() const;
 
  private:
+  /// Arc length along the cycle's polyline at time t; `standing` when pausing.
+  double arcLengthAt(double t_s, bool* standing) const;
+
   PersonSpec spec_;
   BodyParams body_;
   std::vector<Eigen::Vector2d> points_;  ///< the polyline walked in one cycle

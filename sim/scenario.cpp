@@ -262,6 +262,8 @@ PersonSpec readPerson(ObjectReader r) {
   p.speed_mps = r.number("speed_mps", std::nullopt, 0.0, 20.0);
   p.phase = r.number("phase", 0.0, 0.0, 1.0);
   if (p.phase >= 1.0) p.phase = 0.0;
+  p.pause_s = r.number("pause_s", 0.0, 0.0, 600.0);
+  p.group = r.string("group", std::string());
   if (r.has("body")) {
     BodyParams b;
     readBody(r.object("body"), b);

@@ -62,6 +62,12 @@ struct PersonSpec {
   PathMode mode = PathMode::kBackAndForth;
   double speed_mps = 1.0;  ///< constant walking speed, >= 0
   double phase = 0.0;      ///< where on its cycle the person is at t = 0, fraction in [0, 1)
+  /// Standing still this long at each turn (both ends of back_and_forth, the
+  /// first waypoint of a loop): a person who stops in the way, then goes back.
+  double pause_s = 0.0;
+  /// People sharing a group walk in step: a seed's variation shifts them all by
+  /// the same time (a group abreast, two who cross at once). Empty: alone.
+  std::string group;
   std::optional<BodyParams> body;  ///< unset: the scenario's body, else drawn from body_ranges
 };
 

@@ -16,7 +16,9 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -255,10 +257,12 @@ int scenesBench(const Args& args) {
       "safeflight bench scenes [options]",
       "Paper Table 3: trials per scene and method (seeds vary the pedestrians' start\n"
       "phase and the UAV's start by up to 0.3 m): collision / freezing / success, and\n"
-      "minimum and mean distance to pedestrians, time to goal, path length, planning\n"
-      "time. Full planner and static baseline.");
+      "minimum and mean distance to pedestrians, time to goal (and its ratio to the\n"
+      "straight line at full speed: the cost of safety), path length, planning time.\n"
+      "Full planner and static baseline. --suite flies every shipped scene with a goal.");
   p.option("scenario", "FILES", "comma-separated scenes",
            "scenarios/scene1.json,scenarios/scene2.json")
+      .flag("suite", "every scene in scenarios/ that has a goal (instead of --scenario)")
       .option("trials", "N", "trials per scene and method (seeds seed .. seed+N-1)", "15")
       .option("seed", "N", "first seed", "1")
       .option("plot", "FILE.svg",
@@ -271,9 +275,20 @@ int scenesBench(const Args& args) {
   if (trials < 1 || trials > 200) throw cli::UsageError("--trials must be in [1, 200]");
   const auto seed0 = static_cast<std::uint64_t>(p.getInt("seed"));
   std::vector<sim::Scenario> scenes;
-  std::stringstream list(p.get("scenario"));
-  for (std::string item; std::getline(list, item, ',');)
-    scenes.push_back(sim::loadScenario(paths::resolve(item)));
+  if (p.has("suite")) {
+    std::vector<std::string> files;
+    for (const auto& e : std::filesystem::directory_iterator(paths::resolve("scenarios")))
+      if (e.path().extension() == ".json") files.push_back(e.path().string());
+    std::sort(files.begin(), files.end());
+    for (const auto& f : files) {
+      sim::Scenario s = sim::loadScenario(f);
+      if (s.goal_m) scenes.push_back(std::move(s));
+    }
+  } else {
+    std::stringstream list(p.get("scenario"));
+    for (std::string item; std::getline(list, item, ',');)
+      scenes.push_back(sim::loadScenario(paths::resolve(item)));
+  }
   if (scenes.empty()) throw cli::UsageError("--scenario names no file");
   const vehicle::SimDetectorKind detector = detectorOption(p);
   const std::vector<bool> planners = plannerOption(p);
@@ -292,7 +307,7 @@ int scenesBench(const Args& args) {
   for (const auto& scene : scenes) {
     for (bool baseline : planners) {
       int collisions = 0, freezes = 0, successes = 0, wall_hits = 0;
-      double min_d = 1e9, mean_d = 0, ttg = 0, len = 0;
+      double min_d = 1e9, mean_d = 0, ttg = 0, len = 0, ttg_ratio = 0;
       std::vector<double> planning;
       for (int i = 0; i < trials; ++i) {
         const std::uint64_t seed = seed0 + static_cast<std::uint64_t>(i);
@@ -311,6 +326,13 @@ int scenesBench(const Args& args) {
         if (r.success()) {
           ttg += r.time_to_goal_s;
           len += r.path_length_m;
+          // The straight line from this trial's start at the vehicle's top speed.
+          const sim::Scenario v = varied(scene, seed);
+          const Eigen::Vector3d goal =
+              scene.goal_m.value_or(scene.start.position_m + Eigen::Vector3d(5, 0, 0));
+          const double straight_s = (goal - v.start.position_m).norm() /
+                                    scene.vehicle.max_speed_mps;
+          ttg_ratio += r.time_to_goal_s / straight_s;
         }
         planning.insert(planning.end(), r.planning_ms.begin(), r.planning_ms.end());
         bar.update(++done);
@@ -327,29 +349,32 @@ int scenesBench(const Args& args) {
                       {"min_distance_m", min_d},
                       {"mean_distance_m", mean_d},
                       {"time_to_goal_s", ttg / n_ok},
+                      {"time_to_goal_vs_straight", ttg_ratio / n_ok},
                       {"path_length_m", len / n_ok},
                       {"planning_ms",
                        {{"median", quantile(planning, 0.5)}, {"p99", quantile(planning, 0.99)}}}});
       char buf[256];
       std::snprintf(
           buf, sizeof buf,
-          "%-8s %-7s %3d / %3d / %3d %6d %8.2f m %7.2f m %8.1f s %8.1f m %7.2f / %6.2f ms",
+          "%-15s %-7s %3d / %3d / %3d %6d %8.2f m %7.2f m %6.1f s %5.2fx %7.1f m %7.2f / %6.2f ms",
           scene.name.c_str(), methodName(baseline), collisions, freezes, successes, wall_hits,
-          min_d, mean_d, ttg / n_ok, len / n_ok, quantile(planning, 0.5), quantile(planning, 0.99));
+          min_d, mean_d, ttg / n_ok, ttg_ratio / n_ok, len / n_ok, quantile(planning, 0.5),
+          quantile(planning, 0.99));
       lines.push_back(buf);
     }
   }
   bar.finish();
   const double wall_s = secondsSince(wall0);
-  std::fprintf(stderr, "\n%-8s %-7s %-17s %6s %10s %9s %10s %10s %18s\n", "scene", "method",
-               "coll / frz / succ", "walls", "min dist", "mean dist", "to goal", "path",
+  std::fprintf(stderr, "\n%-15s %-7s %-17s %6s %10s %9s %15s %9s %18s\n", "scene", "method",
+               "coll / frz / succ", "walls", "min dist", "mean dist", "to goal (/line)", "path",
                "planning med/p99");
   for (const auto& l : lines) std::fprintf(stderr, "%s\n", l.c_str());
   std::fprintf(
       stderr,
       "paper (EGO-Planner | ours): Scene I 13/0/2 | 0/0/15, Scene II 15/0/0 | 3/0/12; goal 0/0/15 "
       "both\n"
-      "(distances are surface to surface, min over trials; time and path over successful trials)\n"
+      "(distances are surface to surface, min over trials; time and path over successful trials;\n"
+      " /line: time to goal over the straight line at full speed)\n"
       "detector: %s; sim_time / wall_time = %.1f\n",
       vehicle::to_string(detector), sim_s / wall_s);
   if (!p.get("plot").empty()) {

@@ -85,6 +85,34 @@ TEST(Pedestrian, StandingPersonStaysPut) {
   EXPECT_EQ(path.at(100).velocity_mps.norm(), 0.0);
 }
 
+TEST(Pedestrian, StopsAtEachTurnForThePause) {
+  PersonSpec p = corridorWalker();
+  p.pause_s = 4.0;  // 9 s out, 4 s standing at x = 3, 9 s back, 4 s standing at x = 12
+  const PedestrianPath path(p, BodyParams{});
+  struct Expect {
+    double t, x, vx;
+  };
+  for (const auto& e : {Expect{4.5, 7.5, -1}, Expect{9.5, 3, 0}, Expect{12.9, 3, 0},
+                        Expect{13.5, 3.5, 1}, Expect{21.9, 11.9, 1}, Expect{23, 12, 0},
+                        Expect{25.9, 12, 0}, Expect{26.5, 11.5, -1}, Expect{26 + 9.5, 3, 0}}) {
+    const PersonState s = path.at(e.t);
+    EXPECT_NEAR(s.position_m.x(), e.x, 1e-9) << "t=" << e.t;
+    EXPECT_NEAR(s.velocity_mps.x(), e.vx, 1e-12) << "t=" << e.t;
+  }
+  // The phase is a fraction of the cycle's time (26 s): 0.5 is 13 s in.
+  p.phase = 0.5;
+  EXPECT_NEAR(PedestrianPath(p, BodyParams{}).at(0.5).position_m.x(), 3.5, 1e-9);
+  // A loop stands once per cycle, at its first waypoint.
+  PersonSpec loop;
+  loop.waypoints_m = {{0, 0}, {4, 0}, {4, 3}};
+  loop.mode = PathMode::kLoop;
+  loop.pause_s = 2.0;  // 12 m around in 12 s, then 2 s at (0, 0)
+  const PedestrianPath around(loop, BodyParams{});
+  EXPECT_NEAR((around.at(12.5).position_m - Eigen::Vector2d(0, 0)).norm(), 0.0, 1e-9);
+  EXPECT_EQ(around.at(12.5).velocity_mps.norm(), 0.0);
+  EXPECT_NEAR((around.at(15.0).position_m - Eigen::Vector2d(1, 0)).norm(), 0.0, 1e-9);
+}
+
 TEST(Pedestrian, BodyFacesTheWalkingDirection) {
   PersonSpec p;
   p.waypoints_m = {{0, 0}, {0, 10}};  // walking along +y

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <filesystem>
 #include <string>
 
 namespace sf::sim {
@@ -234,6 +236,46 @@ TEST(Scenario, MissingFileIsAnError) {
     EXPECT_EQ(e.file(), "/nonexistent/scenario.json");
     EXPECT_NE(e.problem().find("cannot open"), std::string::npos);
   }
+}
+
+}  // namespace
+}  // namespace sf::sim
+
+namespace sf::sim {
+namespace {
+
+// Every shipped scene is flyable as written: the start and the goal inside the
+// geofence and at least 0.45 m from every static object (the corridor's 0.5 m
+// from its walls), and no walker's path through a wall or pillar.
+TEST(ShippedScenes, StartGoalAndEveryWalkerAreClearOfTheStatics) {
+  int scenes = 0;
+  for (const auto& e : std::filesystem::directory_iterator(kDir)) {
+    if (e.path().extension() != ".json") continue;
+    const Scenario s = loadScenario(e.path().string());
+    ++scenes;
+    SCOPED_TRACE(s.name);
+    auto clearance = [&](const Eigen::Vector3d& p) {
+      double d = 1e9;
+      for (const StaticObject& o : s.statics) d = std::min(d, geometry::distance(o.box, p));
+      return d;
+    };
+    EXPECT_TRUE(s.geofence.contains(s.start.position_m));
+    EXPECT_GE(clearance(s.start.position_m), 0.45);
+    if (s.goal_m) {
+      EXPECT_TRUE(s.geofence.contains(*s.goal_m));
+      EXPECT_GE(clearance(*s.goal_m), 0.45);
+    }
+    for (const PersonSpec& spec : s.people) {
+      const PedestrianPath path(spec, BodyParams{});
+      const double cycle = std::max(path.cycleTime(), 1.0);
+      double worst = 1e9;
+      for (double t = 0; t < cycle; t += 0.05)
+        worst = std::min(worst, clearance(Eigen::Vector3d(path.at(t).position_m.x(),
+                                                          path.at(t).position_m.y(), 1.0)));
+      EXPECT_GT(worst, 0.25) << spec.name << " walks through something";
+    }
+  }
+  EXPECT_GE(scenes, 15);  // the paper's four, the side corridor and the planner-safety ten
 }
 
 }  // namespace
