@@ -46,7 +46,8 @@ add_library(sf_planning
   planning/segment_checks.cpp
   planning/control_point_search.cpp
   planning/trajectory_optimizer.cpp
-  planning/planner.cpp)
+  planning/planner.cpp
+  planning/global_route.cpp)
 target_link_libraries(sf_planning
   PUBLIC sf_perception sf_geometry
   PRIVATE NLopt::nlopt safeflight_warnings)

@@ -43,7 +43,8 @@ target_link_libraries(perception_io_tests PRIVATE sf_onnx_detector sf_perception
 safeflight_test(planning_tests
   geometry/bspline_test.cpp
   planning/planner_test.cpp
-  planning/autopilot_test.cpp)
+  planning/autopilot_test.cpp
+  planning/global_route_test.cpp)
 target_link_libraries(planning_tests PRIVATE sf_planning sf_bench)
 
 safeflight_test(skills_tests

@@ -60,10 +60,15 @@ Autopilot::Autopilot(const AutopilotParams& params, std::unique_ptr<perception::
             return p;
           }(),
           std::move(detector)),
-      geofence_(geofence) {}
+      geofence_(geofence) {
+  if (params_.use_route && !params_.static_baseline)
+    route_grid_ = planning::RouteGrid(geofence, params_.route);
+}
 
 void Autopilot::setGoal(const Eigen::Vector3d& goal_m, double /*t_s*/, double max_speed_mps) {
   goal_ = goal_m;
+  route_ = {};
+  route_stale_ = true;
   speed_limit_mps_ = std::max(0.0, max_speed_mps);
   mode_ = Mode::kFlying;
   last_plan_t_ = -1e9;  // plan at the next step
@@ -135,9 +140,50 @@ bool Autopilot::evade(double t, const VehicleState& state) {
   return false;
 }
 
+void Autopilot::updateRoute(const VehicleState& state) {
+  if (route_grid_.empty()) return;
+  const bool feed = frames_ % params_.route_every_n_frames == 0;
+  if (!feed && !route_stale_) return;
+  const auto t0 = Clock::now();
+  if (feed) route_grid_.update(perception_.localMap());
+  if (goal_) {
+    // Searched at the heights the vehicle flies between here and the goal,
+    // keeping its radius and wall margin (and half a cell: walls are cells).
+    const auto& lim = params_.planner.limits;
+    const double pad = lim.radius_m + 0.1;
+    const planning::HeightBand band{std::min(state.position_m.z(), goal_->z()) - pad,
+                                    std::max(state.position_m.z(), goal_->z()) + pad};
+    route_ = route_grid_.route(state.position_m.head<2>(), goal_->head<2>(), band,
+                               lim.radius_m + lim.static_margin_m + 0.5 * route_grid_.resolution());
+    route_stale_ = false;
+  }
+  timings_.route_ms = msSince(t0);
+}
+
 Eigen::Vector3d Autopilot::localGoal(const Eigen::Vector3d& from) const {
-  const Eigen::Vector3d to = *goal_ - from;
-  const double dist = to.norm();
+  Eigen::Vector3d to = *goal_ - from;
+  double dist = to.norm();
+  if (route_ && route_.points.size() > 2) {
+    // Along the route: its farthest point within the horizon seen in a
+    // straight line (the route bends around what is in the way).
+    const auto& lim = params_.planner.limits;
+    const Eigen::Vector2d p = route_grid_.lookAhead(
+        route_, from.head<2>(), params_.horizon_m,
+        lim.radius_m + lim.static_margin_m + 0.5 * route_grid_.resolution());
+    const double flat = (goal_->head<2>() - from.head<2>()).norm();
+    const double frac = flat > 1e-6 ? std::min(1.0, (p - from.head<2>()).norm() / flat) : 1.0;
+    Eigen::Vector3d target(p.x(), p.y(), from.z() + frac * (goal_->z() - from.z()));
+    if ((target - *goal_).norm() < 1e-6) return *goal_;
+    to = target - from;
+    dist = to.norm();
+    if (dist < 1e-6) return *goal_;
+    const double clearance = lim.radius_m + lim.static_margin_m + 0.05;
+    for (double s = dist; s > 1.0; s -= 0.25) {
+      const Eigen::Vector3d q = from + to * (s / dist);
+      if (perception_.localMap().distance(q) >= clearance) return q;
+    }
+    return target;
+  }
   if (dist <= params_.horizon_m) return *goal_;
   // On the line to the goal at the horizon; stepped back to free space if needed.
   const auto& lim = params_.planner.limits;
@@ -360,6 +406,8 @@ std::vector<Event> Autopilot::step(const sensor::RgbdFrame& frame, const Vehicle
   auto t0 = Clock::now();
   perception_.process(frame);
   timings_.perception_ms = msSince(t0);
+  updateRoute(state);
+  ++frames_;
   if (frame.intrinsics.fx > 0)
     hfov_rad_ = 2.0 * std::atan(0.5 * frame.intrinsics.width / frame.intrinsics.fx);
   updateHeading(t, state);

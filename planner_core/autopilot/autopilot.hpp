@@ -8,6 +8,7 @@
 
 #include "planner_core/geometry/bspline.hpp"
 #include "planner_core/perception/pipeline.hpp"
+#include "planner_core/planning/global_route.hpp"
 #include "planner_core/planning/planner.hpp"
 
 #include <Eigen/Core>
@@ -90,12 +91,19 @@ struct AutopilotParams {
   bool reversal_hypothesis = true;  ///< a person out of view may have turned back: plan around both
   double evade_radius_m =
       1.5;  ///< when no way to the goal is safe, try escape points this far away
+  /// A route around what the local planner cannot see past: a grid search over
+  /// what has been seen (planning/global_route.hpp) gives the local goal. Off
+  /// for the static baseline (EGO-Planner has none).
+  bool use_route = true;
+  planning::RouteParams route;
+  int route_every_n_frames = 10;  ///< the grid is fed and the route searched at 3 Hz
 };
 
 struct CycleTimings {
   double perception_ms = 0.0;
   double planning_ms = 0.0;  ///< search + optimization (+ distance field) when a plan ran this step
   bool planned = false;
+  double route_ms = 0.0;  ///< route grid update and search, when they ran this step
 };
 
 class Autopilot {
@@ -129,6 +137,9 @@ class Autopilot {
   const AutopilotParams& params() const { return params_; }
   /// The moving obstacles handed to the last plan (for drawing).
   const std::vector<planning::MovingObstacle>& lastObstacles() const { return obstacles_; }
+  /// The route to the goal the local goals are taken from (empty: none; the
+  /// line to the goal is used).
+  const planning::Route& route() const { return route_; }
 
  private:
   bool trajectoryIsSafe(double t_now, int* track_hit) const;
@@ -139,6 +150,7 @@ class Autopilot {
   bool evade(double t_now, const VehicleState& state);
   void brake(const VehicleState& state, double t_now);
   Eigen::Vector3d localGoal(const Eigen::Vector3d& from) const;
+  void updateRoute(const VehicleState& state);
   std::vector<planning::MovingObstacle> forecast(double t0, int segments) const;
   void updateHeading(double t, const VehicleState& state);
   /// Path length ahead (along the trajectory) the camera has seen free.
@@ -163,6 +175,10 @@ class Autopilot {
   double hfov_rad_ = 0.0;  ///< the camera's, from the frames
   std::set<int> announced_tracks_;
   CycleTimings timings_;
+  planning::RouteGrid route_grid_;
+  planning::Route route_;
+  long frames_ = 0;
+  bool route_stale_ = true;  ///< a new goal: search at the next step
 };
 
 }  // namespace sf::autopilot

@@ -420,4 +420,32 @@ double LocalMap::distance(const Eigen::Vector3d& p, Eigen::Vector3d* gradient) c
   return value;
 }
 
+void LocalMap::summarizeColumns(int slice_voxels, float min_logodds,
+                                std::vector<ColumnSummary>* out) const {
+  out->clear();
+  if (!centered_ || slice_voxels < 1) return;
+  const double r = params_.resolution_m;
+  const int q = static_cast<int>(std::lround(min_logodds / kLogOddsUnit));
+  const Eigen::Vector3i& S = params_.size_voxels;
+  // Heights are slices of world z from the floor height up.
+  const double z0 = params_.distance_floor_m;
+  out->reserve(static_cast<std::size_t>(S.x()) * static_cast<std::size_t>(S.y()));
+  for (int x = origin_.x(); x < origin_.x() + S.x(); ++x)
+    for (int y = origin_.y(); y < origin_.y() + S.y(); ++y) {
+      ColumnSummary c;
+      c.center_m = Eigen::Vector2d((x + 0.5) * r, (y + 0.5) * r);
+      for (int z = origin_.z(); z < origin_.z() + S.z(); ++z) {
+        const double zc = (z + 0.5) * r;
+        if (zc < z0) continue;
+        const int k = static_cast<int>((zc - z0) / (slice_voxels * r));
+        if (k >= 16) break;
+        const std::size_t i = storage({x, y, z});
+        if (seen_[i] == kNeverSeen) continue;
+        c.seen |= static_cast<std::uint16_t>(1u << k);
+        if (logodds_[i] >= q) c.occupied |= static_cast<std::uint16_t>(1u << k);
+      }
+      if (c.seen) out->push_back(c);
+    }
+}
+
 }  // namespace sf::perception

@@ -74,6 +74,19 @@ class LocalMap final : public geometry::DistanceMap {
   double distance(const Eigen::Vector3d& p_world,
                   Eigen::Vector3d* gradient = nullptr) const override;
 
+  /// What the window knows of one floor column (x, y), in height slices:
+  /// bit k of `occupied` when a voxel of slice k is at least `min_logodds`
+  /// sure, of `seen` when a voxel of slice k has any evidence (hit or missed).
+  /// Slice k spans [z0 + k h, z0 + (k+1) h), z0 the floor height (voxels below
+  /// distance_floor_m left out), h = slice_voxels voxels; at most 16 slices.
+  struct ColumnSummary {
+    Eigen::Vector2d center_m;
+    std::uint16_t occupied = 0, seen = 0;
+  };
+  double sliceFloorM() const { return params_.distance_floor_m; }
+  void summarizeColumns(int slice_voxels, float min_logodds,
+                        std::vector<ColumnSummary>* out) const;
+
   /// Centres of the occupied voxels (for drawing and the global map).
   std::vector<Eigen::Vector3d> occupiedVoxels() const;
   /// Centres of the voxels that received a hit in the last integrate().

@@ -166,3 +166,41 @@ TEST(Autopilot, KeepsTheWayAheadInViewWhenItCannotStopInWhatItHasSeen) {
 
 }  // namespace
 }  // namespace sf::bench
+
+namespace sf::bench {
+namespace {
+
+// A goal straight behind a 6 m wall (the planner-safety issue): the local
+// planner's line to the goal ends at the wall; the route leads around it.
+// Without the route the vehicle hovers in front of the wall (checked by hand:
+// use_route = false freezes on every seed tried).
+TEST(Autopilot, ReachesAGoalBehindALongWall) {
+  sim::Scenario s = load("long_wall.json");
+  s.people.clear();
+  for (std::uint64_t seed : {1, 2}) {
+    FlightOptions o;
+    o.seed = seed;
+    const FlightResult r = fly(varied(s, seed), o);
+    EXPECT_TRUE(r.success()) << "seed " << seed << ": collision " << r.collision << " freeze "
+                             << r.freeze;
+  }
+}
+
+// The way home from behind Scene II's wall: from the goal back to the start
+// (a 4 m wall, which the local planner also gets around by itself).
+// Arrival is the autopilot's (its estimate within the tolerance): after 20 m
+// the odometry's drift may leave the truth a little more than 0.3 m off.
+TEST(Autopilot, FliesHomeFromBehindSceneTwosWall) {
+  sim::Scenario s = load("scene2.json");
+  s.people.clear();
+  s.start.position_m = Eigen::Vector3d(18.5, 0.3, 1.2);
+  s.start.yaw_rad = 3.14159;
+  FlightOptions o;
+  o.goal = Eigen::Vector3d(1, 0, 1.2);
+  const FlightResult r = fly(s, o);
+  EXPECT_FALSE(r.collision);
+  EXPECT_TRUE(has(r, autopilot::EventType::kGoalReached));
+}
+
+}  // namespace
+}  // namespace sf::bench
