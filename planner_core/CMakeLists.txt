@@ -47,7 +47,8 @@ add_library(sf_planning
   planning/control_point_search.cpp
   planning/trajectory_optimizer.cpp
   planning/planner.cpp
-  planning/global_route.cpp)
+  planning/global_route.cpp
+  planning/phantom_field.cpp)
 target_link_libraries(sf_planning
   PUBLIC sf_perception sf_geometry
   PRIVATE NLopt::nlopt safeflight_warnings)

@@ -15,11 +15,11 @@
 
 #include <nlohmann/json.hpp>
 
-#include <chrono>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
-#include <filesystem>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 
@@ -330,8 +330,8 @@ int scenesBench(const Args& args) {
           const sim::Scenario v = varied(scene, seed);
           const Eigen::Vector3d goal =
               scene.goal_m.value_or(scene.start.position_m + Eigen::Vector3d(5, 0, 0));
-          const double straight_s = (goal - v.start.position_m).norm() /
-                                    scene.vehicle.max_speed_mps;
+          const double straight_s =
+              (goal - v.start.position_m).norm() / scene.vehicle.max_speed_mps;
           ttg_ratio += r.time_to_goal_s / straight_s;
         }
         planning.insert(planning.end(), r.planning_ms.begin(), r.planning_ms.end());

@@ -160,8 +160,21 @@ int fly(const Args& args) {
               frame["search"] = curve(a.lastPlan().search_trajectory);
             if (!a.lastObstacles().empty())
               frame["predictions"] = server::predictionsJson(a.lastObstacles());
-            if (frames++ % 15 == 0)  // the static map twice a second
+            if (a.route()) {  // the route the local goals are taken from
+              nlohmann::json route = nlohmann::json::array();
+              for (const auto& q : a.route().points) route.push_back({q.x(), q.y()});
+              frame["route"] = route;
+            }
+            if (frames % 15 == 0) {  // the static map and possible unseen people twice a second
               frame["map"] = server::occupiedCellsJson(a.perception().localMap());
+              if (!a.phantoms().empty()) {
+                nlohmann::json unseen = nlohmann::json::array();
+                for (const auto& q : a.phantoms().sources()) unseen.push_back({q.x(), q.y()});
+                frame["unseen"] = unseen;
+              }
+            }
+            ++frames;
+            if (!a.lastRefusal().empty()) frame["refusal"] = a.lastRefusal();
             frame["clearance_m"] = w.clearance().to_people_m;
             nlohmann::json ev = nlohmann::json::array();
             for (const auto& e : events)

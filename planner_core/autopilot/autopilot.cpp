@@ -63,6 +63,9 @@ Autopilot::Autopilot(const AutopilotParams& params, std::unique_ptr<perception::
       geofence_(geofence) {
   if (params_.use_route && !params_.static_baseline)
     route_grid_ = planning::RouteGrid(geofence, params_.route);
+  planning::PhantomParams pp = params_.phantom;
+  if (params_.static_baseline) pp.enabled = false;
+  phantoms_ = planning::PhantomField(pp);
 }
 
 void Autopilot::setGoal(const Eigen::Vector3d& goal_m, double /*t_s*/, double max_speed_mps) {
@@ -145,7 +148,12 @@ void Autopilot::updateRoute(const VehicleState& state) {
   const bool feed = frames_ % params_.route_every_n_frames == 0;
   if (!feed && !route_stale_) return;
   const auto t0 = Clock::now();
-  if (feed) route_grid_.update(perception_.localMap());
+  if (feed) {
+    const auto& map = perception_.localMap();
+    map.summarizeColumns(params_.route.slice_voxels, params_.route.occupied_logodds, &columns_);
+    route_grid_.update(columns_, map.sliceFloorM(),
+                       params_.route.slice_voxels * map.params().resolution_m);
+  }
   if (goal_) {
     // Searched at the heights the vehicle flies between here and the goal,
     // keeping its radius and wall margin (and half a cell: walls are cells).
@@ -160,6 +168,78 @@ void Autopilot::updateRoute(const VehicleState& state) {
   timings_.route_ms = msSince(t0);
 }
 
+void Autopilot::updatePhantoms(double t, const VehicleState& state) {
+  if (!phantoms_.params().enabled || frames_ % params_.phantom_every_n_frames != 0) return;
+  const auto t0 = Clock::now();
+  // Tracked people are covered by their predictions: their cells are not
+  // possible unseen people.
+  std::vector<geometry::Aabb> tracked;
+  for (const perception::Track* tr : perception_.dynamicTracks()) {
+    const Eigen::Vector2d c = tr->positionAt(t);
+    const double r = 0.5 * tr->width_m + 0.3;
+    tracked.push_back({Eigen::Vector3d(c.x() - r, c.y() - r, 0.0),
+                       Eigen::Vector3d(c.x() + r, c.y() + r, tr->height_m)});
+  }
+  // The direction of travel: the trajectory's, else toward the goal, else
+  // none (every possible person counts).
+  Eigen::Vector2d dir = Eigen::Vector2d::Zero();
+  if (!trajectory_.empty() && t < trajectory_.endTime())
+    dir = trajectory_.velocity(t + 0.3).head<2>();
+  if (dir.norm() < 0.3) dir = state.velocity_mps.head<2>();
+  if (dir.norm() < 0.3 && goal_) dir = (goal_->head<2>() - state.position_m.head<2>());
+  dir = dir.norm() > 0.3 ? Eigen::Vector2d(dir.normalized()) : Eigen::Vector2d::Zero();
+  if (hfov_rad_ > 0) phantoms_.setCone(0.5 * hfov_rad_);
+  phantoms_.update(perception_.localMap(), frame_rate_hz_, tracked, state.position_m.head<2>(),
+                   dir);
+  timings_.phantom_ms = msSince(t0);
+}
+
+bool Autopilot::wayOutIsSafe(const geometry::UniformBspline& traj, double t_now, std::string* why,
+                             bool phantoms) const {
+  if (traj.empty()) return false;
+  const auto& lim = params_.planner.limits;
+  const auto& map = perception_.localMap();
+  const perception::Predictor& predictor = perception_.predictor();
+  const auto moving = perception_.dynamicTracks();
+  auto clear = [&](const Eigen::Vector3d& p, double tau) {
+    if (map.distance(p) < lim.radius_m) {
+      if (why) *why = "the map";
+      return false;
+    }
+    if (phantoms && !phantoms_.outOfReach(p.head<2>(), tau, lim.radius_m)) {
+      if (why) *why = "a place the camera has not seen lately";
+      return false;
+    }
+    for (const perception::Track* tr : moving) {
+      if (p.z() > tr->height_m + lim.radius_m) continue;
+      const auto pred = predictor.at(*tr, t_now + tau);
+      const double keep = 0.5 * tr->width_m + lim.radius_m +
+                          predictor.params().sigma_scale * std::min(pred.sigma_m, 0.3);
+      if ((p.head<2>() - pred.position_m).norm() < keep) {
+        if (why) *why = "person " + std::to_string(tr->id);
+        return false;
+      }
+    }
+    return true;
+  };
+  // Follow the trajectory for the commit time ...
+  const double t_c = std::min(t_now + params_.commit_s, traj.endTime());
+  for (double t = t_now; t < t_c; t += 0.05)
+    if (!clear(traj.position(t), t - t_now)) return false;
+  // ... then brake in a straight line at the vehicle's deceleration.
+  const Eigen::Vector3d p_c = traj.position(t_c);
+  const Eigen::Vector3d v_c = t_c < traj.endTime() ? traj.velocity(t_c) : Eigen::Vector3d::Zero();
+  const double v = v_c.norm(), a = lim.max_accel_mps2;
+  const double stop_s = v / a;
+  const Eigen::Vector3d u = v > 1e-6 ? Eigen::Vector3d(v_c / v) : Eigen::Vector3d::Zero();
+  for (double s = 0.0;; s += 0.05) {
+    const double ss = std::min(s, stop_s);
+    if (!clear(p_c + u * (v * ss - 0.5 * a * ss * ss), (t_c - t_now) + ss)) return false;
+    if (s >= stop_s) break;
+  }
+  return true;
+}
+
 Eigen::Vector3d Autopilot::localGoal(const Eigen::Vector3d& from) const {
   Eigen::Vector3d to = *goal_ - from;
   double dist = to.norm();
@@ -167,9 +247,9 @@ Eigen::Vector3d Autopilot::localGoal(const Eigen::Vector3d& from) const {
     // Along the route: its farthest point within the horizon seen in a
     // straight line (the route bends around what is in the way).
     const auto& lim = params_.planner.limits;
-    const Eigen::Vector2d p = route_grid_.lookAhead(
-        route_, from.head<2>(), params_.horizon_m,
-        lim.radius_m + lim.static_margin_m + 0.5 * route_grid_.resolution());
+    const Eigen::Vector2d p =
+        route_grid_.lookAhead(route_, from.head<2>(), params_.horizon_m,
+                              lim.radius_m + lim.static_margin_m + 0.5 * route_grid_.resolution());
     const double flat = (goal_->head<2>() - from.head<2>()).norm();
     const double frac = flat > 1e-6 ? std::min(1.0, (p - from.head<2>()).norm() / flat) : 1.0;
     Eigen::Vector3d target(p.x(), p.y(), from.z() + frac * (goal_->z() - from.z()));
@@ -371,6 +451,16 @@ bool Autopilot::replan(double t_now, const VehicleState& state,
     v[k] = std::clamp(v[k], -P.limits.max_speed_mps, P.limits.max_speed_mps);
     a[k] = std::clamp(a[k], -P.limits.max_accel_mps2, P.limits.max_accel_mps2);
   }
+  // Possible unseen people nearby: no faster than the vehicle could stop
+  // before one reached it (the way-out check below verifies the actual path).
+  if (verifying() && !escape) {
+    const double safe = phantoms_.safeSpeed(p.head<2>(), P.limits.radius_m, P.limits.max_accel_mps2,
+                                            params_.commit_s);
+    P.limits.max_speed_mps =
+        std::min(P.limits.max_speed_mps, std::max(safe, params_.min_phantom_speed_mps));
+    for (int k = 0; k < 3; ++k)
+      v[k] = std::clamp(v[k], -P.limits.max_speed_mps, P.limits.max_speed_mps);
+  }
   pr.start_control_points = geometry::UniformBspline::startControlPoints(p, v, a, dt);
   pr.goal_m = escape ? *escape : localGoal(p);
   pr.map = &perception_.localMap();
@@ -394,6 +484,15 @@ bool Autopilot::replan(double t_now, const VehicleState& state,
     last_plan_.status = result.status;
     return false;
   }
+  if (verifying()) {
+    // An escape gets away from a person seen: possible unseen ones do not
+    // hold it back (its way out must still miss the map and tracked people).
+    std::string why;
+    if (!wayOutIsSafe(result.trajectory, t_now, &why, /*phantoms=*/!escape)) {
+      refusal_ = "no way out: braking would meet " + why;
+      return false;
+    }
+  }
   last_plan_ = std::move(result);
   trajectory_ = last_plan_.trajectory;
   return true;
@@ -402,11 +501,16 @@ bool Autopilot::replan(double t_now, const VehicleState& state,
 std::vector<Event> Autopilot::step(const sensor::RgbdFrame& frame, const VehicleState& state) {
   std::vector<Event> events;
   timings_ = {};
+  refusal_.clear();
   const double t = frame.stamp_s;
   auto t0 = Clock::now();
   perception_.process(frame);
   timings_.perception_ms = msSince(t0);
+  if (last_frame_t_ >= 0.0 && t > last_frame_t_)
+    frame_rate_hz_ = 0.9 * frame_rate_hz_ + 0.1 / (t - last_frame_t_);
+  last_frame_t_ = t;
   updateRoute(state);
+  updatePhantoms(t, state);
   ++frames_;
   if (frame.intrinsics.fx > 0)
     hfov_rad_ = 2.0 * std::atan(0.5 * frame.intrinsics.width / frame.intrinsics.fx);
@@ -463,7 +567,9 @@ std::vector<Event> Autopilot::step(const sensor::RgbdFrame& frame, const Vehicle
     else if (!safe && hit >= 0)
       events.push_back({EventType::kReplanned, t, hit});
     mode_ = Mode::kFlying;
-  } else if (!safe || trajectory_.empty()) {
+  } else if (!safe || trajectory_.empty() ||
+             (verifying() && !wayOutIsSafe(trajectory_, t, nullptr))) {
+    // The current trajectory goes on only while its way out still checks.
     if (mode_ != Mode::kBraking) {
       brake(state, t);
       events.push_back({EventType::kNoSafeTrajectory, t, hit, hold_.position_m});

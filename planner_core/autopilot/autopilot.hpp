@@ -9,6 +9,7 @@
 #include "planner_core/geometry/bspline.hpp"
 #include "planner_core/perception/pipeline.hpp"
 #include "planner_core/planning/global_route.hpp"
+#include "planner_core/planning/phantom_field.hpp"
 #include "planner_core/planning/planner.hpp"
 
 #include <Eigen/Core>
@@ -97,13 +98,26 @@ struct AutopilotParams {
   bool use_route = true;
   planning::RouteParams route;
   int route_every_n_frames = 10;  ///< the grid is fed and the route searched at 3 Hz
+  /// Possible people the camera has not ruled out (planning/phantom_field.hpp):
+  /// the speed is limited so that the vehicle could stop before one reached it.
+  planning::PhantomParams phantom;
+  int phantom_every_n_frames = 3;  ///< recomputed at 10 Hz
+  /// A verified way out: a new trajectory is taken only when following it for
+  /// commit_s and then braking in a straight line stays clear of the map, of
+  /// every tracked person's prediction and of every possible unseen person;
+  /// otherwise the current one goes on while its way out still checks, and
+  /// else the vehicle brakes now (docs/safety.md).
+  bool verify_way_out = true;
+  double commit_s = 0.2;
+  double min_phantom_speed_mps = 0.3;  ///< the speed limit from possible people never below this
 };
 
 struct CycleTimings {
   double perception_ms = 0.0;
   double planning_ms = 0.0;  ///< search + optimization (+ distance field) when a plan ran this step
   bool planned = false;
-  double route_ms = 0.0;  ///< route grid update and search, when they ran this step
+  double route_ms = 0.0;    ///< route grid update and search, when they ran this step
+  double phantom_ms = 0.0;  ///< possible unseen people, when recomputed this step
 };
 
 class Autopilot {
@@ -140,6 +154,15 @@ class Autopilot {
   /// The route to the goal the local goals are taken from (empty: none; the
   /// line to the goal is used).
   const planning::Route& route() const { return route_; }
+  /// Possible unseen people (empty when off).
+  const planning::PhantomField& phantoms() const { return phantoms_; }
+  /// Why a new trajectory was refused in the last step (empty: none was).
+  const std::string& lastRefusal() const { return refusal_; }
+  /// Whether following `traj` from t for commit_s, then braking in a straight
+  /// line, stays clear of the map, tracked people and possible unseen people;
+  /// `why` says what it would touch.
+  bool wayOutIsSafe(const geometry::UniformBspline& traj, double t, std::string* why,
+                    bool phantoms = true) const;
 
  private:
   bool trajectoryIsSafe(double t_now, int* track_hit) const;
@@ -151,6 +174,8 @@ class Autopilot {
   void brake(const VehicleState& state, double t_now);
   Eigen::Vector3d localGoal(const Eigen::Vector3d& from) const;
   void updateRoute(const VehicleState& state);
+  void updatePhantoms(double t, const VehicleState& state);
+  bool verifying() const { return params_.verify_way_out && !params_.static_baseline; }
   std::vector<planning::MovingObstacle> forecast(double t0, int segments) const;
   void updateHeading(double t, const VehicleState& state);
   /// Path length ahead (along the trajectory) the camera has seen free.
@@ -179,6 +204,11 @@ class Autopilot {
   planning::Route route_;
   long frames_ = 0;
   bool route_stale_ = true;  ///< a new goal: search at the next step
+  planning::PhantomField phantoms_;
+  std::vector<perception::LocalMap::ColumnSummary> columns_;  ///< scratch
+  double frame_rate_hz_ = 30.0;
+  double last_frame_t_ = -1.0;
+  std::string refusal_;
 };
 
 }  // namespace sf::autopilot

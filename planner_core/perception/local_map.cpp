@@ -278,9 +278,13 @@ int LocalMap::framesSinceSeen(const Eigen::Vector3d& p) const {
   if (!inWindow(g)) return std::numeric_limits<int>::max();
   const std::uint16_t s = seen_[storage(g)];
   if (s == kNeverSeen) return std::numeric_limits<int>::max();
+  return framesSince(s);
+}
+
+int LocalMap::framesSince(std::uint16_t mark) const {
   // Marks are frame numbers modulo 2^15: an age beyond that (18 min at 30 Hz)
   // reads as its remainder.
-  return static_cast<int>((static_cast<std::uint32_t>(frames_) - s) & 0x7fff);
+  return static_cast<int>((static_cast<std::uint32_t>(frames_) - mark) & 0x7fff);
 }
 
 int LocalMap::occupiedFrames(const Eigen::Vector3d& p) const {
@@ -421,7 +425,7 @@ double LocalMap::distance(const Eigen::Vector3d& p, Eigen::Vector3d* gradient) c
 }
 
 void LocalMap::summarizeColumns(int slice_voxels, float min_logodds,
-                                std::vector<ColumnSummary>* out) const {
+                                std::vector<ColumnSummary>* out, int recent_frames) const {
   out->clear();
   if (!centered_ || slice_voxels < 1) return;
   const double r = params_.resolution_m;
@@ -441,8 +445,10 @@ void LocalMap::summarizeColumns(int slice_voxels, float min_logodds,
         if (k >= 16) break;
         const std::size_t i = storage({x, y, z});
         if (seen_[i] == kNeverSeen) continue;
-        c.seen |= static_cast<std::uint16_t>(1u << k);
-        if (logodds_[i] >= q) c.occupied |= static_cast<std::uint16_t>(1u << k);
+        const auto bit = static_cast<std::uint16_t>(1u << k);
+        c.seen |= bit;
+        if (logodds_[i] >= q) c.occupied |= bit;
+        if (recent_frames > 0 && framesSince(seen_[i]) < recent_frames) c.recent |= bit;
       }
       if (c.seen) out->push_back(c);
     }

@@ -79,13 +79,15 @@ class LocalMap final : public geometry::DistanceMap {
   /// sure, of `seen` when a voxel of slice k has any evidence (hit or missed).
   /// Slice k spans [z0 + k h, z0 + (k+1) h), z0 the floor height (voxels below
   /// distance_floor_m left out), h = slice_voxels voxels; at most 16 slices.
+  /// `recent` has bit k when a voxel of slice k was reached by a ray within
+  /// the last `recent_frames` frames (0: none counts).
   struct ColumnSummary {
     Eigen::Vector2d center_m;
-    std::uint16_t occupied = 0, seen = 0;
+    std::uint16_t occupied = 0, seen = 0, recent = 0;
   };
   double sliceFloorM() const { return params_.distance_floor_m; }
-  void summarizeColumns(int slice_voxels, float min_logodds,
-                        std::vector<ColumnSummary>* out) const;
+  void summarizeColumns(int slice_voxels, float min_logodds, std::vector<ColumnSummary>* out,
+                        int recent_frames = 0) const;
 
   /// Centres of the occupied voxels (for drawing and the global map).
   std::vector<Eigen::Vector3d> occupiedVoxels() const;
@@ -106,6 +108,7 @@ class LocalMap final : public geometry::DistanceMap {
   Eigen::Vector3d center(const Eigen::Vector3i& g) const;
   void clearSlab(int axis, int global_from, int global_to);
   double distanceAtIndex(const Eigen::Vector3i& g) const;
+  int framesSince(std::uint16_t mark) const;  ///< frames since a seen_ mark
   void addLogOdds(std::size_t i, int delta) {
     logodds_[i] = static_cast<std::int8_t>(std::clamp(logodds_[i] + delta, min_q_, max_q_));
   }

@@ -36,8 +36,8 @@ void RouteGrid::update(const perception::LocalMap& map) {
   update(columns_, map.sliceFloorM(), params_.slice_voxels * map.params().resolution_m);
 }
 
-void RouteGrid::update(const std::vector<perception::LocalMap::ColumnSummary>& columns,
-                       double z0_m, double slice_m) {
+void RouteGrid::update(const std::vector<perception::LocalMap::ColumnSummary>& columns, double z0_m,
+                       double slice_m) {
   if (empty()) return;
   z0_ = z0_m;
   slice_m_ = slice_m;

@@ -24,10 +24,10 @@
 namespace sf::planning {
 
 struct RouteParams {
-  double resolution_m = 0.2;      ///< cell size (coarser when the geofence is larger than max_cells)
-  int max_cells = 250000;         ///< grid size limit
-  int slice_voxels = 3;           ///< height slices of this many local-map voxels
-  float occupied_logodds = 2.0f;  ///< a voxel this sure blocks its cell (walls, not noise)
+  double resolution_m = 0.2;  ///< cell size (coarser when the geofence is larger than max_cells)
+  int max_cells = 250000;     ///< grid size limit
+  int slice_voxels = 3;       ///< height slices of this many local-map voxels
+  float occupied_logodds = 2.0f;    ///< a voxel this sure blocks its cell (walls, not noise)
   double prefer_clearance_m = 1.0;  ///< closer than this to a wall costs more ...
   double wall_cost = 3.0;           ///< ... up to (1 + wall_cost) times the length at the wall
   int max_expansions = 400000;
@@ -94,7 +94,7 @@ class RouteGrid {
   Eigen::Vector2d origin_ = Eigen::Vector2d::Zero();
   double res_ = 0.2;
   int nx_ = 0, ny_ = 0;
-  double z0_ = 0.15, slice_m_ = 0.3;  ///< slice geometry, from the local map
+  double z0_ = 0.15, slice_m_ = 0.3;     ///< slice geometry, from the local map
   std::vector<std::uint16_t> occupied_;  ///< per cell, bit per height slice
   std::vector<float> clearance_;         ///< metres to the nearest blocked cell
   std::vector<perception::LocalMap::ColumnSummary> columns_;  ///< scratch

@@ -204,3 +204,33 @@ TEST(Autopilot, FliesHomeFromBehindSceneTwosWall) {
 
 }  // namespace
 }  // namespace sf::bench
+
+namespace sf::bench {
+namespace {
+
+// The way out against people the camera has not seen (docs/safety.md; opt-in,
+// AutopilotParams::phantom.enabled): a walker stepping out of the side
+// corridor at the assumed top speed is never touched; told that people walk at
+// most 0.5 m/s (the assumption broken on purpose), the same flights touch them.
+int sideCorridorContacts(double walker_mps, double assumed_mps, int seeds) {
+  sim::Scenario s = load("side_corridor.json");
+  for (auto& p : s.people) p.speed_mps = walker_mps;
+  int contacts = 0;
+  for (int seed = 1; seed <= seeds; ++seed) {
+    FlightOptions o;
+    o.seed = static_cast<std::uint64_t>(seed);
+    o.autopilot.phantom.enabled = true;
+    o.autopilot.phantom.person_speed_mps = assumed_mps;
+    const FlightResult r = fly(varied(s, o.seed), o);
+    contacts += r.collision;
+  }
+  return contacts;
+}
+
+TEST(Autopilot, AWayOutFromPeopleNotYetSeenHoldsOnlyUnderItsAssumption) {
+  EXPECT_EQ(sideCorridorContacts(2.5, 2.5, 4), 0);
+  EXPECT_GT(sideCorridorContacts(2.5, 0.5, 4), 0);
+}
+
+}  // namespace
+}  // namespace sf::bench
