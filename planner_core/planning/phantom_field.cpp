@@ -47,8 +47,7 @@ void PhantomField::update(const std::vector<perception::LocalMap::ColumnSummary>
     wall[i] |= (c.occupied & band) != 0;
     recent[i] |= (c.recent & band) != 0;
   }
-  for (std::size_t i = 0; i < n; ++i)
-    state_[i] = wall[i] ? kWall : (recent[i] ? kClear : kSource);
+  for (std::size_t i = 0; i < n; ++i) state_[i] = wall[i] ? kWall : (recent[i] ? kClear : kSource);
   for (const auto& b : tracked) {
     const int x0 = std::max(0, static_cast<int>(std::floor((b.min.x() - origin_.x()) / res)));
     const int y0 = std::max(0, static_cast<int>(std::floor((b.min.y() - origin_.y()) / res)));
@@ -142,8 +141,8 @@ double PhantomField::safeSpeed(const Eigen::Vector2d& p, double radius_m, double
   // Flying at v toward a person coming at v_p: commit_s at v, then braking
   // (v / a, v^2 / 2a); the gap must stay open until the vehicle is at rest.
   const double vp = params_.person_speed_mps;
-  const double gap = distance(p) - radius_m - params_.person_radius_m -
-                     vp * (commit_s + params_.latency_s);
+  const double gap =
+      distance(p) - radius_m - params_.person_radius_m - vp * (commit_s + params_.latency_s);
   if (gap <= 0.0) return 0.0;
   const double b = commit_s + vp / accel_mps2;
   return accel_mps2 * (-b + std::sqrt(b * b + 2.0 * gap / accel_mps2));

@@ -41,8 +41,8 @@ struct PhantomParams {
   double resolution_m = 0.2;
   double z_min_m = 0.5, z_max_m = 1.6;  ///< the heights at which a person is seen
   float wall_logodds = 2.0f;            ///< local-map voxels this sure are walls
-  double cone_half_rad = 0.76;  ///< the camera's half field of view (87 deg), set per frame
-  double max_distance_m = 10.0;  ///< the field saturates here
+  double cone_half_rad = 0.76;          ///< the camera's half field of view (87 deg), set per frame
+  double max_distance_m = 10.0;         ///< the field saturates here
 };
 
 class PhantomField {
