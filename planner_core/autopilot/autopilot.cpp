@@ -140,7 +140,17 @@ bool Autopilot::evade(double t, const VehicleState& state) {
             [](const auto& x, const auto& y) { return x.clearance > y.clearance; });
   for (std::size_t i = 0; i < candidates.size() && i < 4; ++i)
     if (replan(t, state, candidates[i].p)) return true;
-  return false;
+  if (!params_.last_resort_dodge) return false;
+  // Last resort, rather than wait in a person's way: the same escapes planned
+  // around where people are expected (their uncertainty capped small), the
+  // way out checked the same way. A runner seen late leaves no room for the
+  // full uncertainty; sitting still in their path is worse than a dodge.
+  tight_ = true;
+  bool dodged = false;
+  for (std::size_t i = 0; i < candidates.size() && i < 4 && !dodged; ++i)
+    dodged = replan(t, state, candidates[i].p);
+  tight_ = false;
+  return dodged;
 }
 
 void Autopilot::updateRoute(const VehicleState& state) {
@@ -213,8 +223,9 @@ bool Autopilot::wayOutIsSafe(const geometry::UniformBspline& traj, double t_now,
     for (const perception::Track* tr : moving) {
       if (p.z() > tr->height_m + lim.radius_m) continue;
       const auto pred = predictor.at(*tr, t_now + tau);
+      const double cap = tight_ ? params_.dodge_max_sigma_m : 0.3;
       const double keep = 0.5 * tr->width_m + lim.radius_m +
-                          predictor.params().sigma_scale * std::min(pred.sigma_m, 0.3);
+                          predictor.params().sigma_scale * std::min(pred.sigma_m, cap);
       if ((p.head<2>() - pred.position_m).norm() < keep) {
         if (why) *why = "person " + std::to_string(tr->id);
         return false;
@@ -280,6 +291,7 @@ std::vector<planning::MovingObstacle> Autopilot::forecast(double t0, int segment
   if (params_.static_baseline) return out;
   perception::PredictionParams pp = perception_.predictor().params();
   pp.extra_margin_m += params_.planner.limits.radius_m + params_.dynamic_margin_m;
+  if (tight_) pp.max_sigma_m = std::min(pp.max_sigma_m, params_.dodge_max_sigma_m);
   const perception::Predictor predictor(pp);
   const double dt = params_.planner.search.knot_interval_s;
   for (const perception::Track* t : perception_.dynamicTracks()) {

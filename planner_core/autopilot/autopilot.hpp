@@ -92,6 +92,10 @@ struct AutopilotParams {
   bool reversal_hypothesis = true;  ///< a person out of view may have turned back: plan around both
   double evade_radius_m =
       1.5;  ///< when no way to the goal is safe, try escape points this far away
+  /// When no escape is safe with people's full uncertainty, try them again
+  /// with it capped at dodge_max_sigma_m rather than hover in a person's way.
+  bool last_resort_dodge = true;
+  double dodge_max_sigma_m = 0.1;
   /// A route around what the local planner cannot see past: a grid search over
   /// what has been seen (planning/global_route.hpp) gives the local goal. Off
   /// for the static baseline (EGO-Planner has none).
@@ -209,6 +213,7 @@ class Autopilot {
   double frame_rate_hz_ = 30.0;
   double last_frame_t_ = -1.0;
   std::string refusal_;
+  bool tight_ = false;  ///< planning a last-resort dodge (evade)
 };
 
 }  // namespace sf::autopilot
