@@ -234,3 +234,26 @@ TEST(Autopilot, AWayOutFromPeopleNotYetSeenHoldsOnlyUnderItsAssumption) {
 
 }  // namespace
 }  // namespace sf::bench
+
+namespace sf::bench {
+namespace {
+
+// A 2.5 m/s runner head-on in the corridor, seen 5 m away: with people's full
+// uncertainty no escape is safe and the vehicle would hover in the runner's
+// path; the last-resort dodge plans around where they are expected and gets
+// out of the way. Both directions asserted: the rule is what saves these flights.
+TEST(Autopilot, DodgesARunnerItSawTooLateToEscapeWithFullUncertainty) {
+  for (std::uint64_t seed : {9, 10}) {
+    for (bool dodge : {true, false}) {
+      FlightOptions o;
+      o.seed = seed;
+      o.autopilot.last_resort_dodge = dodge;
+      const FlightResult r = fly(varied(load("runner.json"), seed), o);
+      EXPECT_EQ(r.collision, !dodge) << "seed " << seed << (dodge ? " with" : " without")
+                                     << " the dodge, min clearance " << r.min_person_clearance_m;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace sf::bench
