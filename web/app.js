@@ -292,6 +292,18 @@ function render(scene) {
   g.fillStyle = "#454b57";
   for (const c of scene.cells || state.cells.values()) g.fillRect(X(c[0]) - cs / 2, Y(c[1]) - cs / 2, cs, cs);
 
+  // Where a person the camera has not ruled out could be (faint orange), when
+  // the log has them; the route around what the local planner cannot see past
+  // (purple, dashed).
+  g.fillStyle = "rgba(240,140,0,0.18)";
+  const us = 0.2 * s;
+  for (const c of scene.unseen || []) g.fillRect(X(c[0]) - us / 2, Y(c[1]) - us / 2, us, us);
+  if (scene.route && scene.route.length > 1) {
+    g.setLineDash([3, 5]);
+    polyline(g, scene.route, X, Y, "#7b4bc4", 2);
+    g.setLineDash([]);
+  }
+
   // Landmarks, their labels moved down where they would overlap.
   const placed = [];
   for (const l of world.landmarks || []) {
@@ -457,8 +469,11 @@ function loadReplay(text) {
   const frames = lines.slice(1).map((l) => JSON.parse(l));
   if (!frames.length) throw new Error("it has no frames");
   // The static map as of each frame: the last map snapshot at or before it.
-  let cells = [];
-  for (const f of frames) { if (f.map) cells = f.map.cells; f.cellsNow = cells; }
+  let cells = [], unseen = [];
+  for (const f of frames) {
+    if (f.map) { cells = f.map.cells; unseen = f.unseen || []; }
+    f.cellsNow = cells; f.unseenNow = unseen;
+  }
   state.replay = { header, frames, index: 0, playing: false };
   state.world = replayWorld();
   const scrub = $("scrub");
@@ -489,6 +504,7 @@ function replayScene(i) {
     predictions: f.predictions || [],
     goal: header.goal ? [header.goal[0], header.goal[1]] : null,
     cells: f.cellsNow, speeds, trail,
+    route: f.route, unseen: f.unseenNow,
     clearance: f.clearance_m < 1e8 ? f.clearance_m : null, minClearance: minClear < 1e8 ? minClear : null,
     pilot: f.mode,
   };

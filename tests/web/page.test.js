@@ -5,7 +5,7 @@
 import { test, before, after } from "node:test";
 import assert from "node:assert/strict";
 import { spawn, execFileSync } from "node:child_process";
-import { mkdirSync, existsSync } from "node:fs";
+import { mkdirSync, existsSync, readFileSync } from "node:fs";
 import { dirname, join, resolve } from "node:path";
 import { fileURLToPath } from "node:url";
 import { chromium } from "playwright-core";
@@ -195,6 +195,18 @@ test("replay: a log from `safeflight fly --record` opens and scrubs", async () =
   await at(Math.floor(frames * 0.45));
   assert.match(await page.textContent("#replay-time"), /\d+\.\d\d s \/ \d+\.\d\d s/);
   await page.screenshot({ path: join(artifacts, "replay.png") });
+  // A flight around a long wall: its log carries the route (around the wall's
+  // end), and the page draws it without errors.
+  const wallLog = join(artifacts, "long-wall-flight.jsonl");
+  execFileSync(bin, ["fly", "--scenario", join(root, "scenarios/long_wall.json"), "--record", wallLog], { stdio: "ignore" });
+  const routed = readFileSync(wallLog, "utf8").trim().split("\n").slice(1).map((l) => JSON.parse(l))
+    .filter((f) => (f.route || []).some((q) => Math.abs(q[1]) > 3));
+  assert.ok(routed.length > 30, `only ${routed.length} frames route around the wall's end`);
+  await page.setInputFiles("#replay-file", wallLog);
+  await page.waitForSelector("#scrub:not([disabled])");
+  const wallFrames = Number(await page.$eval("#scrub", (s) => s.max)) + 1;
+  await page.$eval("#scrub", (s, v) => { s.value = String(v); s.dispatchEvent(new Event("input")); }, Math.floor(wallFrames / 3));
+  await page.screenshot({ path: join(artifacts, "replay-route.png") });
   // A file that is not a flight log says so.
   await page.setInputFiles("#replay-file", { name: "x.jsonl", mimeType: "text/plain", buffer: Buffer.from("{\"a\": 1}\n") });
   await page.waitForSelector("#replay-time >> text=not a safeflight flight log");
