@@ -187,7 +187,9 @@ struct Builder {
   std::string knownPlaces() const {
     std::string s;
     for (std::size_t i = 0; i < world.landmarks.size(); ++i) {
-      const std::string n = placeName(world.landmarks[i].name).substr(4);
+      // "the wall" is listed as "wall"; "behind the wall" stays whole.
+      std::string n = placeName(world.landmarks[i].name);
+      if (n.rfind("the ", 0) == 0) n = n.substr(4);
       s += (i == 0 ? "" : i + 1 == world.landmarks.size() ? " and " : ", ") + n;
     }
     return s;

@@ -30,12 +30,6 @@ Eigen::Vector2d RouteGrid::centerOf(int ix, int iy) const {
   return origin_ + res_ * Eigen::Vector2d(ix + 0.5, iy + 0.5);
 }
 
-void RouteGrid::update(const perception::LocalMap& map) {
-  if (empty()) return;
-  map.summarizeColumns(params_.slice_voxels, params_.occupied_logodds, &columns_);
-  update(columns_, map.sliceFloorM(), params_.slice_voxels * map.params().resolution_m);
-}
-
 void RouteGrid::update(const std::vector<perception::LocalMap::ColumnSummary>& columns, double z0_m,
                        double slice_m) {
   if (empty()) return;

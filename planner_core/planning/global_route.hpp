@@ -50,11 +50,11 @@ class RouteGrid {
   RouteGrid() = default;
   RouteGrid(const geometry::Aabb& bounds, const RouteParams& params = {});
 
-  /// Takes what the local map's window knows: a slice with evidence in a cell
-  /// becomes what the evidence says (occupied when any of its voxels is sure);
-  /// slices without evidence keep what was known before.
-  void update(const perception::LocalMap& map);
-  /// The same from column summaries: slice k spans [z0 + k h, z0 + (k+1) h).
+  /// Takes what the local map's window knows (its column summaries,
+  /// LocalMap::summarizeColumns; slice k spans [z0 + k h, z0 + (k+1) h)): a
+  /// slice with evidence in a cell becomes what the evidence says (occupied
+  /// when any of its voxels is sure); slices without evidence keep what was
+  /// known before.
   void update(const std::vector<perception::LocalMap::ColumnSummary>& columns, double z0_m,
               double slice_m);
 
@@ -97,7 +97,6 @@ class RouteGrid {
   double z0_ = 0.15, slice_m_ = 0.3;     ///< slice geometry, from the local map
   std::vector<std::uint16_t> occupied_;  ///< per cell, bit per height slice
   std::vector<float> clearance_;         ///< metres to the nearest blocked cell
-  std::vector<perception::LocalMap::ColumnSummary> columns_;  ///< scratch
 };
 
 }  // namespace sf::planning

@@ -171,6 +171,14 @@ TEST_F(InterpreterTable, RefusalsExplainAndSuggest) {
   EXPECT_NE(landed.reply.find("take off first"), std::string::npos) << landed.reply;
 }
 
+TEST_F(InterpreterTable, APlaceNamedByAPrepositionIsListedWhole) {
+  // Scene II's "behind_wall" is "behind the wall" in the list, not cut to "nd the wall".
+  const sim::Scenario s =
+      sim::loadScenario(std::string(SAFEFLIGHT_SOURCE_DIR) + "/scenarios/scene2.json");
+  const auto r = interpret("fly to the kitchen", worldInfo(vehicle::siteOf(s)), flying_);
+  EXPECT_NE(r.reply.find(", wall, behind the wall and far end"), std::string::npos) << r.reply;
+}
+
 TEST(Interpreter, NormalizesNumbersAndUnits) {
   EXPECT_EQ(normalizeRequest("Take off to one and a half metres!"), "take off to 1.5 m ,");
   EXPECT_EQ(normalizeRequest("go forward twenty five feet"), "go forward 7.62 m");
