@@ -59,6 +59,34 @@ std::vector<Series> runsOf(const std::vector<TrackSample>& samples, double dt) {
 
 }  // namespace
 
+std::vector<TrackSample> smoothTracks(const std::vector<TrackSample>& samples, double dt,
+                                      double sigma_samples) {
+  if (sigma_samples <= 0) return samples;
+  const int half = static_cast<int>(std::ceil(3 * sigma_samples));
+  std::vector<double> kernel;
+  for (int k = -half; k <= half; ++k)
+    kernel.push_back(std::exp(-0.5 * k * k / (sigma_samples * sigma_samples)));
+  std::vector<TrackSample> out;
+  out.reserve(samples.size());
+  for (const Series& run : runsOf(samples, dt)) {
+    const int n = static_cast<int>(run.size());
+    for (int i = 0; i < n; ++i) {
+      Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+      double weight = 0;
+      for (int k = -half; k <= half; ++k) {
+        if (i + k < 0 || i + k >= n) continue;
+        const double w = kernel[static_cast<std::size_t>(k + half)];
+        sum += w * run[static_cast<std::size_t>(i + k)].p;
+        weight += w;
+      }
+      TrackSample s = run[static_cast<std::size_t>(i)];
+      s.p = sum / weight;
+      out.push_back(s);
+    }
+  }
+  return out;
+}
+
 Eigen::Vector2d leastSquaresExtrapolation(const std::vector<Eigen::Vector2d>& obs, double dt,
                                           double tau) {
   const auto n = static_cast<double>(obs.size());
@@ -83,9 +111,11 @@ Eigen::Vector2d leastSquaresExtrapolation(const std::vector<Eigen::Vector2d>& ob
   return p_mean + v * (tau - t_mean);
 }
 
-PredictorScores evaluatePredictor(const std::vector<TrackSample>& observed,
-                                  const std::vector<TrackSample>& truth,
+PredictorScores evaluatePredictor(const std::vector<TrackSample>& observed_as_recorded,
+                                  const std::vector<TrackSample>& truth_as_recorded,
                                   const PredictorEvalParams& P) {
+  const auto observed = smoothTracks(observed_as_recorded, P.sample_dt_s, P.smooth_sigma_samples);
+  const auto truth = smoothTracks(truth_as_recorded, P.sample_dt_s, P.smooth_sigma_samples);
   std::map<std::pair<long long, int>, Eigen::Vector2d> observed_at;
   util::Rng rng(P.seed);
   for (const auto& s : observed) {

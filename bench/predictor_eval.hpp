@@ -35,6 +35,9 @@ struct PredictorEvalParams {
   double added_noise_sigma_m =
       0.0;  ///< Gaussian noise added to observed positions (truth stays clean)
   std::uint64_t seed = 1;
+  /// Gaussian smoothing of every track (observations and truth) before the
+  /// windows are cut, sigma in samples; 0 keeps the tracks as recorded.
+  double smooth_sigma_samples = 0.0;
   perception::KalmanParams kf;
 };
 
@@ -49,6 +52,11 @@ struct PredictorScores {
 /// last at t = 0), evaluated at t = tau.
 Eigen::Vector2d leastSquaresExtrapolation(const std::vector<Eigen::Vector2d>& obs, double dt,
                                           double tau);
+
+/// Each track's runs of evenly spaced samples smoothed by a Gaussian of
+/// `sigma_samples` (truncated at 3 sigma, renormalised at a run's ends).
+std::vector<TrackSample> smoothTracks(const std::vector<TrackSample>& samples, double dt,
+                                      double sigma_samples);
 
 /// `observed` may carry noise; errors are measured against `truth` (same t and
 /// id). Pass the same vector twice for clean tracks.

@@ -166,7 +166,9 @@ int trackingBench(const Args& args) {
       .option("trials", "N", "trials per path (seeds seed .. seed+N-1)", "3")
       .option("seed", "N", "first seed", "1")
       .option("accel-sigma", "MPS2", "tracker: Kalman acceleration noise", "")
-      .option("meas-sigma", "M", "tracker: Kalman measurement sigma", "")
+      .option("meas-sigma", "M", "tracker: Kalman measurement sigma (of the fixed filter)", "")
+      .option("filter", "adaptive|fixed",
+              "tracker: measurement sigma estimated from the innovations, or --meas-sigma", "")
       .option("confirm-sigma", "MPS", "tracker: velocity sigma needed to confirm a track", "")
       .option("detector", "KINDS", "comma-separated: sim, sim-realistic, udepth",
               "sim,sim-realistic,udepth")
@@ -182,6 +184,11 @@ int trackingBench(const Args& args) {
   if (!p.get("accel-sigma").empty())
     params.tracker.kf.accel_noise_mps2 = p.getDouble("accel-sigma");
   if (!p.get("meas-sigma").empty()) params.tracker.kf.meas_sigma_m = p.getDouble("meas-sigma");
+  if (const std::string f = p.get("filter"); !f.empty()) {
+    if (f != "adaptive" && f != "fixed")
+      throw cli::UsageError("--filter must be adaptive or fixed, not '" + f + "'");
+    params.tracker.kf.adaptive = f == "adaptive";
+  }
   if (!p.get("confirm-sigma").empty())
     params.tracker.confirm_speed_sigma_mps = p.getDouble("confirm-sigma");
 

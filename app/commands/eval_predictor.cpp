@@ -11,6 +11,8 @@
 #include <algorithm>
 #include <cstdio>
 #include <iostream>
+#include <sstream>
+#include <string>
 
 namespace sf::app {
 
@@ -32,7 +34,13 @@ int evalPredictor(const Args& args) {
       .option("dt", "SECONDS", "sample spacing", "0.4")
       .option("noise", "SIGMA_M", "Gaussian noise added to observed positions", "0")
       .option("seed", "N", "seed of the added noise", "1")
-      .option("meas-sigma", "M", "the filter's measurement sigma", "0.15")
+      .option("smooth", "SIGMA", "Gaussian smoothing of every track first, sigma in samples", "0")
+      .option("filter", "adaptive|fixed",
+              "adaptive: the measurement sigma estimated from the innovations (the\n"
+              "tracker's filter); fixed: --meas-sigma taken as known",
+              "adaptive")
+      .option("meas-sigma", "M", "the fixed filter's measurement sigma", "0.15")
+      .option("sigma-range", "LO,HI", "the adaptive filter's range of measurement sigmas", "")
       .option("accel-sigma", "MPS2", "the filter's acceleration noise", "0.3")
       .flag("json", "print one JSON object on stdout");
   if (!p.parse(args, std::cout)) return 0;
@@ -42,12 +50,28 @@ int evalPredictor(const Args& args) {
   params.sample_dt_s = p.getDouble("dt");
   params.added_noise_sigma_m = p.getDouble("noise");
   params.seed = static_cast<std::uint64_t>(p.getInt("seed"));
+  params.smooth_sigma_samples = p.getDouble("smooth");
   params.kf.meas_sigma_m = p.getDouble("meas-sigma");
   params.kf.accel_noise_mps2 = p.getDouble("accel-sigma");
+  const std::string filter = p.get("filter");
+  if (filter != "adaptive" && filter != "fixed")
+    throw cli::UsageError("--filter must be adaptive or fixed, not '" + filter + "'");
+  params.kf.adaptive = filter == "adaptive";
+  if (const std::string range = p.get("sigma-range"); !range.empty()) {
+    double lo = 0, hi = 0;
+    char comma = 0;
+    std::istringstream in(range);
+    if (!(in >> lo >> comma >> hi) || comma != ',' || lo <= 0 || hi < lo)
+      throw cli::UsageError("--sigma-range must be LO,HI with 0 < LO <= HI, not '" + range + "'");
+    params.kf.meas_sigma_min_m = lo;
+    params.kf.meas_sigma_max_m = hi;
+  }
   if (params.obs < 2 || params.obs > 100) throw cli::UsageError("--obs must be in [2, 100]");
   if (params.pred < 1 || params.pred > 200) throw cli::UsageError("--pred must be in [1, 200]");
   if (params.sample_dt_s <= 0) throw cli::UsageError("--dt must be > 0");
   if (params.added_noise_sigma_m < 0) throw cli::UsageError("--noise must be >= 0");
+  if (params.smooth_sigma_samples < 0 || params.smooth_sigma_samples > 20)
+    throw cli::UsageError("--smooth must be in [0, 20] samples");
   if (params.kf.meas_sigma_m <= 0 || params.kf.accel_noise_mps2 <= 0)
     throw cli::UsageError("--meas-sigma and --accel-sigma must be > 0");
 

@@ -19,6 +19,8 @@ const char* to_string(TrackStatus s);
 const char* to_string(MotionState s);
 
 struct TrackerParams {
+  /// The fixed filter: with `kf.adaptive` (the noise estimated per track) the
+  /// flights measured worse (docs/benchmarks.md, eval-predictor).
   KalmanParams kf;
   double gate_m = 1.0;  ///< farther detections never associate with a track, m
   double reset_mahalanobis2 =

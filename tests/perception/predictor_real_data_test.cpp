@@ -17,8 +17,15 @@ const std::string kData = std::string(SAFEFLIGHT_SOURCE_DIR) + "/tests/data/pede
 
 PredictorEvalParams defaults() {  // the eval-predictor command's defaults
   PredictorEvalParams p;
+  p.kf.adaptive = true;
   p.kf.meas_sigma_m = 0.15;
   p.kf.accel_noise_mps2 = 0.3;
+  return p;
+}
+
+PredictorEvalParams fixedFilter() {  // --filter fixed
+  PredictorEvalParams p = defaults();
+  p.kf.adaptive = false;
   return p;
 }
 
@@ -57,19 +64,59 @@ TEST(PredictorAnchors, BothAnchorsAreExactOnAStraightWalkAndOnlyTheFitSmoothsNoi
   EXPECT_GT(n.cv_ade_m, 2.0 * n.ls_ade_m);
 }
 
-TEST(PredictorOnRealTracks, BetterThanBothAnchorsOnCleanTracks) {
+TEST(PredictorOnRealTracks, AFilterToldTheNoiseOfTheRecordingBeatsBothAnchors) {
   for (const char* f : {"eth_hotel.csv", "eth_univ.csv"}) {
     const auto tracks = readTracks(kData + f);
-    const auto s = evaluatePredictor(tracks, tracks, defaults());
+    const auto s = evaluatePredictor(tracks, tracks, fixedFilter());
     EXPECT_GT(s.windows, 1000u) << f;
     EXPECT_LE(s.ade_m, std::min(s.cv_ade_m, s.ls_ade_m)) << f;
     EXPECT_LE(s.fde_m, std::min(s.cv_fde_m, s.ls_fde_m)) << f;
   }
 }
 
+TEST(PredictorOnRealTracks, TheFixedFilterLagsOnSmoothTracksAndTheAdaptiveOneDoesNot) {
+  // The same tracks smoothed (a Gaussian of two samples): the filter told
+  // sigma = 0.15 m trusts its model too long and forecasts worse than the last
+  // two points; the one that estimates the noise forecasts better than them.
+  for (const char* f : {"eth_hotel.csv", "eth_univ.csv"}) {
+    const auto tracks = readTracks(kData + f);
+    PredictorEvalParams fixed = fixedFilter(), adaptive = defaults();
+    fixed.smooth_sigma_samples = adaptive.smooth_sigma_samples = 2.0;
+    const auto a = evaluatePredictor(tracks, tracks, fixed);
+    const auto b = evaluatePredictor(tracks, tracks, adaptive);
+    EXPECT_GT(a.ade_m, 1.1 * a.cv_ade_m) << f;
+    EXPECT_LT(b.ade_m, b.cv_ade_m) << f << ": " << b.ade_m << " vs " << b.cv_ade_m;
+  }
+}
+
+TEST(PredictorOnRealTracks, TheAdaptiveFilterBeatsConstantVelocityOnTracksAsRecorded) {
+  for (const char* f : {"eth_hotel.csv", "eth_univ.csv"}) {
+    const auto tracks = readTracks(kData + f);
+    const auto s = evaluatePredictor(tracks, tracks, defaults());
+    EXPECT_LT(s.ade_m, 0.9 * s.cv_ade_m) << f;
+    EXPECT_LT(s.fde_m, 0.9 * s.cv_fde_m) << f;
+  }
+}
+
+TEST(PredictorOnRealTracks, SmoothingIsGaussianWithinEachRun) {
+  // Away from a run's ends (3 sigma) a straight walk is unchanged, the kernel
+  // being symmetric; a zig-zag is flattened onto its centre line.
+  std::vector<TrackSample> walk, zigzag;
+  for (int k = 0; k < 30; ++k) {
+    walk.push_back({0.4 * k, 1, {0.5 * k, 1.0}});
+    zigzag.push_back({0.4 * k, 2, {0.5 * k, k % 2 ? 0.2 : -0.2}});
+  }
+  const auto w = smoothTracks(walk, 0.4, 2.0);
+  ASSERT_EQ(w.size(), walk.size());
+  for (std::size_t k = 6; k + 6 < w.size(); ++k) EXPECT_LT((w[k].p - walk[k].p).norm(), 1e-9) << k;
+  for (const auto& s : w) EXPECT_NEAR(s.p.y(), 1.0, 1e-12);
+  const auto z = smoothTracks(zigzag, 0.4, 2.0);
+  for (std::size_t k = 6; k + 6 < z.size(); ++k) EXPECT_LT(std::abs(z[k].p.y()), 0.01) << k;
+}
+
 TEST(PredictorOnRealTracks, FortyPercentBetterThanTheLastTwoPointsWithNoisyObservations) {
   // Against the weak anchor only: against the least-squares line the filter is
-  // 4 % better on univ and 12 % worse on hotel (docs/benchmarks.md).
+  // about even on univ and worse on hotel (docs/benchmarks.md).
   for (const char* f : {"eth_hotel.csv", "eth_univ.csv"}) {
     const auto tracks = readTracks(kData + f);
     PredictorEvalParams p = defaults();
