@@ -77,6 +77,13 @@ class SimVehicle final : public Vehicle {
   const geometry::UniformBspline& searchTrajectory() const override {
     return pilot_->lastPlan().search_trajectory;
   }
+  std::vector<Eigen::Vector2d> route() const override {
+    return pilot_->route() ? pilot_->route().points : std::vector<Eigen::Vector2d>{};
+  }
+  std::vector<Eigen::Vector3d> wayOut() const override;
+  std::vector<Eigen::Vector2d> unseenPlaces() const override {
+    return pilot_->phantoms().sources();
+  }
   const std::vector<perception::Track>& tracks() const override;
   const std::vector<planning::MovingObstacle>& predictedObstacles() const override {
     return pilot_->lastObstacles();

@@ -96,6 +96,15 @@ class Vehicle {
   /// The trajectory being flown and the search curve it was optimized from.
   virtual const geometry::UniformBspline& trajectory() const = 0;
   virtual const geometry::UniformBspline& searchTrajectory() const = 0;
+  /// For drawing, what the onboard planner shows of its reasoning; a vehicle
+  /// whose autopilot does not say (a PX4 airframe) leaves them empty.
+  /// The route to the goal the local goals are taken from (xy, metres).
+  virtual std::vector<Eigen::Vector2d> route() const { return {}; }
+  /// The committed way out of the trajectory flown, from now: a short stretch
+  /// along it, then braking in a straight line to a stop.
+  virtual std::vector<Eigen::Vector3d> wayOut() const { return {}; }
+  /// Where a person the camera has not ruled out could be (xy cell centres).
+  virtual std::vector<Eigen::Vector2d> unseenPlaces() const { return {}; }
 
   // --- what it perceives ---
   /// The tracker's tracks (tentative ones included; see TrackStatus).

@@ -214,6 +214,7 @@ function liveScene() {
     trajectory: t?.plan?.trajectory, search: t?.plan?.search,
     predictions: t?.predictions || [],
     goal: t?.goal_m ? [t.goal_m.x, t.goal_m.y] : null,
+    route: t?.route, unseen: t?.unseen, wayOut: t?.way_out,
     clearance: t?.sim?.clearance_to_people_m, minClearance: t?.sim?.min_clearance_to_people_m,
     pilot: t?.autopilot,
   };
@@ -293,7 +294,7 @@ function render(scene) {
   for (const c of scene.cells || state.cells.values()) g.fillRect(X(c[0]) - cs / 2, Y(c[1]) - cs / 2, cs, cs);
 
   // Where a person the camera has not ruled out could be (faint orange), when
-  // the log has them; the route around what the local planner cannot see past
+  // the telemetry or the log has them; the route around what the local planner cannot see past
   // (purple, dashed).
   g.fillStyle = "rgba(240,140,0,0.18)";
   const us = 0.2 * s;
@@ -353,6 +354,22 @@ function render(scene) {
   g.setLineDash([]);
   polyline(g, sampleCurve(scene.trajectory), X, Y, "#e0262e", 2.5);
 
+  // The committed way out (dark orange): a short stretch along the plan, then
+  // braking in a straight line to the bar where the vehicle would stop.
+  const wo = scene.wayOut || [];
+  if (wo.length > 1) {
+    polyline(g, wo, X, Y, "#c85a00", 4);
+    const [a, b] = [wo[wo.length - 2], wo[wo.length - 1]];
+    let dx = b[0] - a[0], dy = b[1] - a[1];
+    for (let k = wo.length - 2; k > 0 && Math.hypot(dx, dy) < 1e-3; k--) { dx = b[0] - wo[k - 1][0]; dy = b[1] - wo[k - 1][1]; }
+    const n = Math.hypot(dx, dy);
+    if (n > 1e-6) {
+      const px = (-dy / n) * 7, py = (dx / n) * 7, x = X(b[0]), y = Y(b[1]);
+      g.strokeStyle = "#c85a00"; g.lineWidth = 3;
+      g.beginPath(); g.moveTo(x + px, y - py); g.lineTo(x - px, y + py); g.stroke();
+    }
+  }
+
   // The goal.
   if (scene.goal) {
     const x = X(scene.goal[0]), y = Y(scene.goal[1]);
@@ -389,6 +406,8 @@ function render(scene) {
   canvas.dataset.draws = String(++state.draws);
   canvas.dataset.tracks = String((scene.tracks || []).length);
   canvas.dataset.cells = String(state.cells.size);
+  canvas.dataset.route = String((scene.route || []).length);
+  canvas.dataset.wayOut = String((scene.wayOut || []).length);
   readouts(scene);
 }
 
@@ -504,7 +523,7 @@ function replayScene(i) {
     predictions: f.predictions || [],
     goal: header.goal ? [header.goal[0], header.goal[1]] : null,
     cells: f.cellsNow, speeds, trail,
-    route: f.route, unseen: f.unseenNow,
+    route: f.route, unseen: f.unseenNow, wayOut: f.way_out,
     clearance: f.clearance_m < 1e8 ? f.clearance_m : null, minClearance: minClear < 1e8 ? minClear : null,
     pilot: f.mode,
   };

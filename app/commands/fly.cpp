@@ -160,18 +160,16 @@ int fly(const Args& args) {
               frame["search"] = curve(a.lastPlan().search_trajectory);
             if (!a.lastObstacles().empty())
               frame["predictions"] = server::predictionsJson(a.lastObstacles());
-            if (a.route()) {  // the route the local goals are taken from
-              nlohmann::json route = nlohmann::json::array();
-              for (const auto& q : a.route().points) route.push_back({q.x(), q.y()});
-              frame["route"] = route;
+            if (a.route()) frame["route"] = server::pointsJson(a.route().points);
+            if (a.mode() == autopilot::Mode::kFlying || a.mode() == autopilot::Mode::kBraking) {
+              std::vector<Eigen::Vector3d> way_out;
+              for (const auto& q : a.wayOut(w.time())) way_out.push_back(q.p);
+              frame["way_out"] = server::pointsJson(way_out);
             }
             if (frames % 15 == 0) {  // the static map and possible unseen people twice a second
               frame["map"] = server::occupiedCellsJson(a.perception().localMap());
-              if (!a.phantoms().empty()) {
-                nlohmann::json unseen = nlohmann::json::array();
-                for (const auto& q : a.phantoms().sources()) unseen.push_back({q.x(), q.y()});
-                frame["unseen"] = unseen;
-              }
+              if (!a.phantoms().empty())
+                frame["unseen"] = server::pointsJson(a.phantoms().sources());
             }
             ++frames;
             if (!a.lastRefusal().empty()) frame["refusal"] = a.lastRefusal();

@@ -233,22 +233,30 @@ bool Autopilot::wayOutIsSafe(const geometry::UniformBspline& traj, double t_now,
     }
     return true;
   };
+  for (const WayOutPoint& q : wayOut(traj, t_now))
+    if (!clear(q.p, q.tau_s)) return false;
+  return true;
+}
+
+std::vector<Autopilot::WayOutPoint> Autopilot::wayOut(const geometry::UniformBspline& traj,
+                                                      double t_now) const {
+  std::vector<WayOutPoint> out;
+  if (traj.empty()) return out;
   // Follow the trajectory for the commit time ...
   const double t_c = std::min(t_now + params_.commit_s, traj.endTime());
-  for (double t = t_now; t < t_c; t += 0.05)
-    if (!clear(traj.position(t), t - t_now)) return false;
+  for (double t = t_now; t < t_c; t += 0.05) out.push_back({traj.position(t), t - t_now});
   // ... then brake in a straight line at the vehicle's deceleration.
   const Eigen::Vector3d p_c = traj.position(t_c);
   const Eigen::Vector3d v_c = t_c < traj.endTime() ? traj.velocity(t_c) : Eigen::Vector3d::Zero();
-  const double v = v_c.norm(), a = lim.max_accel_mps2;
+  const double v = v_c.norm(), a = params_.planner.limits.max_accel_mps2;
   const double stop_s = v / a;
   const Eigen::Vector3d u = v > 1e-6 ? Eigen::Vector3d(v_c / v) : Eigen::Vector3d::Zero();
   for (double s = 0.0;; s += 0.05) {
     const double ss = std::min(s, stop_s);
-    if (!clear(p_c + u * (v * ss - 0.5 * a * ss * ss), (t_c - t_now) + ss)) return false;
+    out.push_back({p_c + u * (v * ss - 0.5 * a * ss * ss), (t_c - t_now) + ss});
     if (s >= stop_s) break;
   }
-  return true;
+  return out;
 }
 
 Eigen::Vector3d Autopilot::localGoal(const Eigen::Vector3d& from) const {

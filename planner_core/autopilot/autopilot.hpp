@@ -167,6 +167,16 @@ class Autopilot {
   /// `why` says what it would touch.
   bool wayOutIsSafe(const geometry::UniformBspline& traj, double t, std::string* why,
                     bool phantoms = true) const;
+  /// A point of a way out, `tau_s` after the time it starts from.
+  struct WayOutPoint {
+    Eigen::Vector3d p = Eigen::Vector3d::Zero();
+    double tau_s = 0.0;
+  };
+  /// The way out of `traj` from t, 0.05 s apart: commit_s along it, then
+  /// braking in a straight line at the vehicle's deceleration to a stop.
+  std::vector<WayOutPoint> wayOut(const geometry::UniformBspline& traj, double t) const;
+  /// The way out of the trajectory being flown, from t (empty: none is flown).
+  std::vector<WayOutPoint> wayOut(double t) const { return wayOut(trajectory_, t); }
 
  private:
   bool trajectoryIsSafe(double t_now, int* track_hit) const;

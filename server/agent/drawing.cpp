@@ -37,6 +37,18 @@ json predictionsJson(const std::vector<planning::MovingObstacle>& obstacles) {
   return out;
 }
 
+json pointsJson(const std::vector<Eigen::Vector2d>& points) {
+  json out = json::array();
+  for (const auto& p : points) out.push_back({round3(p.x()), round3(p.y())});
+  return out;
+}
+
+json pointsJson(const std::vector<Eigen::Vector3d>& points) {
+  json out = json::array();
+  for (const auto& p : points) out.push_back({round3(p.x()), round3(p.y()), round3(p.z())});
+  return out;
+}
+
 json occupiedCellsJson(const perception::LocalMap& map, double z_min_m, double z_max_m) {
   const double res = map.params().resolution_m;
   std::set<std::pair<long, long>> cells;

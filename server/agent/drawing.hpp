@@ -17,6 +17,11 @@ nlohmann::json curveJson(const geometry::UniformBspline& curve);
 /// [{track_id, hulls: [{t0_s, t1_s, footprint: [[x, y], ...]}]}] of the last plan.
 nlohmann::json predictionsJson(const std::vector<planning::MovingObstacle>& obstacles);
 
+/// [[x, y], ...] and [[x, y, z], ...]: a route, the cells of possible unseen
+/// people, the way out (millimetres).
+nlohmann::json pointsJson(const std::vector<Eigen::Vector2d>& points);
+nlohmann::json pointsJson(const std::vector<Eigen::Vector3d>& points);
+
 /// The local map's occupied voxels between z_min and z_max, as distinct xy cells:
 /// {resolution_m, window: {min, max}, cells: [[x, y], ...]} (cell centres).
 nlohmann::json occupiedCellsJson(const perception::LocalMap& map, double z_min_m = 0.3,

@@ -79,6 +79,9 @@ json telemetryJson(const vehicle::SimVehicle& sim, const skills::MissionExecutor
                                     {"search", curveJson(v.searchTrajectory())}}
                              : json{{"trajectory", nullptr}, {"search", nullptr}}},
           {"predictions", predictionsJson(v.predictedObstacles())},
+          {"route", live_plan ? pointsJson(v.route()) : json::array()},
+          {"way_out", live_plan ? pointsJson(v.wayOut()) : json::array()},
+          {"unseen", landed ? json::array() : pointsJson(v.unseenPlaces())},
           {"sim",
            {{"note", "ground truth of the simulator"},
             {"clearance_to_people_m", finite(clearance.to_people_m)},

@@ -126,5 +126,42 @@ TEST(FlightLoop, TheSnapshotAfterACommandShowsWhatItDid) {
   EXPECT_FALSE(loop.snapshot()->truth.collided);
 }
 
+TEST(FlightLoop, TelemetryCarriesTheWayOutWhileFlying) {
+  // The page draws the committed way out: while the vehicle flies down the
+  // corridor the telemetry has it, starting where the vehicle is and ending at
+  // rest; on the ground it is empty.
+  FlightLoop loop(emptyCorridor(), {}, {}, 20.0);
+  loop.start();
+  EXPECT_TRUE(loop.snapshot()->telemetry["way_out"].empty());
+  const bool started = loop.call([](FlightLoop::Flight& f) {
+    const auto r = skills::validateScript(
+        nlohmann::json::parse(R"({"version": 1, "steps": [{"skill": "takeoff"},
+                                 {"skill": "goto", "landmark": "end_of_corridor"}]})"),
+        f.exec.world(), f.exec.snapshot());
+    return r.ok() && f.exec.start("m-1", r.steps);
+  });
+  ASSERT_TRUE(started);
+  nlohmann::json seen;
+  ASSERT_TRUE(eventually([&] {
+    const auto snap = loop.snapshot();
+    const auto& t = snap->telemetry;
+    if (t["velocity_mps"]["x"].get<double>() < 0.5 || t["way_out"].size() < 3) return false;
+    seen = t;
+    return true;
+  }));
+  const auto& w = seen["way_out"];
+  const Eigen::Vector3d first(w[0][0], w[0][1], w[0][2]);
+  const Eigen::Vector3d here(seen["position_m"]["x"], seen["position_m"]["y"],
+                             seen["position_m"]["z"]);
+  EXPECT_LT((first - here).norm(), 0.3);
+  // It goes forward (the direction of flight) and stops: its last two points
+  // are closer together than its first two.
+  const auto at = [&](std::size_t i) { return Eigen::Vector3d(w[i][0], w[i][1], w[i][2]); };
+  EXPECT_GT(at(w.size() - 1).x(), first.x());
+  EXPECT_LT((at(w.size() - 1) - at(w.size() - 2)).norm(), (at(1) - at(0)).norm());
+  EXPECT_TRUE(seen["route"].is_array());
+  loop.stop();
+}
+
 }  // namespace
 }  // namespace sf::server

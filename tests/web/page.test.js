@@ -113,6 +113,8 @@ test("chat: the request streams feedback, the UAV moves on the map, STOP stops i
   assert.equal(await page.textContent("#failsafes"), "none");
   // The marker moves along the corridor.
   await page.waitForFunction((x) => Number(document.querySelector("#map").dataset.uavX) > x + 3, x0, { timeout: 20000 });
+  // Flying, the map draws the committed way out (along the plan, then braking).
+  await page.waitForFunction(() => Number(document.querySelector("#map").dataset.wayOut) > 2, null, { timeout: 20000 });
   await page.screenshot({ path: join(artifacts, "desktop-flying.png") });
   // Emergency stop: the mission ends, the vehicle stays where it is.
   await page.click("#estop");
@@ -202,6 +204,7 @@ test("replay: a log from `safeflight fly --record` opens and scrubs", async () =
   const routed = readFileSync(wallLog, "utf8").trim().split("\n").slice(1).map((l) => JSON.parse(l))
     .filter((f) => (f.route || []).some((q) => Math.abs(q[1]) > 3));
   assert.ok(routed.length > 30, `only ${routed.length} frames route around the wall's end`);
+  assert.ok(routed.every((f) => f.mode !== "flying" || (f.way_out || []).length > 1), "a flying frame without its way out");
   await page.setInputFiles("#replay-file", wallLog);
   await page.waitForSelector("#scrub:not([disabled])");
   const wallFrames = Number(await page.$eval("#scrub", (s) => s.max)) + 1;
