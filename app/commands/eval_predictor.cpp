@@ -81,7 +81,8 @@ int evalPredictor(const Args& args) {
   std::fprintf(stderr, "%zu windows (%d observed, %d predicted, %.2f s apart)\n", s.windows,
                params.obs, params.pred, params.sample_dt_s);
   std::fprintf(stderr, "%-22s %8s %8s\n", "predictor", "ADE m", "FDE m");
-  std::fprintf(stderr, "%-22s %8.3f %8.3f\n", "Kalman (project)", s.ade_m, s.fde_m);
+  std::fprintf(stderr, "%-22s %8.3f %8.3f\n",
+               params.kf.adaptive ? "Kalman, adaptive" : "Kalman, fixed sigma", s.ade_m, s.fde_m);
   std::fprintf(stderr, "%-22s %8.3f %8.3f\n", "CV, last two points", s.cv_ade_m, s.cv_fde_m);
   std::fprintf(stderr, "%-22s %8.3f %8.3f\n", "CV, least-squares fit", s.ls_ade_m, s.ls_fde_m);
   const double strongest = std::min(s.cv_ade_m, s.ls_ade_m);
