@@ -136,6 +136,7 @@ void LocalMap::recenter(const Eigen::Vector3d& p) {
   const Eigen::Vector3d mid = 0.5 * (windowMin() + windowMax());
   if (centered_ && (p - mid).head<2>().norm() < params_.recenter_distance_m) return;
   centered_ = true;
+  ++version_;
   Eigen::Vector3i next = origin_;
   const Eigen::Vector3i g = toIndex(p);
   next.x() = g.x() - S.x() / 2;
@@ -152,6 +153,7 @@ void LocalMap::integrate(const sensor::RgbdFrame& frame, std::span<const geometr
   // Stamps (one byte per voxel, to keep the array small in cache): 2k + 1 = end
   // voxel of a ray in frame k, 2k + 2 = already updated in frame k; k cycles 0..126.
   ++frames_;
+  ++version_;
   const auto seen_mark = static_cast<std::uint16_t>(frames_ & 0x7fff);
   if (++frame_stamp_ >= 127) {
     std::fill(stamp_.begin(), stamp_.end(), 0);
@@ -258,6 +260,7 @@ void LocalMap::integrate(const sensor::RgbdFrame& frame, std::span<const geometr
 }
 
 void LocalMap::clear(std::span<const geometry::Aabb> boxes, int keep_seen_frames) {
+  ++version_;
   for (const auto& b : boxes) {
     const Eigen::Vector3i lo = toIndex(b.min).cwiseMax(origin_);
     const Eigen::Vector3i hi =
@@ -324,6 +327,12 @@ void LocalMap::updateDistanceField(const geometry::Aabb& region) {
   const int margin = static_cast<int>(std::ceil(params_.distance_max_m / params_.resolution_m));
   valid_lo_ = toIndex(region.min).cwiseMax(w_lo);
   valid_hi_ = toIndex(region.max).cwiseMin(w_hi);
+  if (field_version_ == version_ && (valid_lo_.array() >= field_lo_.array()).all() &&
+      (valid_hi_.array() <= field_hi_.array()).all())
+    return;  // the field computed for a larger region, of the same map, holds the same values
+  field_version_ = version_;
+  field_lo_ = valid_lo_;
+  field_hi_ = valid_hi_;
   // Computed over the region grown by the saturation distance, so that obstacles
   // just outside it count.
   distance_lo_ = (valid_lo_ - Eigen::Vector3i::Constant(margin)).cwiseMax(w_lo);

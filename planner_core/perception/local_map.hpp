@@ -130,6 +130,12 @@ class LocalMap final : public geometry::DistanceMap {
   Eigen::Vector3i distance_lo_ = Eigen::Vector3i::Zero();
   Eigen::Vector3i distance_dims_ = Eigen::Vector3i::Zero();
   Eigen::Vector3i valid_lo_ = Eigen::Vector3i::Zero(), valid_hi_ = Eigen::Vector3i::Constant(-1);
+  /// Every change to the occupancy or the window bumps the version. The field
+  /// computed at a version for a region is exact inside it, so a request for a
+  /// part of that region at the same version (the escapes of one step) reuses it.
+  std::uint64_t version_ = 0;
+  std::uint64_t field_version_ = ~std::uint64_t{0};
+  Eigen::Vector3i field_lo_ = Eigen::Vector3i::Zero(), field_hi_ = Eigen::Vector3i::Constant(-1);
   std::vector<std::uint8_t> stamp_;  ///< per-voxel frame stamp, to update each voxel once per frame
   std::vector<std::uint8_t> age_;    ///< per-voxel frames hit while occupied, since last free
   static constexpr std::uint16_t kNeverSeen = 0xffff;

@@ -3,6 +3,7 @@
 #include "planner_core/planning/segment_checks.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <queue>
@@ -32,7 +33,7 @@ bool segmentIsSafe(const std::vector<Eigen::Vector3d>& q, int j, const PlanningP
     if (j >= static_cast<int>(o.segment_hulls.size()) ||
         o.segment_hulls[static_cast<std::size_t>(j)].footprint.empty())
       continue;
-    if (!separateFromObstacle(seg, o.segment_hulls[static_cast<std::size_t>(j)])) return false;
+    if (!segmentSeparated(seg, o.segment_hulls[static_cast<std::size_t>(j)])) return false;
   }
   return true;
 }
@@ -182,13 +183,13 @@ SearchResult searchControlPoints(const PlanningProblem& pr, const VehicleLimits&
       // The new segment: the last four control points of the chain.
       const Node& p1 = nodes[static_cast<std::size_t>(n.parent)];
       const Node& p2 = nodes[static_cast<std::size_t>(p1.parent)];
-      const std::vector<Eigen::Vector3d> seg = {p2.q, p1.q, n.q, next.q};
+      const std::array<Eigen::Vector3d, 4> seg = {p2.q, p1.q, n.q, next.q};
       const int j = next.depth - 3;
       bool safe = segmentClearOfMap(seg.data(), *pr.map, lim.radius_m + lim.static_margin_m);
       for (std::size_t o = 0; safe && o < pr.obstacles.size(); ++o) {
         const auto& hulls = pr.obstacles[o].segment_hulls;
         if (j < static_cast<int>(hulls.size()) &&
-            !separateFromObstacle(seg.data(), hulls[static_cast<std::size_t>(j)]))
+            !segmentSeparated(seg.data(), hulls[static_cast<std::size_t>(j)]))
           safe = false;
       }
       if (!safe) continue;

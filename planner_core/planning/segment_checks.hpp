@@ -26,4 +26,9 @@ struct SeparatingPlane {
 std::optional<SeparatingPlane> separateFromObstacle(const Eigen::Vector3d* q,
                                                     const perception::PredictedHull& hull);
 
+/// Whether separateFromObstacle would find a plane, decided first by the cheap
+/// tests (above the prism; bounding boxes apart in x or y, by more than 1e-6 m)
+/// that settle most pairs in the search; the rest go to the separating axes.
+bool segmentSeparated(const Eigen::Vector3d* q, const perception::PredictedHull& hull);
+
 }  // namespace sf::planning

@@ -172,5 +172,51 @@ TEST(LocalMap, RegionDistanceFieldAgreesWithTheFullOne) {
                    part.params().distance_max_m);  // outside the region
 }
 
+TEST(LocalMap, AFieldReusedForAPartOfItsRegionIsTheFieldOfThatPart) {
+  // The escapes of one step ask for regions inside the plan's: the map has not
+  // changed, so the field is reused, with the same values and the same
+  // "outside" as a field computed for the part alone.
+  LocalMap reused(smallMap()), fresh(smallMap());
+  for (LocalMap* m : {&reused, &fresh}) {
+    m->recenter({0, 0, 1.2});
+    for (int k = 0; k < 3; ++k) m->integrate(wallFrame(1.7), {});
+  }
+  reused.updateDistanceField(
+      geometry::Aabb{Eigen::Vector3d(-1, -2, 0.5), Eigen::Vector3d(2, 2, 2)});
+  const geometry::Aabb part{Eigen::Vector3d(0.5, -1, 0.5), Eigen::Vector3d(1.4, 1, 2)};
+  reused.updateDistanceField(part);
+  fresh.updateDistanceField(part);
+  for (double x = -1.5; x < 2.5; x += 0.07)
+    for (double y = -1.9; y < 1.9; y += 0.13) {
+      Eigen::Vector3d g1, g2;
+      EXPECT_EQ(reused.distance({x, y, 1.2}, &g1), fresh.distance({x, y, 1.2}, &g2))
+          << x << " " << y;
+      EXPECT_EQ(g1, g2);
+    }
+}
+
+TEST(LocalMap, AChangeToTheMapIsInTheNextField) {
+  // Asked for the same region again after the map changed, the field is
+  // computed anew: a wall cleared away, a wall seen, the window moved.
+  LocalMap map(smallMap());
+  map.recenter({0, 0, 1.2});
+  for (int k = 0; k < 3; ++k) map.integrate(wallFrame(1.7), {});
+  const geometry::Aabb region{Eigen::Vector3d(0.5, -1, 0.5), Eigen::Vector3d(1.9, 1, 2)};
+  map.updateDistanceField(region);
+  const Eigen::Vector3d before_wall(1.6, 0.0, 1.2);
+  ASSERT_LT(map.distance(before_wall), 0.2);
+  const geometry::Aabb wall{Eigen::Vector3d(1.6, -3, 0), Eigen::Vector3d(1.9, 3, 3)};
+  map.clear(std::span(&wall, 1));
+  map.updateDistanceField(region);
+  EXPECT_GT(map.distance(before_wall), 0.9);
+  for (int k = 0; k < 10; ++k) map.integrate(wallFrame(1.7), {});  // cleared to "free": more hits
+  ASSERT_TRUE(map.isOccupied({1.75, 0.0, 1.2}));
+  map.updateDistanceField(region);
+  EXPECT_LT(map.distance(before_wall), 0.2);
+  map.recenter({20, 0, 1.2});  // the wall leaves the window
+  map.updateDistanceField(region);
+  EXPECT_DOUBLE_EQ(map.distance(before_wall), map.params().distance_max_m);
+}
+
 }  // namespace
 }  // namespace sf::perception

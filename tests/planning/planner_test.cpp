@@ -125,6 +125,35 @@ TEST(SegmentChecks, SeparatingPlaneSeparates) {
   for (const auto& p : above) EXPECT_LE(top->n.dot(p) + top->d, -1.0 + 1e-9);
 }
 
+TEST(SegmentChecks, TheQuickSeparationTestAgreesWithTheSeparatingAxes) {
+  // The search's shortcut (above the prism, bounding boxes apart) against the
+  // full test, on random segments around random predicted footprints: near
+  // misses, overlaps, touching boxes and segments above.
+  util::Rng rng(11);
+  int separated = 0, overlapping = 0;
+  for (int trial = 0; trial < 20000; ++trial) {
+    perception::PredictedHull hull;
+    const Eigen::Vector2d c(rng.uniform(-1, 1), rng.uniform(-1, 1));
+    std::vector<Eigen::Vector2d> pts;
+    for (int k = 0; k < 6; ++k)
+      pts.push_back(c + Eigen::Vector2d(rng.uniform(-0.6, 0.6), rng.uniform(-0.6, 0.6)));
+    hull.footprint = geometry::convexHull(std::move(pts));
+    hull.z_max_m = 1.8;
+    Eigen::Vector3d q[4];
+    const Eigen::Vector3d start(rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(1.0, 2.2));
+    const Eigen::Vector3d step(rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5),
+                               rng.uniform(-0.1, 0.1));
+    for (int i = 0; i < 4; ++i)
+      q[i] =
+          start + i * step + Eigen::Vector3d(rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05), 0);
+    const bool full = separateFromObstacle(q, hull).has_value();
+    ASSERT_EQ(segmentSeparated(q, hull), full) << "trial " << trial;
+    (full ? separated : overlapping) += 1;
+  }
+  EXPECT_GT(separated, 2000);
+  EXPECT_GT(overlapping, 800);
+}
+
 TEST(TrajectoryObjective, GradientsMatchFiniteDifferences) {
   const PillarMap map({{Eigen::Vector2d(3, 0.6), 0.4}});
   auto pr = problem(map, {0, 0, 1.2}, {6, 0, 1.2});
