@@ -149,8 +149,6 @@ const std::vector<perception::Track>& SimVehicle::tracks() const {
 
 std::vector<Eigen::Vector3d> SimVehicle::wayOut() const {
   std::vector<Eigen::Vector3d> out;
-  const auto mode = pilot_->mode();
-  if (mode != autopilot::Mode::kFlying && mode != autopilot::Mode::kBraking) return out;
   for (const auto& q : pilot_->wayOut(time())) out.push_back(q.p);
   return out;
 }

@@ -36,8 +36,8 @@ int evalPredictor(const Args& args) {
       .option("seed", "N", "seed of the added noise", "1")
       .option("smooth", "SIGMA", "Gaussian smoothing of every track first, sigma in samples", "0")
       .option("filter", "adaptive|fixed",
-              "adaptive: the measurement sigma estimated from the innovations (the\n"
-              "tracker's filter); fixed: --meas-sigma taken as known",
+              "adaptive: the measurement sigma estimated from the innovations;\n"
+              "fixed: --meas-sigma taken as known (the tracker's filter)",
               "adaptive")
       .option("meas-sigma", "M", "the fixed filter's measurement sigma", "0.15")
       .option("sigma-range", "LO,HI", "the adaptive filter's range of measurement sigmas", "")

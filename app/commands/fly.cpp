@@ -161,9 +161,9 @@ int fly(const Args& args) {
             if (!a.lastObstacles().empty())
               frame["predictions"] = server::predictionsJson(a.lastObstacles());
             if (a.route()) frame["route"] = server::pointsJson(a.route().points);
-            if (a.mode() == autopilot::Mode::kFlying || a.mode() == autopilot::Mode::kBraking) {
+            if (const auto points = a.wayOut(w.time()); !points.empty()) {
               std::vector<Eigen::Vector3d> way_out;
-              for (const auto& q : a.wayOut(w.time())) way_out.push_back(q.p);
+              for (const auto& q : points) way_out.push_back(q.p);
               frame["way_out"] = server::pointsJson(way_out);
             }
             if (frames % 15 == 0) {  // the static map and possible unseen people twice a second

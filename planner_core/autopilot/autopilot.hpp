@@ -175,8 +175,12 @@ class Autopilot {
   /// The way out of `traj` from t, 0.05 s apart: commit_s along it, then
   /// braking in a straight line at the vehicle's deceleration to a stop.
   std::vector<WayOutPoint> wayOut(const geometry::UniformBspline& traj, double t) const;
-  /// The way out of the trajectory being flown, from t (empty: none is flown).
-  std::vector<WayOutPoint> wayOut(double t) const { return wayOut(trajectory_, t); }
+  /// The way out of the trajectory being flown, from t; empty unless flying or
+  /// braking.
+  std::vector<WayOutPoint> wayOut(double t) const {
+    if (mode_ != Mode::kFlying && mode_ != Mode::kBraking) return {};
+    return wayOut(trajectory_, t);
+  }
 
  private:
   bool trajectoryIsSafe(double t_now, int* track_hit) const;

@@ -79,18 +79,19 @@ void ConstantVelocityKF::mix() {
   }
 }
 
-double ConstantVelocityKF::measurementSigma() const {
+double ConstantVelocityKF::meanMeasurementVariance() const {
   double r2 = 0;
   for (int i = 0; i < models_; ++i)
     r2 += bank_[static_cast<std::size_t>(i)].weight * bank_[static_cast<std::size_t>(i)].r2;
-  return std::sqrt(r2);
+  return r2;
+}
+
+double ConstantVelocityKF::measurementSigma() const {
+  return std::sqrt(meanMeasurementVariance());
 }
 
 Eigen::Matrix2d ConstantVelocityKF::innovationCovariance() const {
-  double r2 = 0;
-  for (int i = 0; i < models_; ++i)
-    r2 += bank_[static_cast<std::size_t>(i)].weight * bank_[static_cast<std::size_t>(i)].r2;
-  return P_.topLeftCorner<2, 2>() + Eigen::Matrix2d::Identity() * r2;
+  return P_.topLeftCorner<2, 2>() + Eigen::Matrix2d::Identity() * meanMeasurementVariance();
 }
 
 void ConstantVelocityKF::predict(double dt) {

@@ -78,6 +78,8 @@ class ConstantVelocityKF {
 
   /// Recomputes x_ and P_ as the moments of the weighted bank.
   void mix();
+  /// The bank's r^2, weighted by the models' probabilities.
+  double meanMeasurementVariance() const;
   /// The mixture's predicted-measurement covariance.
   Eigen::Matrix2d innovationCovariance() const;
 
