@@ -7,6 +7,7 @@ add_library(sf_skills
   scene_memory.cpp
   feedback.cpp
   safety.cpp
+  ground_guard.cpp
   executor.cpp
   interpreter.cpp)
 target_link_libraries(sf_skills

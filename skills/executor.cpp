@@ -258,7 +258,7 @@ std::vector<MissionEvent> MissionExecutor::tick() {
   reportFaults();
   checkSafety();
   // A dropout holds everything but a landing (which needs no camera).
-  const bool blind_ok = phase_ == Phase::kClimb && climb_target_z_ <= 0.0;
+  const bool blind_ok = phase_ == Phase::kLand && landing_.stage == LandStage::kDescend;
   if (paused_ && !blind_ok) {
     step_deadline_s_ += vehicle_.period();
     wait_until_s_ += vehicle_.period();
@@ -344,6 +344,207 @@ bool MissionExecutor::updateYaw() {
   return yaw_ == yaw_end_ && std::abs(err) < 3.0 * kDeg;
 }
 
+namespace {
+std::string threatText(const ColumnThreat& c) {
+  return c.in_s < 0.05 ? "a person is " + fixed(c.distance_m, 1) + " m away"
+                       : "a person " + fixed(c.distance_m, 1) + " m away is predicted within " +
+                             fixed(c.in_s, 1) + " s";
+}
+}  // namespace
+
+void MissionExecutor::startTakeoff(double altitude_m) {
+  climb_target_z_ = altitude_m;
+  waiting_since_s_ = -1.0;
+  phase_ = Phase::kTakeoffWait;
+}
+
+bool MissionExecutor::updateTakeoffWait() {
+  const auto s = vehicle_.state();
+  const double t = vehicle_.time();
+  const GroundParams& g = params_.ground;
+  const auto threat = columnThreat(s.position_m.head<2>(), vehicle_.tracks(), t,
+                                   descentTime(climb_target_z_) + g.takeoff_watch_s, g);
+  if (!threat) {
+    if (waiting_since_s_ >= 0.0) emit("takeoff_clear", "The way up is clear: taking off.");
+    landed_ = false;
+    vehicle_.setArmed(true);
+    startClimb(climb_target_z_);
+    return false;
+  }
+  if (waiting_since_s_ < 0.0) {
+    waiting_since_s_ = t;
+    emit("takeoff_waiting",
+         "Waiting to take off: " + threatText(*threat) + " (I keep " + fixed(g.clear_radius_m, 1) +
+             " m clear around the way up).",
+         {{"track_id", threat->track_id},
+          {"x_m", threat->position_m.x()},
+          {"y_m", threat->position_m.y()}});
+  }
+  if (t - waiting_since_s_ > g.takeoff_wait_s) {
+    failStep(threatText(*threat) + " after waiting " + f1(g.takeoff_wait_s) + " s to take off");
+    return false;
+  }
+  extendDeadline();
+  return false;
+}
+
+bool MissionExecutor::updateGuard() {
+  // The autopilot holds, and moves out of the person's way; the climb goes on
+  // from wherever it is once nobody is predicted in the column for a while.
+  const double t = vehicle_.time();
+  const GroundParams& g = params_.ground;
+  const auto s = vehicle_.state();
+  extendDeadline();
+  const auto threat = columnThreat(vehicle_.reference().position_m.head<2>(), vehicle_.tracks(), t,
+                                   g.climb_watch_s + g.clear_hold_s, g);
+  if (threat || s.velocity_mps.norm() > 0.2) {
+    clear_since_s_ = -1.0;
+    return false;
+  }
+  if (clear_since_s_ < 0.0) clear_since_s_ = t;
+  if (t - clear_since_s_ < g.clear_hold_s) return false;
+  emit("climb_resumed", "Clear again: climbing on to " + f1(climb_target_z_) + " m.");
+  startClimb(climb_target_z_);
+  return false;
+}
+
+void MissionExecutor::startLanding(bool failsafe) {
+  const auto s = vehicle_.state();
+  landing_ = {};
+  landing_.failsafe = failsafe;
+  landing_.asked = landing_.wanted = s.position_m.head<2>();
+  landing_.stage = LandStage::kChoose;
+  landing_.next_choice_s = vehicle_.time();
+  waiting_since_s_ = vehicle_.time();
+  phase_ = Phase::kLand;
+  vehicle_.hold(s);
+  vehicle_.setManualReference(std::nullopt);
+}
+
+void MissionExecutor::chooseTouchdown() {
+  const double t = vehicle_.time();
+  const GroundParams& g = params_.ground;
+  const auto s = vehicle_.state();
+  landing_.next_choice_s = t + 0.5;
+  TouchdownQuery q;
+  q.asked = landing_.asked;
+  q.wanted = landing_.wanted;
+  q.here = s.position_m;
+  q.t_s = t;
+  q.descent_s = descentTime(s.position_m.z());
+  q.geofence = world_.geofence;
+  q.fence_margin_m = world_.geofence_margin_m;
+  const TouchdownChoice c = skills::chooseTouchdown(
+      q, vehicle_.tracks(), memory_.walkways(perception::kClassPerson, t - g.walkway_memory_s),
+      vehicle_.localMap(), g);
+  if (!c.point) {
+    if (!landing_.said_waiting)
+      emit("landing_waiting",
+           "Not landing yet: no clear place within " + f1(g.land_search_radius_m) + " m (here " +
+               c.why_not_wanted + "). Hovering until one clears.",
+           {{"reason", c.why_not_wanted}});
+    landing_.said_waiting = true;
+    if (!landing_.failsafe && t - waiting_since_s_ > g.land_wait_s)
+      failStep("no clear place to land within " + f1(g.land_search_radius_m) + " m for " +
+               f1(g.land_wait_s) + " s (" + c.why_not_wanted + ")");
+    return;
+  }
+  landing_.said_waiting = false;
+  waiting_since_s_ = t;
+  landing_.touchdown = *c.point;
+  const Eigen::Vector2d here = s.position_m.head<2>();
+  // Within the autopilot's goal tolerance it is right above it.
+  if ((*c.point - here).norm() > 0.4) {
+    if (!c.why_not_wanted.empty() && (*c.point - landing_.wanted).norm() > 0.25)
+      emit("landing_moved",
+           "Landing at (" + f1(c.point->x()) + ", " + f1(c.point->y()) + ") instead of (" +
+               f1(landing_.wanted.x()) + ", " + f1(landing_.wanted.y()) + "), " +
+               f1((*c.point - landing_.asked).norm()) +
+               " m from where I was to land: " + c.why_not_wanted + ".",
+           {{"x_m", c.point->x()},
+            {"y_m", c.point->y()},
+            {"reason", c.why_not_wanted},
+            {"asked", {landing_.asked.x(), landing_.asked.y()}}});
+    landing_.said_moved = true;
+    landing_.wanted = landing_.touchdown = *c.point;  // moved once, it does not go back
+    const double z = std::max(s.position_m.z(), world_.min_altitude_m);
+    vehicle_.setGoal(Eigen::Vector3d(c.point->x(), c.point->y(), z));
+    landing_.stage = LandStage::kApproach;
+    return;
+  }
+  // Right above it: down, watched.
+  if ((here - landing_.asked).norm() > 0.5 && !landing_.said_moved)
+    emit("landing_moved",
+         "Landing here at (" + f1(here.x()) + ", " + f1(here.y()) + "), " +
+             f1((here - landing_.asked).norm()) + " m from where I was to land (" +
+             f1(landing_.asked.x()) + ", " + f1(landing_.asked.y()) + "), out of people's way.",
+         {{"x_m", here.x()},
+          {"y_m", here.y()},
+          {"asked", {landing_.asked.x(), landing_.asked.y()}}});
+  landing_.touchdown = here;
+  startClimb(0.0);
+  phase_ = Phase::kLand;
+  landing_.stage = LandStage::kDescend;
+}
+
+bool MissionExecutor::updateLanding() {
+  const double t = vehicle_.time();
+  const GroundParams& g = params_.ground;
+  switch (landing_.stage) {
+    case LandStage::kChoose:
+      extendDeadline();
+      if (t >= landing_.next_choice_s) chooseTouchdown();
+      return false;
+    case LandStage::kApproach:
+    case LandStage::kRetreat:
+      if (landing_.stage == LandStage::kRetreat) extendDeadline();
+      if (vehicle_.mode() != autopilot::Mode::kArrived) {
+        // The planner may settle short of a point near a wall: near it and
+        // still is as good as there (the choice is checked again from here).
+        const auto s = vehicle_.state();
+        const bool still = landing_.stage == LandStage::kApproach && s.velocity_mps.norm() < 0.1 &&
+                           (s.position_m.head<2>() - landing_.touchdown).norm() < 0.6;
+        if (!still) landing_.still_since_s = -1.0;
+        if (still && landing_.still_since_s < 0.0) landing_.still_since_s = t;
+        if (!still || t - landing_.still_since_s < 1.0) return false;
+        landing_.wanted = s.position_m.head<2>();
+      }
+      if (landing_.stage == LandStage::kRetreat && !landing_.failsafe &&
+          landing_.aborts >= g.land_attempts) {
+        failStep("people kept coming to the landing place (" + std::to_string(landing_.aborts) +
+                 " descents aborted)");
+        return false;
+      }
+      landing_.stage = LandStage::kChoose;
+      landing_.next_choice_s = t;
+      return false;
+    case LandStage::kDescend:
+      break;
+  }
+  const auto s = vehicle_.state();
+  if (s.position_m.z() > g.touch_height_m) {
+    const double horizon = descentTime(s.position_m.z()) + g.descent_watch_s;
+    if (const auto threat = columnThreat(landing_.touchdown, vehicle_.tracks(), t, horizon, g)) {
+      ++landing_.aborts;
+      const double up = std::max(s.position_m.z(), g.abort_height_m);
+      emit(
+          "landing_aborted",
+          "Landing aborted at " + f1(s.position_m.z()) + " m: " + threatText(*threat) +
+              " of the landing place. Going back up to " + f1(up) + " m, out of the way.",
+          {{"track_id", threat->track_id}, {"z_m", s.position_m.z()}, {"aborts", landing_.aborts}});
+      vehicle_.setManualReference(std::nullopt);
+      vehicle_.setGoal(Eigen::Vector3d(s.position_m.x(), s.position_m.y(), up));
+      landing_.stage = LandStage::kRetreat;
+      return false;
+    }
+  }
+  if (!updateClimb()) return false;
+  landed_ = true;
+  vehicle_.setArmed(false);
+  hoverHere();  // on the floor
+  return true;
+}
+
 void MissionExecutor::instantSkill(const Step& st) {
   const double t = vehicle_.time();
   if (st.skill == "detect" || st.skill == "count") {
@@ -414,11 +615,9 @@ void MissionExecutor::startStep() {
   if (st.skill == "takeoff") {
     if (!landed_) return failStep("the vehicle is already flying");
     home_ = Eigen::Vector3d(s.position_m.x(), s.position_m.y(), 0.0);
-    landed_ = false;
-    vehicle_.setArmed(true);
-    startClimb(a["altitude_m"].get<double>());
+    startTakeoff(a["altitude_m"].get<double>());
   } else if (st.skill == "land") {
-    startClimb(0.0);
+    startLanding(/*failsafe=*/false);
   } else if (st.skill == "goto") {
     const Eigen::Vector3d p = resolvePoint(a, world, v = snapshot());
     if (!checked(p)) return;
@@ -466,21 +665,40 @@ bool MissionExecutor::updateMotion() {
   switch (phase_) {
     case Phase::kNone:
       return false;
-    case Phase::kClimb:
-      if (!updateClimb()) return false;
-      if (climb_target_z_ <= 0.0) {
-        landed_ = true;
-        vehicle_.setArmed(false);
+    case Phase::kClimb: {
+      // A person coming into the column stops the climb; the autopilot moves
+      // out of their way and the climb goes on once it is clear.
+      const auto s = vehicle_.state();
+      if (const auto threat = columnThreat(hold_point_.head<2>(), vehicle_.tracks(), t,
+                                           params_.ground.climb_watch_s, params_.ground)) {
+        vehicle_.setManualReference(std::nullopt);
+        vehicle_.hold(s);
+        phase_ = Phase::kGuard;
+        clear_since_s_ = -1.0;
+        emit("climb_stopped",
+             "A person " + fixed(threat->distance_m, 1) +
+                 " m away is coming: stopping the climb at " + f1(s.position_m.z()) +
+                 " m and keeping out of their way.",
+             {{"track_id", threat->track_id}, {"z_m", s.position_m.z()}});
+        return false;
       }
-      hoverHere();  // in the air, or on the floor
+      if (!updateClimb()) return false;
+      hoverHere();
       return true;
+    }
+    case Phase::kTakeoffWait:
+      return updateTakeoffWait();
+    case Phase::kGuard:
+      return updateGuard();
+    case Phase::kLand:
+      return updateLanding();
     case Phase::kFly:
       if (vehicle_.mode() != autopilot::Mode::kArrived) return false;
       legs_.erase(legs_.begin());
       if (!legs_.empty()) {
         startFly(legs_.front(), leg_speed_);
       } else if (land_after_legs_) {
-        startClimb(0.0);
+        startLanding(/*failsafe=*/maneuver_ != Maneuver::kNone);
       } else {
         hoverHere();
         return true;
@@ -540,8 +758,10 @@ void MissionExecutor::checkSafety() {
   in.position_m = s.position_m;
   in.flying = !landed_;
   in.last_frame_s = vehicle_.lastFrameTime();
-  in.planner_braking =
-      phase_ == Phase::kFly && !paused_ && vehicle_.mode() == autopilot::Mode::kBraking;
+  const bool goal_flown =
+      phase_ == Phase::kFly || (phase_ == Phase::kLand && (landing_.stage == LandStage::kApproach ||
+                                                           landing_.stage == LandStage::kRetreat));
+  in.planner_braking = goal_flown && !paused_ && vehicle_.mode() == autopilot::Mode::kBraking;
   for (const auto& tr : vehicle_.tracks())
     if (tr.status == perception::TrackStatus::kConfirmed && tr.class_id == perception::kClassPerson)
       in.people.push_back(tr.positionAt(t).head<2>());
@@ -637,6 +857,10 @@ void MissionExecutor::pause() {
 void MissionExecutor::resume() {
   paused_ = false;
   if (phase_ == Phase::kFly && !legs_.empty()) startFly(legs_.front(), leg_speed_);
+  if (phase_ == Phase::kLand && landing_.stage != LandStage::kDescend) {
+    landing_.stage = LandStage::kChoose;  // where to land is decided again on what is seen now
+    landing_.next_choice_s = vehicle_.time();
+  }
 }
 
 void MissionExecutor::startManeuver(Maneuver m, const std::string& why) {
@@ -650,7 +874,7 @@ void MissionExecutor::startManeuver(Maneuver m, const std::string& why) {
   maneuver_ = m;
   maneuver_why_ = why;
   if (m == Maneuver::kLand) {
-    startClimb(0.0);
+    startLanding(/*failsafe=*/true);
     return;
   }
   const auto s = vehicle_.state();

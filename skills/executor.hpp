@@ -8,6 +8,7 @@
 // any moment; the vehicle is never left moving without a plan.
 
 #include "skills/feedback.hpp"
+#include "skills/ground_guard.hpp"
 #include "skills/safety.hpp"
 #include "skills/scene_memory.hpp"
 #include "skills/script.hpp"
@@ -59,6 +60,8 @@ struct ExecutorParams {
   /// The failsafes (planner.timeout_s: braking with no safe trajectory this
   /// long fails the step).
   SafetyParams safety;
+  /// Take-off and landing among people (skills/ground_guard.hpp).
+  GroundParams ground;
 };
 
 struct MissionReport {
@@ -118,7 +121,13 @@ class MissionExecutor {
   bool paused() const { return paused_; }
 
  private:
-  enum class Phase { kNone, kClimb, kFly, kYaw, kWait };
+  /// kTakeoffWait: on the ground until the way up is clear; kGuard: a climb
+  /// stopped for a person, the autopilot holding out of their way; kLand: the
+  /// landing (its stage in landing_).
+  enum class Phase { kNone, kClimb, kFly, kYaw, kWait, kTakeoffWait, kGuard, kLand };
+  /// kChoose: hovering, picking the touchdown point; kApproach: flying to it;
+  /// kDescend: going down, watched; kRetreat: an aborted descent going back up.
+  enum class LandStage { kChoose, kApproach, kDescend, kRetreat };
   /// A failsafe's flight after the mission it ended (or with none).
   enum class Maneuver { kNone, kReturnHome, kLand };
   void startStep();
@@ -141,6 +150,17 @@ class MissionExecutor {
   void startYaw(double delta_rad);
   bool updateClimb();
   bool updateYaw();
+  void startTakeoff(double altitude_m);
+  bool updateTakeoffWait();
+  bool updateGuard();
+  /// A landing, by a step (`failsafe` false: it may give up) or a failsafe.
+  void startLanding(bool failsafe);
+  bool updateLanding();
+  void chooseTouchdown();
+  double descentTime(double z) const { return std::max(0.0, z) / params_.climb_speed_mps; }
+  /// While a person holds the vehicle (waiting, guarding, a landing chosen
+  /// again), the step's deadline moves on with the clock.
+  void extendDeadline() { step_deadline_s_ += vehicle_.period(); }
   void emit(const std::string& type, const std::string& message,
             nlohmann::json data = nlohmann::json::object());
   void instantSkill(const Step& st);
@@ -179,6 +199,20 @@ class MissionExecutor {
   double leg_speed_ = 0.0;
   bool land_after_legs_ = false;
   double wait_until_s_ = 0.0;
+  double waiting_since_s_ = -1.0;  ///< take-off or landing held back by people since
+  double clear_since_s_ = -1.0;    ///< guarding: the column clear since
+  struct Landing {
+    LandStage stage = LandStage::kChoose;
+    Eigen::Vector2d asked = Eigen::Vector2d::Zero();      ///< where it was asked to land
+    Eigen::Vector2d wanted = Eigen::Vector2d::Zero();     ///< where it means to (asked, or moved)
+    Eigen::Vector2d touchdown = Eigen::Vector2d::Zero();  ///< where it is landing
+    int aborts = 0;
+    bool failsafe = false;
+    bool said_waiting = false;
+    bool said_moved = false;
+    double next_choice_s = 0.0;
+    double still_since_s = -1.0;  ///< approaching: slow and near since
+  } landing_;
   double scan_start_s_ = -1.0, scan_end_s_ = -1.0;  ///< the last completed scan
 };
 

@@ -13,12 +13,25 @@ void SceneMemory::update(const std::vector<perception::Track>& tracks, double t_
     auto it = std::find_if(objects_.begin(), objects_.end(),
                            [&](const SeenObject& o) { return o.track_id == tr.id; });
     if (it == objects_.end()) {
-      objects_.push_back({tr.id, tr.class_id, tr.kf.position(), tr.kf.position(), tr.kf.velocity(),
-                          t_s, t_s, false});
+      objects_.push_back({tr.id,
+                          tr.class_id,
+                          tr.kf.position(),
+                          tr.kf.position(),
+                          tr.kf.velocity(),
+                          t_s,
+                          t_s,
+                          false,
+                          {}});
       it = objects_.end() - 1;
     }
     it->position_m = tr.kf.position();
     it->velocity_mps = tr.kf.velocity();
+    auto& trail = it->trail;
+    if (trail.size() < 2 || (trail[trail.size() - 2] - it->position_m).norm() >= trail_step_m)
+      trail.push_back(it->position_m);
+    else
+      trail.back() = it->position_m;
+    if (trail.size() > kTrailPoints) trail.erase(trail.begin());
     it->last_seen_s = t_s;
     it->moving = tr.isMoving();
   }
@@ -62,6 +75,15 @@ std::vector<SeenObject> SceneMemory::seenBetween(int class_id, double t0, double
     }
     if (!merged) out.push_back(o);
   }
+  return out;
+}
+
+std::vector<Walkway> SceneMemory::walkways(int class_id, double since_s) const {
+  std::vector<Walkway> out;
+  for (const auto& o : objects_)
+    if (o.class_id == class_id && o.last_seen_s >= since_s && !o.trail.empty() &&
+        (o.moving || (o.trail.front() - o.trail.back()).norm() > 0.5))
+      out.push_back({o.trail, o.last_seen_s});
   return out;
 }
 

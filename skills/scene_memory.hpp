@@ -22,6 +22,15 @@ struct SeenObject {
   Eigen::Vector2d velocity_mps = Eigen::Vector2d::Zero();
   double first_seen_s = 0.0, last_seen_s = 0.0;
   bool moving = false;
+  /// Where it was seen, a point every trail_step_m of its way (the last one
+  /// where last seen); at most kTrailPoints, the oldest dropped.
+  std::vector<Eigen::Vector2d> trail;
+};
+
+/// A stretch of floor someone walked: where people walked, people walk again.
+struct Walkway {
+  std::vector<Eigen::Vector2d> points;  ///< a polyline
+  double last_seen_s = 0.0;
 };
 
 class SceneMemory {
@@ -30,10 +39,14 @@ class SceneMemory {
   void update(const std::vector<perception::Track>& tracks, double t_s);
   /// Distinct objects of `class_id` seen within [t0, t1] (tracks of one object merged).
   std::vector<SeenObject> seenBetween(int class_id, double t0_s, double t1_s) const;
+  /// The ways walked by moving objects of `class_id` last seen at or after `since_s`.
+  std::vector<Walkway> walkways(int class_id, double since_s) const;
 
   double same_place_m = 1.0;  ///< a track starting this close to where another's velocity led ...
   double spread_mps = 0.5;    ///< ... (plus this much per second of gap) continues it
   double same_spot_m = 0.35;  ///< a track seen beside another, starting this close to it, is it
+  double trail_step_m = 0.25;
+  static constexpr std::size_t kTrailPoints = 200;
 
  private:
   std::vector<SeenObject> objects_;  ///< one per track id

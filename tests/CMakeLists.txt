@@ -59,6 +59,7 @@ target_link_libraries(skills_tests PRIVATE sf_skills sf_sim_vehicle)
 # The executor over FakeVehicle: skills and the vehicle interface, no simulator.
 safeflight_test(skills_sequencing_tests
   skills/executor_sequencing_test.cpp
+  skills/ground_guard_test.cpp
   skills/scene_memory_test.cpp)
 target_link_libraries(skills_sequencing_tests PRIVATE sf_skills)
 

@@ -127,9 +127,12 @@ bool Autopilot::evade(double t, const VehicleState& state) {
     const double a = k * std::numbers::pi / 4;
     const Eigen::Vector3d p =
         state.position_m + params_.evade_radius_m * Eigen::Vector3d(std::cos(a), std::sin(a), 0);
-    if (!geofence_.contains(p) ||
-        perception_.localMap().distance(p) < lim.radius_m + lim.static_margin_m)
-      continue;
+    // The geofence's edge is often a wall not seen yet (escapes go sideways and
+    // back, out of the view): an escape keeps the wall clearance from it too.
+    const double keep = lim.radius_m + lim.static_margin_m;
+    const geometry::Aabb inside{geofence_.min + Eigen::Vector3d(keep, keep, 0.0),
+                                geofence_.max - Eigen::Vector3d(keep, keep, 0.0)};
+    if (!inside.contains(p) || perception_.localMap().distance(p) < keep) continue;
     double c = 1e9;
     for (const perception::Track* tr : moving)
       for (double tau = 0; tau <= 2.0; tau += 0.25)

@@ -230,6 +230,12 @@ struct Flown {
         return &e;
     return nullptr;
   }
+  /// Every message, one per line (for a failure's explanation).
+  std::string said() const {
+    std::string out;
+    for (const auto& e : events) out += e.type + ": " + e.message + "\n";
+    return out;
+  }
 };
 
 /// Ticks for `seconds` of simulated time, calling `at` with the time since the start.
@@ -332,7 +338,7 @@ TEST(Failsafe, BatteryLowReturnsHomeAndLandsThenRefusesToFly) {
   ASSERT_NE(landed, nullptr);
   EXPECT_NE(landed->message.find("Home"), std::string::npos) << landed->message;
   EXPECT_TRUE(exec.landed());
-  EXPECT_LT((flight.world().uav().position_m - home).head<2>().norm(), 0.4);
+  EXPECT_LT((flight.world().uav().position_m - home).head<2>().norm(), 0.4) << r.said();
   EXPECT_FALSE(flight.collided());
   // Below the threshold nothing takes off; landing-only scripts are allowed.
   EXPECT_NE(exec.whyNotReady().find("battery"), std::string::npos);
