@@ -22,6 +22,7 @@ add_library(sf_app
   benchmarks/render_bench.cpp
   benchmarks/tracking_bench.cpp
   benchmarks/planner_benches.cpp
+  benchmarks/missions_bench.cpp
   benchmarks/chat_bench.cpp
   benchmarks/voice_bench.cpp
   benchmarks/load_bench.cpp)

@@ -167,6 +167,24 @@ std::string MissionExecutor::maneuver() const {
   }
 }
 
+const char* MissionExecutor::activity() const {
+  switch (phase_) {
+    case Phase::kTakeoffWait:
+    case Phase::kClimb:
+    case Phase::kGuard:
+      return "takeoff";
+    case Phase::kFly:
+      return "cruise";
+    case Phase::kLand:
+      return "landing";
+    case Phase::kYaw:
+    case Phase::kWait:
+    case Phase::kNone:
+      break;
+  }
+  return landed_ ? "ground" : "in_place";
+}
+
 json MissionExecutor::failsafesJson() const {
   json out = json::array();
   for (int i = 0; i < kFailsafeCount; ++i) {
@@ -435,7 +453,9 @@ void MissionExecutor::chooseTouchdown() {
   q.geofence = world_.geofence;
   q.fence_margin_m = world_.geofence_margin_m;
   const TouchdownChoice c = skills::chooseTouchdown(
-      q, vehicle_.tracks(), memory_.walkways(perception::kClassPerson, t - g.walkway_memory_s),
+      q, vehicle_.tracks(),
+      landing_.ignore_walkways ? std::vector<Walkway>{}
+                               : memory_.walkways(perception::kClassPerson, t - g.walkway_memory_s),
       vehicle_.localMap(), g);
   if (!c.point) {
     if (!landing_.said_waiting)
@@ -470,6 +490,7 @@ void MissionExecutor::chooseTouchdown() {
     const double z = std::max(s.position_m.z(), world_.min_altitude_m);
     vehicle_.setGoal(Eigen::Vector3d(c.point->x(), c.point->y(), z));
     landing_.stage = LandStage::kApproach;
+    landing_.approach_until_s = t + 5.0 + (*c.point - here).norm() / 0.3;
     return;
   }
   // Right above it: down, watched.
@@ -506,7 +527,18 @@ bool MissionExecutor::updateLanding() {
                            (s.position_m.head<2>() - landing_.touchdown).norm() < 0.6;
         if (!still) landing_.still_since_s = -1.0;
         if (still && landing_.still_since_s < 0.0) landing_.still_since_s = t;
-        if (!still || t - landing_.still_since_s < 1.0) return false;
+        // A point the planner does not reach in good time (braking, or
+        // hovering short of it): where the vehicle is will do, unless a
+        // person is predicted there; the ways people walked are given up.
+        const bool late = landing_.stage == LandStage::kApproach && t > landing_.approach_until_s;
+        if (late) {
+          landing_.ignore_walkways = true;
+          emit("landing_moved", "I cannot get to (" + f1(landing_.touchdown.x()) + ", " +
+                                    f1(landing_.touchdown.y()) +
+                                    "): landing nearer, where no one is predicted.");
+        } else if (!still || t - landing_.still_since_s < 1.0) {
+          return false;
+        }
         landing_.wanted = s.position_m.head<2>();
       }
       if (landing_.stage == LandStage::kRetreat && !landing_.failsafe &&
@@ -543,6 +575,55 @@ bool MissionExecutor::updateLanding() {
   vehicle_.setArmed(false);
   hoverHere();  // on the floor
   return true;
+}
+
+void MissionExecutor::startInPlace(const Step& st) {
+  const json& a = st.args;
+  const auto s = vehicle_.state();
+  if (st.skill == "turn") {
+    const double delta = a.contains("yaw_deg")
+                             ? a["yaw_deg"].get<double>() * kDeg
+                             : std::remainder(a["heading_deg"].get<double>() * kDeg - s.yaw_rad,
+                                              2 * std::numbers::pi);
+    startYaw(delta);
+  } else if (st.skill == "hover") {
+    hoverHere();
+    wait_until_s_ = vehicle_.time() + a["duration_s"].get<double>();
+    phase_ = Phase::kWait;
+  } else if (st.skill == "scan") {
+    scan_start_s_ = vehicle_.time();
+    scan_end_s_ = -1.0;
+    startYaw(a["sweep_deg"].get<double>() * kDeg);
+  }
+}
+
+std::optional<Eigen::Vector3d> MissionExecutor::standAside(const Step& st) {
+  const GroundParams& g = params_.ground;
+  const double t = vehicle_.time();
+  const auto walkways = memory_.walkways(perception::kClassPerson, t - g.walkway_memory_s);
+  const auto s = vehicle_.state();
+  if (walkways.empty() ||
+      walkwayDistance(s.position_m.head<2>(), walkways, g.walkway_extend_m) >= g.walkway_clear_m)
+    return std::nullopt;
+  TouchdownQuery q;
+  q.asked = q.wanted = s.position_m.head<2>();
+  q.here = s.position_m;
+  q.t_s = t;
+  VehicleSnapshot v = snapshot();
+  q.descent_s = std::min(10.0, expectedDuration(st, world_, v));
+  q.geofence = world_.geofence;
+  q.fence_margin_m = world_.geofence_margin_m;
+  GroundParams near = g;
+  near.land_search_radius_m = std::min(g.land_search_radius_m, 2.0);
+  const TouchdownChoice c =
+      skills::chooseTouchdown(q, vehicle_.tracks(), walkways, vehicle_.localMap(), near);
+  if (!c.point || (*c.point - s.position_m.head<2>()).norm() < 0.3) return std::nullopt;
+  const Eigen::Vector3d to(c.point->x(), c.point->y(), s.position_m.z());
+  emit("standing_aside",
+       "First " + f1((to - s.position_m).norm()) + " m aside to (" + f1(to.x()) + ", " +
+           f1(to.y()) + "), off the way people were seen walking.",
+       {{"x_m", to.x()}, {"y_m", to.y()}, {"reason", c.why_not_wanted}});
+  return to;
 }
 
 void MissionExecutor::instantSkill(const Step& st) {
@@ -602,6 +683,7 @@ void MissionExecutor::startStep() {
   phase_ = Phase::kNone;
   legs_.clear();
   land_after_legs_ = false;
+  in_place_after_legs_ = false;
   const json& a = st.args;
   const bool needs_air =
       st.skill != "takeoff" && st.skill != "detect" && st.skill != "count" && st.skill != "report";
@@ -637,20 +719,15 @@ void MissionExecutor::startStep() {
   } else if (st.skill == "return_home") {
     legs_ = {Eigen::Vector3d(home_.x(), home_.y(), s.position_m.z())};
     land_after_legs_ = true;
-  } else if (st.skill == "turn") {
-    const double delta = a.contains("yaw_deg")
-                             ? a["yaw_deg"].get<double>() * kDeg
-                             : std::remainder(a["heading_deg"].get<double>() * kDeg - s.yaw_rad,
-                                              2 * std::numbers::pi);
-    startYaw(delta);
-  } else if (st.skill == "hover") {
-    hoverHere();
-    wait_until_s_ = vehicle_.time() + a["duration_s"].get<double>();
-    phase_ = Phase::kWait;
-  } else if (st.skill == "scan") {
-    scan_start_s_ = vehicle_.time();
-    scan_end_s_ = -1.0;
-    startYaw(a["sweep_deg"].get<double>() * kDeg);
+  } else if (st.skill == "turn" || st.skill == "hover" || st.skill == "scan") {
+    // Busy in place, the camera looks where the step says: first out of the
+    // way people were seen walking, so that nobody walks into it unseen.
+    if (const auto aside = standAside(st)) {
+      legs_ = {*aside};
+      in_place_after_legs_ = true;
+    } else {
+      startInPlace(st);
+    }
   } else {
     instantSkill(st);
   }
@@ -699,6 +776,9 @@ bool MissionExecutor::updateMotion() {
         startFly(legs_.front(), leg_speed_);
       } else if (land_after_legs_) {
         startLanding(/*failsafe=*/maneuver_ != Maneuver::kNone);
+      } else if (in_place_after_legs_ && running()) {
+        in_place_after_legs_ = false;
+        startInPlace(steps_[static_cast<std::size_t>(step_)]);
       } else {
         hoverHere();
         return true;

@@ -119,6 +119,11 @@ class MissionExecutor {
   nlohmann::json failsafesJson() const;
   /// Paused by a failsafe (sensor dropout): holding until it clears.
   bool paused() const { return paused_; }
+  /// The phase of flight now: "ground", "takeoff" (waiting, climbing, or out
+  /// of a person's way during the climb), "cruise" (flying to a target or
+  /// home), "in_place" (hovering, turning, scanning, between steps) or
+  /// "landing" (choosing the point, going to it, descending, aborted).
+  const char* activity() const;
 
  private:
   /// kTakeoffWait: on the ground until the way up is clear; kGuard: a climb
@@ -151,6 +156,11 @@ class MissionExecutor {
   bool updateClimb();
   bool updateYaw();
   void startTakeoff(double altitude_m);
+  /// Starts a turn, hover or scan where the vehicle is.
+  void startInPlace(const Step& st);
+  /// Where to move first before a step in place, off the ways people were seen
+  /// walking (said); none when here is off them or nothing clearer is near.
+  std::optional<Eigen::Vector3d> standAside(const Step& st);
   bool updateTakeoffWait();
   bool updateGuard();
   /// A landing, by a step (`failsafe` false: it may give up) or a failsafe.
@@ -198,6 +208,7 @@ class MissionExecutor {
   std::vector<Eigen::Vector3d> legs_;  ///< remaining targets of goto/move/fly_path/return_home
   double leg_speed_ = 0.0;
   bool land_after_legs_ = false;
+  bool in_place_after_legs_ = false;  ///< the legs stand aside; the step in place follows
   double wait_until_s_ = 0.0;
   double waiting_since_s_ = -1.0;  ///< take-off or landing held back by people since
   double clear_since_s_ = -1.0;    ///< guarding: the column clear since
@@ -211,7 +222,9 @@ class MissionExecutor {
     bool said_waiting = false;
     bool said_moved = false;
     double next_choice_s = 0.0;
-    double still_since_s = -1.0;  ///< approaching: slow and near since
+    double still_since_s = -1.0;    ///< approaching: slow and near since
+    double approach_until_s = 0.0;  ///< approaching: given up after this
+    bool ignore_walkways = false;   ///< a point off them could not be reached
   } landing_;
   double scan_start_s_ = -1.0, scan_end_s_ = -1.0;  ///< the last completed scan
 };

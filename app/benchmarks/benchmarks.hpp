@@ -18,6 +18,7 @@ int cycleBench(const Args& args);        ///< perception and planning time per c
 int chatLatencyBench(const Args& args);  ///< POST /api/v1/chat to the first feedback
 int voiceBench(const Args& args);        ///< the offline recognizer on synthesized commands
 int loadBench(const Args& args);         ///< concurrent REST clients during a mission
+int missionsBench(const Args& args);     ///< whole missions, every phase, every scene
 
 /// Every benchmark, in the order `make bench` and --help list them.
 std::span<const Command> benchmarks();

@@ -16,6 +16,8 @@ std::span<const Command> benchmarks() {
       {"max-speed", "paper Table 2: fastest pedestrian avoided, full planner vs static baseline",
        maxSpeedBench},
       {"scenes", "paper Table 3: collision / freezing / success in Scenes I and II", scenesBench},
+      {"missions", "whole missions in every scene: success, collisions and clearance by phase",
+       missionsBench},
       {"cycle", "time of one perception step and one planning cycle", cycleBench},
       {"chat-latency", "POST /api/v1/chat to the first streamed feedback, builtin provider",
        chatLatencyBench},

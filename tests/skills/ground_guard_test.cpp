@@ -326,3 +326,33 @@ TEST(GroundPhases, ALandingStepGivesUpAfterItsAttemptsHoveringHigh) {
 
 }  // namespace
 }  // namespace sf::skills
+
+namespace sf::skills {
+namespace {
+
+TEST(GroundPhases, AScanStartsOffTheWayAPersonWasSeenWalking) {
+  FakeVehicle v(site(), {0, 0, 0});
+  MissionExecutor exec(v);
+  ASSERT_TRUE(exec.start("m", stepsOf(R"({"version": 1, "steps": [{"skill": "takeoff"},
+      {"skill": "hover", "duration_s": 8}, {"skill": "scan", "sweep_deg": 90}]})",
+                                      exec)));
+  double scan_y = 0.0;
+  const Flown r = fly(exec, v, 60.0, [&](double t) {
+    // During the hover a walker crosses under the vehicle along y = 0, from
+    // x = 6 to x = -6 at 1.5 m/s, and is gone before the scan.
+    if (t > 3.0 && t < 11.0)
+      v.setTracks({person(1, {6.0 - 1.5 * (t - 3.0), 0.0}, {-1.5, 0}, v.time())});
+    else
+      v.setTracks({});
+    if (std::string(exec.activity()) == "in_place" && exec.currentStep() == 2)
+      scan_y = v.state().position_m.y();
+  });
+  EXPECT_EQ(exec.status(), MissionStatus::kSucceeded) << exec.report().reason;
+  const MissionEvent* aside = r.find("standing_aside");
+  ASSERT_NE(aside, nullptr);
+  EXPECT_EQ(aside->skill, "scan");
+  EXPECT_GE(std::abs(scan_y), GroundParams{}.walkway_clear_m - 1e-9);  // scanned off the way
+}
+
+}  // namespace
+}  // namespace sf::skills

@@ -1,0 +1,71 @@
+#pragma once
+// Whole missions as the server runs them: a skill script through the mission
+// executor over a SimVehicle, ticked in lockstep, with the simulator's ground
+// truth kept beside it: clearance to people by phase of flight (take-off,
+// cruise, in place, landing), collisions and the phase they happened in, and
+// how many people the camera had in view against what count and detect said.
+// The generator draws varied missions from a seed (`safeflight bench missions`).
+
+#include "sim/scenario.hpp"
+#include "skills/executor.hpp"
+#include "vehicle/sim_vehicle.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace sf::bench {
+
+/// The phases of flight the outcome is broken down by (MissionExecutor::activity()).
+inline constexpr const char* kMissionPhases[] = {"takeoff", "cruise", "in_place", "landing"};
+
+struct CountCheck {
+  std::string skill;  ///< count or detect
+  int said = 0;       ///< what it reported
+  int in_view = 0;    ///< people the camera had in view over the window it counted
+  int in_scene = 0;   ///< people in the scene
+};
+
+struct MissionOutcome {
+  skills::MissionStatus status = skills::MissionStatus::kIdle;
+  std::string reason;         ///< why it failed (the report's reason)
+  std::string failure_cause;  ///< a short class of the reason (failureCause()); empty on success
+  bool collision = false;     ///< any contact while the mission ran
+  bool collision_static = false;
+  std::string collision_phase;  ///< the phase at the first contact
+  /// The least surface-to-surface distance to a person in each phase flown.
+  std::map<std::string, double> min_clearance_m;
+  std::vector<CountCheck> counts;
+  double duration_s = 0.0;  ///< simulated, from start to the mission's end
+  bool timed_out = false;   ///< still running at the run's limit (then cancelled)
+  bool success() const { return status == skills::MissionStatus::kSucceeded && !collision; }
+  nlohmann::json toJson() const;
+};
+
+struct MissionRunOptions {
+  std::uint64_t seed = 1;
+  vehicle::SimDetectorKind detector = vehicle::SimDetectorKind::kSim;
+  skills::ExecutorParams executor;
+};
+
+/// Flies `script` (validated against the vehicle at the start) in `scene`
+/// from landed at its start. A script that does not validate is an error
+/// (std::invalid_argument with the problems).
+MissionOutcome runMission(const sim::Scenario& scene, const nlohmann::json& script,
+                          const MissionRunOptions& options);
+
+/// A short class of a failed mission's reason: takeoff_blocked, no_landing_place,
+/// landing_aborted, planner, timeout, geofence, battery, other.
+std::string failureCause(const std::string& reason);
+
+/// A varied mission for `scene` drawn from `seed`: a take-off (1.0 to 1.5 m),
+/// one to three steps among goto a landmark, a relative move, a scan (with a
+/// count after it, half the time), a hover, a turn and a detect, then a land
+/// or a return home. It validates against the vehicle landed at the start.
+nlohmann::json randomMission(const sim::Scenario& scene, std::uint64_t seed);
+
+}  // namespace sf::bench
