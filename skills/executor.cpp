@@ -641,15 +641,24 @@ void MissionExecutor::instantSkill(const Step& st) {
                       {"speed_mps", o.velocity_mps.norm()},
                       {"moving", o.moving},
                       {"last_seen_s", o.last_seen_s}});
-    json result = {{"class", cls},
-                   {"count", seen.size()},
-                   {"objects", objs},
-                   {"source", scanned ? "last scan" : "seen during this mission"}};
+    const int fewest = scanned ? memory_.fewestBetween(class_id, scan_start_s_, scan_end_s_)
+                               : memory_.fewestBetween(class_id, report_.started_s, t);
+    json result = {
+        {"class", cls},        {"count", seen.size()},
+        {"count_min", fewest}, {"sure", fewest == static_cast<int>(seen.size())},
+        {"objects", objs},     {"source", scanned ? "last scan" : "seen during this mission"}};
+    // How sure: the tracks could be fewer people when some were never seen at
+    // the same time and one could have walked from one to the other.
+    const std::string doubt =
+        fewest < static_cast<int>(seen.size())
+            ? " (perhaps only " + std::to_string(fewest) +
+                  ": some were never in view at the same time and could be the same person)"
+            : "";
     if (st.args.contains("as")) report_.results[st.args["as"].get<std::string>()] = result;
     std::string text;
     if (st.skill == "count") {
       text = "I count " + countText(seen.size(), cls) +
-             (scanned ? " in the scan." : " so far on this mission.");
+             (scanned ? " in the scan" : " so far on this mission") + doubt + ".";
     } else {
       text = "I see " + countText(seen.size(), cls);
       const auto state = vehicle_.state();
@@ -657,7 +666,7 @@ void MissionExecutor::instantSkill(const Step& st) {
         text += std::string(i ? "; " : ": ") + "one " + relativePlace(seen[i].position_m, state) +
                 " at (" + f1(seen[i].position_m.x()) + ", " + f1(seen[i].position_m.y()) + "), " +
                 (seen[i].moving ? "walking" : "standing");
-      text += ".";
+      text += doubt + ".";
     }
     emit(st.skill == "count" ? "counted" : "detected", text, result);
   } else if (st.skill == "report") {

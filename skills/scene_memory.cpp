@@ -1,6 +1,7 @@
 #include "skills/scene_memory.hpp"
 
 #include <algorithm>
+#include <functional>
 
 namespace sf::skills {
 
@@ -57,8 +58,16 @@ std::vector<SeenObject> SceneMemory::seenBetween(int class_id, double t0, double
       const double apart = (o.first_position_m - predicted).norm();
       // Seen at the same time, two tracks are two objects unless they started on
       // the same spot (a second track for one person: nobody stands inside another).
-      const bool same =
+      bool same =
           gap < 0 ? apart <= same_spot_m : apart <= same_place_m + spread_mps * gap && gap < 10.0;
+      if (!same && gap >= 0 && gap < 10.0) {
+        // Turned back (or round a corner): it starts within a walk's reach of
+        // where p was last seen and walks away from there.
+        const Eigen::Vector2d d = o.first_position_m - p.position_m;
+        const double v = o.velocity_mps.norm();
+        same = d.norm() <= same_place_m + turn_walk_mps * gap &&
+               (d.norm() < same_place_m || (v > 0.3 && d.dot(o.velocity_mps) > 0.5 * d.norm() * v));
+      }
       if (same) {
         if (o.last_seen_s >= p.last_seen_s) {  // the object as last seen
           const int keep_id = p.track_id;
@@ -76,6 +85,53 @@ std::vector<SeenObject> SceneMemory::seenBetween(int class_id, double t0, double
     if (!merged) out.push_back(o);
   }
   return out;
+}
+
+int SceneMemory::fewestBetween(int class_id, double t0, double t1) const {
+  std::vector<const SeenObject*> in;
+  for (const auto& o : objects_)
+    if (o.class_id == class_id && o.last_seen_s >= t0 && o.first_seen_s <= t1) in.push_back(&o);
+  const std::size_t n = in.size();
+  // i -> j: j may be i seen again (never at the same time, within reach).
+  // Tracks seen at the same time are two objects here (a duplicate on one
+  // spot is merged by the likely count, which bounds this one).
+  std::vector<std::vector<int>> next(n);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = 0; j < n; ++j) {
+      if (i == j) continue;
+      const SeenObject& a = *in[i];
+      const SeenObject& b = *in[j];
+      const double gap = b.first_seen_s - a.last_seen_s;
+      const bool later =
+          b.first_seen_s > a.first_seen_s || (b.first_seen_s == a.first_seen_s && j > i);
+      if (!later) continue;
+      if (gap >= 0 &&
+          (b.first_position_m - a.position_m).norm() <= same_place_m + max_walk_mps * gap)
+        next[i].push_back(static_cast<int>(j));
+    }
+  // Minimum path cover of the order = n - maximum matching (augmenting paths).
+  std::vector<int> match_of(n, -1);
+  std::vector<char> used;
+  std::function<bool(int)> augment = [&](int i) {
+    for (int j : next[static_cast<std::size_t>(i)]) {
+      if (used[static_cast<std::size_t>(j)]) continue;
+      used[static_cast<std::size_t>(j)] = 1;
+      if (match_of[static_cast<std::size_t>(j)] < 0 ||
+          augment(match_of[static_cast<std::size_t>(j)])) {
+        match_of[static_cast<std::size_t>(j)] = i;
+        return true;
+      }
+    }
+    return false;
+  };
+  int matched = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    used.assign(n, 0);
+    matched += augment(static_cast<int>(i));
+  }
+  // Never more than the likely count (its duplicates merged on the spot).
+  return std::min(static_cast<int>(n) - matched,
+                  static_cast<int>(seenBetween(class_id, t0, t1).size()));
 }
 
 std::vector<Walkway> SceneMemory::walkways(int class_id, double since_s) const {

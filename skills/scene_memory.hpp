@@ -4,7 +4,9 @@
 // never the simulator's ground truth. A person who leaves the view and comes
 // back gets a new track; a track that starts where an earlier one (no longer
 // seen) was heading counts as the same object, and so does a second track that
-// starts on the very spot of one still seen.
+// starts on the very spot of one still seen, and one that starts walking away
+// from where another was lost, within a walk's reach (a person who turned
+// back). fewestBetween() says how few people the tracks could be at the least.
 
 #include "planner_core/perception/tracker.hpp"
 
@@ -39,12 +41,21 @@ class SceneMemory {
   void update(const std::vector<perception::Track>& tracks, double t_s);
   /// Distinct objects of `class_id` seen within [t0, t1] (tracks of one object merged).
   std::vector<SeenObject> seenBetween(int class_id, double t0_s, double t1_s) const;
+  /// The fewest distinct objects the same tracks could be: tracks never seen at
+  /// the same time, the later starting within reach (max_walk_mps) of where the
+  /// earlier was last seen, may be one object (a minimum path cover of that
+  /// order). seenBetween(...).size() is the likely number, this the lower bound.
+  int fewestBetween(int class_id, double t0_s, double t1_s) const;
   /// The ways walked by moving objects of `class_id` last seen at or after `since_s`.
   std::vector<Walkway> walkways(int class_id, double since_s) const;
 
   double same_place_m = 1.0;  ///< a track starting this close to where another's velocity led ...
   double spread_mps = 0.5;    ///< ... (plus this much per second of gap) continues it
   double same_spot_m = 0.35;  ///< a track seen beside another, starting this close to it, is it
+  /// A track starting where a person who turned back would be: within reach of
+  /// where another was last seen at turn_walk_mps, and walking away from there.
+  double turn_walk_mps = 1.5;
+  double max_walk_mps = 2.5;  ///< the fastest a person is taken to walk (fewestBetween)
   double trail_step_m = 0.25;
   static constexpr std::size_t kTrailPoints = 200;
 

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <set>
+
 namespace sf::skills {
 namespace {
 
@@ -66,6 +68,61 @@ TEST(SceneMemory, ASecondTrackOnTheSameSpotIsTheSamePersonButNeighboursAreTwo) {
   const SceneMemory joined =
       seen({{1, {8, 0}, {-1, 0}, 0.0, 5.0}, {2, {6, 0.6}, {-1, 0}, 2.0, 5.0}}, 6);
   EXPECT_EQ(joined.seenBetween(0, 0, 6).size(), 2u);
+}
+
+TEST(SceneMemory, APersonWhoTurnedBackWhileUnseenIsOnePerson) {
+  // Seen walking -x from x = 8 for 3 s (to x = 5), unseen for 4 s, during which
+  // they walk to x = 3 and turn back; seen again from x = 4 walking +x. Where
+  // their old velocity led (x = 1) is 3 m off: only the turn explains it.
+  const SceneMemory m = seen({{1, {8, 0}, {-1, 0}, 0.0, 3.0}, {2, {4, 0}, {1, 0}, 7.0, 10.0}}, 11);
+  EXPECT_EQ(m.seenBetween(0, 0, 11).size(), 1u);
+  EXPECT_EQ(m.fewestBetween(0, 0, 11), 1);
+  // Starting behind where the first was lost and walking toward it is not a
+  // person who turned back: two (someone else coming), though as few as one
+  // could have done it.
+  const SceneMemory other =
+      seen({{1, {8, 0}, {-1, 0}, 0.0, 3.0}, {2, {8.5, 0}, {-1, 0}, 7.0, 10.0}}, 11);
+  EXPECT_EQ(other.seenBetween(0, 0, 11).size(), 2u);
+  EXPECT_EQ(other.fewestBetween(0, 0, 11), 1);
+}
+
+TEST(SceneMemory, TheFewestPeopleIsAMinimumPathCoverCheckedByBruteForce) {
+  // Five tracks; brute force over every way of grouping them into people
+  // (each group's tracks in time order, consecutive ones never overlapping
+  // and within reach at max_walk_mps) finds the fewest groups.
+  const std::vector<Walk> walks = {{1, {0, 0}, {1, 0}, 0.0, 2.0},
+                                   {2, {10, 0}, {-1, 0}, 1.0, 3.0},
+                                   {3, {3, 0.5}, {0, 1}, 3.0, 4.0},
+                                   {4, {20, 0}, {0, 1}, 4.0, 5.0},
+                                   {5, {8, 0}, {1, 0}, 5.0, 6.0}};
+  const SceneMemory m = seen(walks, 7);
+  const int fewest = m.fewestBetween(0, 0, 7);
+  const double reach = m.max_walk_mps, place = m.same_place_m;
+  auto lastAt = [](const Walk& w) { return w.from + w.v * (w.t1 - w.t0); };
+  // Labels 0..4 per track (group ids); count distinct labels of valid labellings.
+  int best = 99;
+  std::vector<int> label(walks.size(), 0);
+  for (int code = 0; code < 3125; ++code) {
+    int c = code;
+    for (auto& l : label) l = c % 5, c /= 5;
+    bool valid = true;
+    for (std::size_t i = 0; i < walks.size() && valid; ++i)
+      for (std::size_t j = i + 1; j < walks.size() && valid; ++j) {
+        if (label[i] != label[j]) continue;
+        // Within a group, j directly after i unless a track between them (in
+        // time order: the walks are sorted) has the same label.
+        bool direct = true;
+        for (std::size_t k = i + 1; k < j; ++k) direct &= label[k] != label[i];
+        if (!direct) continue;
+        const double gap = walks[j].t0 - walks[i].t1;
+        valid = gap >= 0 && (walks[j].from - lastAt(walks[i])).norm() <= place + reach * gap + 0.05;
+      }
+    if (valid)
+      best = std::min(best, static_cast<int>(std::set<int>(label.begin(), label.end()).size()));
+  }
+  EXPECT_EQ(fewest, std::min(best, static_cast<int>(m.seenBetween(0, 0, 7).size())));
+  EXPECT_LE(fewest, static_cast<int>(m.seenBetween(0, 0, 7).size()));
+  EXPECT_GE(fewest, 2);  // tracks 1 and 2 overlap in time
 }
 
 }  // namespace
