@@ -439,6 +439,40 @@ void MissionExecutor::startLanding(bool failsafe) {
   vehicle_.setManualReference(std::nullopt);
 }
 
+bool MissionExecutor::lookBeforeLanding() {
+  const double t = vehicle_.time();
+  const auto s = vehicle_.state();
+  const GroundParams& g = params_.ground;
+  if (landing_.looked) {
+    if (t >= landing_.look_until_s) return false;
+    const double err = std::remainder(s.yaw_rad - landing_.look_yaw_rad, 2 * std::numbers::pi);
+    if (std::abs(err) > 10.0 * kDeg) return true;
+    landing_.look_until_s = t;  // facing them
+    return false;
+  }
+  landing_.looked = true;
+  const Eigen::Vector2d here = s.position_m.head<2>();
+  // Where each would be now had they walked on (for at most 5 s), the nearest.
+  std::optional<Eigen::Vector2d> nearest;
+  for (const SeenObject& o :
+       memory_.seenBetween(perception::kClassPerson, t - g.look_memory_s, t)) {
+    const Eigen::Vector2d p = o.position_m + o.velocity_mps * std::min(5.0, t - o.last_seen_s);
+    if (!nearest || (p - here).norm() < (*nearest - here).norm()) nearest = p;
+  }
+  if (!nearest) return false;
+  const Eigen::Vector2d d = *nearest - here;
+  if (d.norm() < 0.3) return false;
+  const double yaw = std::atan2(d.y(), d.x());
+  const double half_view = 35.0 * kDeg;  // inside the camera's field of view
+  if (std::abs(std::remainder(yaw - s.yaw_rad, 2 * std::numbers::pi)) < half_view) return false;
+  landing_.look_yaw_rad = yaw;
+  landing_.look_until_s = t + g.look_max_s;
+  vehicle_.setHeading(yaw);
+  emit("landing_looking", "Before landing, looking toward where a person I saw would be now (" +
+                              f1(nearest->x()) + ", " + f1(nearest->y()) + ").");
+  return true;
+}
+
 void MissionExecutor::chooseTouchdown() {
   const double t = vehicle_.time();
   const GroundParams& g = params_.ground;
@@ -514,6 +548,7 @@ bool MissionExecutor::updateLanding() {
   switch (landing_.stage) {
     case LandStage::kChoose:
       extendDeadline();
+      if (lookBeforeLanding()) return false;
       if (t >= landing_.next_choice_s) chooseTouchdown();
       return false;
     case LandStage::kApproach:

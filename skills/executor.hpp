@@ -167,6 +167,9 @@ class MissionExecutor {
   void startLanding(bool failsafe);
   bool updateLanding();
   void chooseTouchdown();
+  /// Before choosing where to land: turns toward the nearest person seen
+  /// lately when they are out of view; true while still turning.
+  bool lookBeforeLanding();
   double descentTime(double z) const { return std::max(0.0, z) / params_.climb_speed_mps; }
   /// While a person holds the vehicle (waiting, guarding, a landing chosen
   /// again), the step's deadline moves on with the clock.
@@ -225,6 +228,9 @@ class MissionExecutor {
     double still_since_s = -1.0;    ///< approaching: slow and near since
     double approach_until_s = 0.0;  ///< approaching: given up after this
     bool ignore_walkways = false;   ///< a point off them could not be reached
+    bool looked = false;            ///< turned toward where people were
+    double look_until_s = -1.0;     ///< turning toward them until the heading is reached or then
+    double look_yaw_rad = 0.0;
   } landing_;
   double scan_start_s_ = -1.0, scan_end_s_ = -1.0;  ///< the last completed scan
 };

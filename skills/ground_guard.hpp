@@ -40,7 +40,14 @@ struct GroundParams {
   double land_watch_s = 4.0;
   double walkway_clear_m = 0.9;
   double walkway_memory_s = 60.0;
-  double walkway_extend_m = 1.5;  ///< a walkway goes on this far past both of its seen ends
+  /// A walkway goes on this far past both of its seen ends (a person's straight
+  /// way seldom ends where the camera stopped seeing it).
+  double walkway_extend_m = 4.0;
+  /// Before choosing where to land, the camera turns toward the nearest person
+  /// seen in the last look_memory_s when they are outside its view (at most
+  /// look_max_s): the descent is watched only where the camera looks.
+  double look_memory_s = 30.0;
+  double look_max_s = 4.0;
   double land_search_radius_m = 3.0;
   double land_search_step_m = 0.5;
   double approach_speed_mps = 0.8;  ///< the way to a point moved to is checked at this speed

@@ -169,10 +169,10 @@ int missionsBench(const Args& args) {
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
 
-  std::fprintf(stderr, "\n%-15s %4s %5s %10s  %-32s %-30s %11s %9s\n", "scene", "runs", "succ",
+  std::fprintf(stderr, "\n%-18s %4s %5s %10s  %-32s %-30s %11s %9s\n", "scene", "runs", "succ",
                "coll (wall)", "min clearance to people, m", "failed by cause", "counts ok",
                "time med");
-  std::fprintf(stderr, "%-15s %4s %5s %10s  %7s %7s %7s %7s\n", "", "", "", "", "takeoff", "cruise",
+  std::fprintf(stderr, "%-18s %4s %5s %10s  %7s %7s %7s %7s\n", "", "", "", "", "takeoff", "cruise",
                "inplace", "landing");
   nlohmann::json jrows = nlohmann::json::array();
   SceneRow all;
@@ -209,7 +209,7 @@ int missionsBench(const Args& args) {
     };
     char counts[32];
     std::snprintf(counts, sizeof counts, "%d / %d", r.counts_right, r.counts);
-    std::fprintf(stderr, "%-15s %4d %5d %5d (%d)   %s %s %s %s  %-30s %11s %7.1f s\n",
+    std::fprintf(stderr, "%-18s %4d %5d %5d (%d)   %s %s %s %s  %-30s %11s %7.1f s\n",
                  r.scene.c_str(), r.missions, r.success, r.collisions, r.collisions_static,
                  clear("takeoff").c_str(), clear("cruise").c_str(), clear("in_place").c_str(),
                  clear("landing").c_str(), causes.c_str(), counts,
