@@ -492,6 +492,22 @@ void MissionExecutor::chooseTouchdown() {
                                : memory_.walkways(perception::kClassPerson, t - g.walkway_memory_s),
       vehicle_.localMap(), g);
   if (!c.point) {
+    // Nowhere to land and someone coming here: wait where they are not coming.
+    if (columnThreat(s.position_m.head<2>(), vehicle_.tracks(), t, 2.0, g))
+      if (const auto away =
+              refuge(q, vehicle_.tracks(),
+                     memory_.walkways(perception::kClassPerson, t - g.walkway_memory_s),
+                     vehicle_.localMap(), 3.0, g)) {
+        emit("evading",
+             "A person is coming: waiting to land at (" + f1(away->x()) + ", " + f1(away->y()) +
+                 "), out of their way.",
+             {{"x_m", away->x()}, {"y_m", away->y()}});
+        vehicle_.setGoal(Eigen::Vector3d(away->x(), away->y(), s.position_m.z()));
+        landing_.touchdown = *away;
+        landing_.stage = LandStage::kApproach;
+        landing_.approach_until_s = t + 5.0 + (*away - s.position_m.head<2>()).norm() / 0.3;
+        return;
+      }
     if (!landing_.said_waiting)
       emit("landing_waiting",
            "Not landing yet: no clear place within " + f1(g.land_search_radius_m) + " m (here " +

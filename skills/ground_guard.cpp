@@ -12,8 +12,29 @@ namespace {
 
 bool counts(const perception::Track& tr, double t, const GroundParams& p) {
   if (tr.class_id != perception::kClassPerson) return false;
-  if (tr.status == perception::TrackStatus::kConfirmed) return true;
-  return tr.status == perception::TrackStatus::kLost && t - tr.last_update_s <= p.lost_track_s;
+  switch (tr.status) {
+    case perception::TrackStatus::kConfirmed:
+      return true;
+    case perception::TrackStatus::kLost:
+      return t - tr.last_update_s <= p.lost_track_s;
+    case perception::TrackStatus::kTentative:
+      return tr.hits >= 2;
+  }
+  return false;
+}
+
+/// Where a counted track is predicted at t + tau, and how far around it the
+/// column must stay clear.
+struct Reach {
+  Eigen::Vector2d at;
+  double keep;
+};
+Reach reachOf(const perception::Track& tr, double t, double tau, const GroundParams& p) {
+  const double age = std::max(0.0, t - tr.last_update_s);
+  const double body = p.clear_radius_m + 0.5 * tr.width_m;
+  if (tr.status == perception::TrackStatus::kTentative)
+    return {tr.kf.position(), body + p.tentative_growth_mps * (tau + age)};
+  return {tr.positionAt(t + tau), body + p.sigma_growth_mps * (tau + age)};
 }
 
 double segmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
@@ -31,10 +52,9 @@ double peopleMargin(const Eigen::Vector2d& xy, const std::vector<perception::Tra
   double margin = 1e9;
   for (const perception::Track& tr : tracks) {
     if (!counts(tr, t, p)) continue;
-    const double age = std::max(0.0, t - tr.last_update_s);
     for (double tau = 0.0; tau <= horizon + 1e-9; tau += 0.1) {
-      const double keep = p.clear_radius_m + 0.5 * tr.width_m + p.sigma_growth_mps * (tau + age);
-      margin = std::min(margin, (tr.positionAt(t + tau) - xy).norm() - keep);
+      const Reach r = reachOf(tr, t, tau, p);
+      margin = std::min(margin, (r.at - xy).norm() - r.keep);
     }
   }
   return margin;
@@ -48,12 +68,11 @@ std::optional<ColumnThreat> columnThreat(const Eigen::Vector2d& xy,
   std::optional<ColumnThreat> first;
   for (const perception::Track& tr : tracks) {
     if (!counts(tr, t, p)) continue;
-    const double age = std::max(0.0, t - tr.last_update_s);
     for (double tau = 0.0; tau <= horizon + 1e-9; tau += 0.1) {
-      const double keep = p.clear_radius_m + 0.5 * tr.width_m + p.sigma_growth_mps * (tau + age);
-      if ((tr.positionAt(t + tau) - xy).norm() >= keep) continue;
+      const Reach r = reachOf(tr, t, tau, p);
+      if ((r.at - xy).norm() >= r.keep) continue;
       if (!first || tau < first->in_s) {
-        const Eigen::Vector2d now = tr.positionAt(t);
+        const Eigen::Vector2d now = reachOf(tr, t, 0.0, p).at;
         first = ColumnThreat{tr.id, now, (now - xy).norm(), tau};
       }
       break;
@@ -145,9 +164,8 @@ TouchdownChoice chooseTouchdown(const TouchdownQuery& query,
       const double tau = s / p.approach_speed_mps;
       for (const perception::Track& tr : tracks) {
         if (!counts(tr, t, p)) continue;
-        const double keep = p.clear_radius_m + 0.5 * tr.width_m +
-                            p.sigma_growth_mps * (tau + std::max(0.0, t - tr.last_update_s));
-        if ((tr.positionAt(t + tau) - q).norm() < keep) return false;
+        const Reach r = reachOf(tr, t, tau, p);
+        if ((r.at - q).norm() < r.keep) return false;
       }
     }
     return true;
@@ -186,6 +204,39 @@ TouchdownChoice chooseTouchdown(const TouchdownQuery& query,
     }
   }
   return out;
+}
+
+std::optional<Eigen::Vector2d> refuge(const TouchdownQuery& q,
+                                      const std::vector<perception::Track>& tracks,
+                                      const std::vector<Walkway>& walkways,
+                                      const perception::LocalMap& map, double horizon,
+                                      const GroundParams& p) {
+  const Eigen::Vector2d from = q.here.head<2>();
+  const double fm = std::max(q.fence_margin_m, p.static_clear_m);
+  auto margin = [&](const Eigen::Vector2d& xy) {
+    return std::min(peopleMargin(xy, tracks, q.t_s, horizon, p),
+                    walkwayDistance(xy, walkways, p.walkway_extend_m) - p.walkway_clear_m);
+  };
+  const double here = margin(from);
+  std::optional<Eigen::Vector2d> best;
+  double best_margin = here + 0.5;
+  for (double r = p.land_search_step_m; r <= p.land_search_radius_m + 1e-9;
+       r += p.land_search_step_m) {
+    const int n = std::max(8, static_cast<int>(std::ceil(2 * std::numbers::pi * r / 0.3)));
+    for (int k = 0; k < n; ++k) {
+      const double a = 2 * std::numbers::pi * k / n;
+      const Eigen::Vector2d xy = from + r * Eigen::Vector2d(std::cos(a), std::sin(a));
+      if (xy.x() < q.geofence.min.x() + fm || xy.x() > q.geofence.max.x() - fm ||
+          xy.y() < q.geofence.min.y() + fm || xy.y() > q.geofence.max.y() - fm)
+        continue;
+      // Farther points must be better by what getting there costs.
+      const double m = margin(xy) - 0.2 * r;
+      if (m <= best_margin || !columnIsFree(xy, q.here.z(), p.static_clear_m, map)) continue;
+      best_margin = m;
+      best = xy;
+    }
+  }
+  return best;
 }
 
 }  // namespace sf::skills

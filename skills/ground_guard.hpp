@@ -26,6 +26,10 @@ struct GroundParams {
   double clear_radius_m = 0.9;
   double sigma_growth_mps = 0.15;  ///< the predicted position's uncertainty, per second ahead
   double lost_track_s = 2.0;  ///< a lost track still counts this long after its last measurement
+  /// A tentative track seen at least twice counts too (a person found again
+  /// after a turn starts tentative), where it is, with its velocity unknown:
+  /// its uncertainty grows this much per second instead.
+  double tentative_growth_mps = 0.6;
   /// Take-off: nobody predicted in the column within the climb plus this ...
   double takeoff_watch_s = 3.0;
   double takeoff_wait_s = 30.0;  ///< ... else wait, up to this long, then the step fails
@@ -74,7 +78,8 @@ struct ColumnThreat {
   double in_s = 0.0;                                     ///< when the prediction enters the column
 };
 
-/// The first person (confirmed track, or lost for less than lost_track_s)
+/// The first person (confirmed track, lost for less than lost_track_s, or
+/// tentative and seen twice)
 /// whose constant-velocity prediction enters the column at `xy` within
 /// [t_s, t_s + horizon_s]; none when it is clear.
 std::optional<ColumnThreat> columnThreat(const Eigen::Vector2d& xy,
@@ -114,6 +119,17 @@ TouchdownChoice chooseTouchdown(const TouchdownQuery& q,
                                 const std::vector<perception::Track>& tracks,
                                 const std::vector<Walkway>& walkways,
                                 const perception::LocalMap& map, const GroundParams& p);
+
+/// Where to wait when no point is clear to land and a person is coming: the
+/// point within the search radius of `q.here` (walls and the geofence kept as
+/// for a moved touchdown) that people's predictions over `horizon_s` and the
+/// ways they walk miss by the most, when that is at least 0.5 m more than
+/// here; none otherwise.
+std::optional<Eigen::Vector2d> refuge(const TouchdownQuery& q,
+                                      const std::vector<perception::Track>& tracks,
+                                      const std::vector<Walkway>& walkways,
+                                      const perception::LocalMap& map, double horizon_s,
+                                      const GroundParams& p);
 
 /// Distance from `xy` to the nearest walkway's polyline, each extended by
 /// `extend_m` beyond its ends along its end directions (people walk on past

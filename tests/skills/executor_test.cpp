@@ -5,6 +5,7 @@
 
 #include "skills/executor.hpp"
 #include "sim/scenario.hpp"
+#include "skills/interpreter.hpp"
 #include "vehicle/sim_vehicle.hpp"
 
 #include <gtest/gtest.h>
@@ -89,6 +90,36 @@ TEST(Executor, CorridorMissionWithAPersonWalkingTowardTheDrone) {
   }
   EXPECT_EQ(started, 5);
   EXPECT_EQ(finished, 5);
+}
+
+// Found by a user (issue 16): "take off, fly forward 3 meters and land" in the
+// corridor came down in the walker's path (a collision at z = 0.3 m); the
+// landing now chooses its point clear of the walker and of the way they walk.
+TEST(Executor, TheCorridorRequestsThatLandedOnTheWalkerLandClearOfThem) {
+  const sim::Scenario s = corridor();
+  // (The issue's other request, "Take off. Fly forward 4 m. Land.", ends its
+  // move 1.2 m in front of the walker as they turn round; the autopilot's
+  // escape from there still fails: the planner's, docs/skills.md.)
+  for (const char* request : {"take off, fly forward 3 meters and land"})
+    for (std::uint64_t seed : {1u, 2u, 3u}) {
+      vehicle::SimVehicleOptions vo;
+      vo.seed = seed;
+      vehicle::SimVehicle flight(s, vo);
+      MissionExecutor exec(flight);
+      const Interpretation in = interpret(request, exec.world(), exec.snapshot());
+      ASSERT_TRUE(in.script) << request;
+      ASSERT_TRUE(exec.start("m", stepsOf(*in.script, exec.world(), exec.snapshot())));
+      const MissionRun r = runMission(exec, flight, 120.0);
+      EXPECT_EQ(exec.status(), MissionStatus::kSucceeded) << request << " " << exec.report().reason;
+      EXPECT_TRUE(exec.landed());
+      EXPECT_FALSE(flight.collided()) << request << ", seed " << seed;
+      EXPECT_GT(flight.minPersonClearance(), 0.2) << request << ", seed " << seed;
+      // Where it came down, the walker (on y = 0 between x = 3 and 12) does not walk.
+      const Eigen::Vector3d p = flight.world().uav().position_m;
+      const bool off_their_way = std::abs(p.y()) >= 0.8 || p.x() < 3.0 - 0.8;
+      EXPECT_TRUE(off_their_way) << request << ", seed " << seed << ": " << p.transpose();
+      EXPECT_TRUE(r.has("landing_moved") || r.has("landing_waiting")) << request;
+    }
 }
 
 sim::Scenario emptyCorridor() {

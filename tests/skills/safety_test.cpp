@@ -374,6 +374,31 @@ TEST(Failsafe, BatteryCriticalLandsWhereItIs) {
   EXPECT_LT(flight.world().uav().position_m.z(), 0.1);
 }
 
+// Battery critical lands where it is only when no person is near: over the
+// walker's way in the corridor, it comes down beside it.
+TEST(Failsafe, BatteryCriticalLandsBesideTheWayAWalkerWalks) {
+  ExecutorParams params;
+  vehicle::SimVehicleOptions vo;
+  params.safety.battery_low_action = FailsafeAction::kReport;
+  params.safety.battery_low_percent = 16.0;
+  vo.battery.initial_percent = 16.6;
+  vo.battery.charge_percent_per_min = 0.0;
+  const sim::Scenario corridor =
+      sim::loadScenario(std::string(SAFEFLIGHT_SOURCE_DIR) + "/scenarios/corridor.json");
+  vehicle::SimVehicle flight(corridor, vo);
+  MissionExecutor exec(flight, params);
+  ASSERT_TRUE(exec.start("m", stepsOf(R"({"version": 1, "steps": [{"skill": "takeoff"},
+      {"skill": "goto", "x_m": 5.0, "y_m": 0.0}, {"skill": "hover", "duration_s": 60}]})",
+                                      flight, exec)));
+  const Flown r = fly(exec, flight, 90.0);
+  const MissionEvent* crit = r.find("failsafe", "battery_critical");
+  ASSERT_NE(crit, nullptr) << r.said();
+  EXPECT_TRUE(exec.landed()) << r.said();
+  EXPECT_FALSE(flight.collided()) << r.said();
+  const Eigen::Vector3d p = flight.world().uav().position_m;
+  EXPECT_GE(std::abs(p.y()), 0.8) << p.transpose() << "\n" << r.said();
+}
+
 TEST(Failsafe, AGustThroughTheCeilingStopsTheMissionAndHoldsBelowTheLimit) {
   vehicle::SimVehicle flight(emptyCorridor());
   MissionExecutor exec(flight);
