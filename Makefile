@@ -63,6 +63,7 @@ bench: build
 	  $(BUILD_DIR)/safeflight eval-predictor --tracks tests/data/pedestrians/$$f.csv --noise $$n; done; done
 	@$(BUILD_DIR)/safeflight bench max-speed --plot $(BUILD_DIR)/max-speed.svg
 	@$(BUILD_DIR)/safeflight bench scenes --plot $(BUILD_DIR)/scenes.svg
+	@$(BUILD_DIR)/safeflight bench missions
 	@$(BUILD_DIR)/safeflight bench cycle
 	@$(BUILD_DIR)/safeflight bench chat-latency
 	@$(BUILD_DIR)/safeflight bench voice

@@ -46,7 +46,7 @@ struct GroundParams {
   double walkway_memory_s = 60.0;
   /// A walkway goes on this far past both of its seen ends (a person's straight
   /// way seldom ends where the camera stopped seeing it).
-  double walkway_extend_m = 4.0;
+  double walkway_extend_m = 1.5;
   /// Before choosing where to land, the camera turns toward the nearest person
   /// seen in the last look_memory_s when they are outside its view (at most
   /// look_max_s): the descent is watched only where the camera looks.
