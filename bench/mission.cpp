@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <map>
 #include <numbers>
 #include <random>
 #include <set>
@@ -46,31 +47,20 @@ std::string failureCause(const std::string& reason) {
 
 namespace {
 
-/// People the camera has in view now: within its range and horizontal field
-/// of view, the line of sight to the body's middle not through a static object.
-std::set<int> peopleInView(const sim::World& world) {
+/// People the camera has in view now: at least kMinPixels of their body in
+/// the last frame's instance mask (the renderer's ground truth: in the field
+/// of view, not hidden behind walls or other people).
+std::set<int> peopleInView(const vehicle::SimVehicle& uav) {
+  constexpr int kMinPixels = 150;
+  const auto& world = uav.world();
+  const auto& mask = uav.lastCapture().object_id;
+  std::map<std::uint16_t, int> pixels;
+  for (const std::uint16_t id : mask.data)
+    if (id) ++pixels[id];
   std::set<int> out;
-  const auto& s = world.scenario();
-  const auto& q = world.uav();
-  const Eigen::Vector3d cam = q.position_m;
-  const double half_fov = 0.5 * s.camera.hfov_deg * std::numbers::pi / 180.0;
-  const auto& people = world.people();
-  for (std::size_t i = 0; i < people.size(); ++i) {
-    const Eigen::Vector3d target(people[i].position_m.x(), people[i].position_m.y(), 1.0);
-    const Eigen::Vector3d d = target - cam;
-    const double range = d.head<2>().norm();
-    if (range > s.camera.max_range_m || range < s.camera.min_range_m) continue;
-    const double bearing =
-        std::remainder(std::atan2(d.y(), d.x()) - q.yaw_rad, 2 * std::numbers::pi);
-    if (std::abs(bearing) > half_fov) continue;
-    bool blocked = false;
-    for (double f = 0.05; f < 1.0 && !blocked; f += 0.1 / std::max(range, 0.1))
-      for (const auto& o : s.statics)
-        if (o.box.contains(cam + f * d)) {
-          blocked = true;
-          break;
-        }
-    if (!blocked) out.insert(static_cast<int>(i));
+  for (std::size_t i = 0; i < world.people().size(); ++i) {
+    const auto it = pixels.find(world.personObjectId(i));
+    if (it != pixels.end() && it->second >= kMinPixels) out.insert(static_cast<int>(i));
   }
   return out;
 }
@@ -118,7 +108,7 @@ MissionOutcome runMission(const sim::Scenario& scene, const json& script,
   while (exec.running() && uav.time() < limit) {
     const std::string phase = exec.activity();
     handle(exec.tick());
-    const auto now = peopleInView(uav.world());
+    const auto now = peopleInView(uav);
     seen_mission.insert(now.begin(), now.end());
     if (scanning) seen_scan_running.insert(now.begin(), now.end());
     if (phase == "ground") continue;  // before take-off or after touchdown: not flying

@@ -26,7 +26,8 @@ inline constexpr const char* kMissionPhases[] = {"takeoff", "cruise", "in_place"
 struct CountCheck {
   std::string skill;  ///< count or detect
   int said = 0;       ///< what it reported
-  int in_view = 0;    ///< people the camera had in view over the window it counted
+  int in_view = 0;    ///< people in the camera's view (150+ pixels of the instance mask) over the
+                      ///< window it counted
   int in_scene = 0;   ///< people in the scene
 };
 

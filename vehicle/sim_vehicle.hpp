@@ -107,6 +107,8 @@ class SimVehicle final : public Vehicle {
   /// The onboard autopilot itself (benchmarks read its timings).
   const autopilot::Autopilot& pilot() const { return *pilot_; }
   sim::Clearance clearance() const { return world_.clearance(); }
+  /// The last camera capture with its ground truth (the instance mask).
+  const sim::CameraCapture& lastCapture() const { return capture_; }
   double minPersonClearance() const { return min_person_clearance_m_; }
   bool collided() const { return collided_; }
 

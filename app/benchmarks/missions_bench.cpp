@@ -238,7 +238,8 @@ int missionsBench(const Args& args) {
   std::fprintf(stderr,
                "collisions by phase:%s\n"
                "(clearance: surface to surface, least over the scene's missions; counts ok: count\n"
-               " and detect said the number of people the camera had in view over their window)\n"
+               " and detect said the number of people the camera had in view over their window:\n"
+               " 150 pixels or more of them in the instance mask of a frame)\n"
                "detector: %s; sim_time / wall_time = %.1f\n",
                phases.empty() ? " none" : phases.c_str(), vehicle::to_string(options.detector),
                sim_s / wall_s);
