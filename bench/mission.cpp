@@ -18,8 +18,11 @@ using nlohmann::json;
 json MissionOutcome::toJson() const {
   json c = json::array();
   for (const auto& k : counts)
-    c.push_back(
-        {{"skill", k.skill}, {"said", k.said}, {"in_view", k.in_view}, {"in_scene", k.in_scene}});
+    c.push_back({{"skill", k.skill},
+                 {"said", k.said},
+                 {"in_view", k.in_view},
+                 {"in_range", k.in_range},
+                 {"in_scene", k.in_scene}});
   return {{"status", skills::to_string(status)},
           {"reason", reason},
           {"failure_cause", failure_cause},
@@ -50,7 +53,7 @@ namespace {
 /// People the camera has in view now: at least kMinPixels of their body in
 /// the last frame's instance mask (the renderer's ground truth: in the field
 /// of view, not hidden behind walls or other people).
-std::set<int> peopleInView(const vehicle::SimVehicle& uav) {
+std::set<int> peopleInView(const vehicle::SimVehicle& uav, double max_range_m = 1e9) {
   constexpr int kMinPixels = 150;
   const auto& world = uav.world();
   const auto& mask = uav.lastCapture().object_id;
@@ -60,7 +63,9 @@ std::set<int> peopleInView(const vehicle::SimVehicle& uav) {
   std::set<int> out;
   for (std::size_t i = 0; i < world.people().size(); ++i) {
     const auto it = pixels.find(world.personObjectId(i));
-    if (it != pixels.end() && it->second >= kMinPixels) out.insert(static_cast<int>(i));
+    const double range = (world.people()[i].position_m - world.uav().position_m.head<2>()).norm();
+    if (it != pixels.end() && it->second >= kMinPixels && range <= max_range_m)
+      out.insert(static_cast<int>(i));
   }
   return out;
 }
@@ -84,21 +89,25 @@ MissionOutcome runMission(const sim::Scenario& scene, const json& script,
   // People in view since the mission started, and during the scan under way
   // or last finished (what count and detect read).
   std::set<int> seen_mission, seen_scan, seen_scan_running;
+  std::set<int> near_mission, near_scan, near_scan_running;  // within the depth range
   bool scanning = false;
   auto handle = [&](const std::vector<skills::MissionEvent>& events) {
     for (const auto& e : events) {
       if (e.type == "step_started" && e.skill == "scan") {
         scanning = true;
         seen_scan_running.clear();
+        near_scan_running.clear();
       } else if (e.type == "step_finished" && e.skill == "scan") {
         scanning = false;
         seen_scan = seen_scan_running;
+        near_scan = near_scan_running;
       } else if (e.type == "counted" || e.type == "detected") {
         CountCheck c;
         c.skill = e.type == "counted" ? "count" : "detect";
         c.said = e.data.value("count", 0);
         const bool from_scan = e.data.value("source", "") == "last scan";
         c.in_view = static_cast<int>((from_scan ? seen_scan : seen_mission).size());
+        c.in_range = static_cast<int>((from_scan ? near_scan : near_mission).size());
         c.in_scene = static_cast<int>(uav.world().people().size());
         out.counts.push_back(c);
       }
@@ -109,8 +118,13 @@ MissionOutcome runMission(const sim::Scenario& scene, const json& script,
     const std::string phase = exec.activity();
     handle(exec.tick());
     const auto now = peopleInView(uav);
+    const auto near = peopleInView(uav, scene.camera.max_range_m);
     seen_mission.insert(now.begin(), now.end());
-    if (scanning) seen_scan_running.insert(now.begin(), now.end());
+    near_mission.insert(near.begin(), near.end());
+    if (scanning) {
+      seen_scan_running.insert(now.begin(), now.end());
+      near_scan_running.insert(near.begin(), near.end());
+    }
     if (phase == "ground") continue;  // before take-off or after touchdown: not flying
     const sim::Clearance c = uav.clearance();
     if (!uav.world().people().empty()) {

@@ -26,9 +26,11 @@ inline constexpr const char* kMissionPhases[] = {"takeoff", "cruise", "in_place"
 struct CountCheck {
   std::string skill;  ///< count or detect
   int said = 0;       ///< what it reported
-  int in_view = 0;    ///< people in the camera's view (150+ pixels of the instance mask) over the
-                      ///< window it counted
-  int in_scene = 0;   ///< people in the scene
+  /// People in the camera's view (150+ pixels of the instance mask) over the
+  /// window it counted, and of those the ones in view within the depth range.
+  int in_view = 0;
+  int in_range = 0;
+  int in_scene = 0;  ///< people in the scene
 };
 
 struct MissionOutcome {

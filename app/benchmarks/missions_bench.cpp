@@ -48,7 +48,7 @@ struct SceneRow {
   int missions = 0, success = 0, collisions = 0, collisions_static = 0, not_understood = 0;
   std::map<std::string, int> failed_by_cause, collisions_by_phase;
   std::map<std::string, double> min_clearance_m;
-  int counts = 0, counts_right = 0;
+  int counts = 0, counts_right = 0, counts_right_in_range = 0;
   double count_abs_error = 0.0;
   std::vector<double> durations_s;
 };
@@ -152,6 +152,7 @@ int missionsBench(const Args& args) {
       for (const auto& c : o.counts) {
         ++row.counts;
         row.counts_right += c.said == c.in_view;
+        row.counts_right_in_range += c.said == c.in_range;
         row.count_abs_error += std::abs(c.said - c.in_view);
       }
       row.durations_s.push_back(o.duration_s);
@@ -170,7 +171,7 @@ int missionsBench(const Args& args) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
 
   std::fprintf(stderr, "\n%-18s %4s %5s %10s  %-32s %-30s %11s %9s\n", "scene", "runs", "succ",
-               "coll (wall)", "min clearance to people, m", "failed by cause", "counts ok",
+               "coll (wall)", "min clearance to people, m", "failed by cause", "counts r|v",
                "time med");
   std::fprintf(stderr, "%-18s %4s %5s %10s  %7s %7s %7s %7s\n", "", "", "", "", "takeoff", "cruise",
                "inplace", "landing");
@@ -191,6 +192,7 @@ int missionsBench(const Args& args) {
     }
     all.counts += r.counts;
     all.counts_right += r.counts_right;
+    all.counts_right_in_range += r.counts_right_in_range;
     all.count_abs_error += r.count_abs_error;
     all.durations_s.insert(all.durations_s.end(), r.durations_s.begin(), r.durations_s.end());
   };
@@ -208,7 +210,8 @@ int missionsBench(const Args& args) {
       return std::string(b);
     };
     char counts[32];
-    std::snprintf(counts, sizeof counts, "%d / %d", r.counts_right, r.counts);
+    std::snprintf(counts, sizeof counts, "%d | %d / %d", r.counts_right_in_range, r.counts_right,
+                  r.counts);
     std::fprintf(stderr, "%-18s %4d %5d %5d (%d)   %s %s %s %s  %-30s %11s %7.1f s\n",
                  r.scene.c_str(), r.missions, r.success, r.collisions, r.collisions_static,
                  clear("takeoff").c_str(), clear("cruise").c_str(), clear("in_place").c_str(),
@@ -225,6 +228,7 @@ int missionsBench(const Args& args) {
                      {"min_clearance_m", r.min_clearance_m},
                      {"counts", r.counts},
                      {"counts_right", r.counts_right},
+                     {"counts_right_in_range", r.counts_right_in_range},
                      {"count_mean_abs_error", r.counts ? r.count_abs_error / r.counts : 0.0},
                      {"mission_time_median_s", bench::quantile(r.durations_s, 0.5)}});
   };
@@ -238,8 +242,9 @@ int missionsBench(const Args& args) {
   std::fprintf(stderr,
                "collisions by phase:%s\n"
                "(clearance: surface to surface, least over the scene's missions; counts ok: count\n"
-               " and detect said the number of people the camera had in view over their window:\n"
-               " 150 pixels or more of them in the instance mask of a frame)\n"
+               " and detect said the number of people the camera had in view over their window,\n"
+               " within its depth range | at any range: 150 pixels or more of them in the\n"
+               " instance mask of a frame)\n"
                "detector: %s; sim_time / wall_time = %.1f\n",
                phases.empty() ? " none" : phases.c_str(), vehicle::to_string(options.detector),
                sim_s / wall_s);
