@@ -4,6 +4,7 @@
 
 #include "server/agent/log.hpp"
 #include "server_fixture.hpp"
+#include "skills/ground_guard.hpp"
 
 namespace sf::server::testing {
 namespace {
@@ -121,7 +122,9 @@ TEST_F(LlmFlow, ChatFliesTheModelsScriptAndStreamsTheReport) {
   EXPECT_NE((*done)["message"].get<std::string>().find("Mission complete"), std::string::npos);
 
   // The record, and the world: landed 3.5 m ahead beside the walker's line
-  // (y = 0), no collision.
+  // (y = 0), no collision. The server's world runs in real time, so where the
+  // walker is when the vehicle comes down depends on the machine: a landing
+  // moved out of their way is said, and stays within the search radius.
   const auto [st, m] = server().get("/api/v1/missions/" + id);
   ASSERT_EQ(st, 200);
   EXPECT_EQ(m["status"], "succeeded");
@@ -131,8 +134,12 @@ TEST_F(LlmFlow, ChatFliesTheModelsScriptAndStreamsTheReport) {
   const Agent::Truth t = server().agent().truth();
   EXPECT_TRUE(t.landed);
   EXPECT_FALSE(t.collided);
-  EXPECT_NEAR(t.position_m.x(), 3.5, 0.4);
-  EXPECT_NEAR(t.position_m.y(), 1.2, 0.4);
+  const double off = (t.position_m.head<2>() - Eigen::Vector2d(3.5, 1.2)).norm();
+  const bool moved = std::count(types.begin(), types.end(), "landing_moved") > 0;
+  if (moved)
+    EXPECT_LT(off, skills::GroundParams{}.land_search_radius_m + 0.4);
+  else
+    EXPECT_LT(off, 0.4);
   EXPECT_LT(t.position_m.z(), 0.1);
 }
 
