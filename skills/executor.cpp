@@ -113,6 +113,7 @@ VehicleSnapshot MissionExecutor::snapshot() const {
   if (landed_) v.position_m.z() = 0.0;
   v.yaw_rad = s.yaw_rad;
   v.home_m = home_;
+  v.battery_pct = vehicle_.battery().percent;
   return v;
 }
 
@@ -683,8 +684,21 @@ void MissionExecutor::instantSkill(const Step& st) {
     const std::string cls = st.args["class"].get<std::string>();
     const int class_id = 0;  // person: the only class the detectors report
     const bool scanned = scan_end_s_ >= report_.started_s && scan_start_s_ >= 0;
-    const auto seen = scanned ? memory_.seenBetween(class_id, scan_start_s_, scan_end_s_)
-                              : memory_.seenBetween(class_id, report_.started_s, t);
+    auto seen = scanned ? memory_.seenBetween(class_id, scan_start_s_, scan_end_s_)
+                        : memory_.seenBetween(class_id, report_.started_s, t);
+    const std::size_t all_seen = seen.size();
+    // Near a place: those last seen within radius_m of it.
+    std::string near_text;
+    if (st.args.contains("near")) {
+      const Landmark* l = world_.findLandmark(st.args["near"].get<std::string>());
+      const double r = st.args["radius_m"].get<double>();
+      if (l) {
+        std::erase_if(seen, [&](const SeenObject& o) {
+          return (o.position_m.head<2>() - l->position_m.head<2>()).norm() > r;
+        });
+        near_text = " within " + f1(r) + " m of " + placeName(l->name);
+      }
+    }
     json objs = json::array();
     for (const auto& o : seen)
       objs.push_back({{"x_m", o.position_m.x()},
@@ -692,8 +706,12 @@ void MissionExecutor::instantSkill(const Step& st) {
                       {"speed_mps", o.velocity_mps.norm()},
                       {"moving", o.moving},
                       {"last_seen_s", o.last_seen_s}});
-    const int fewest = scanned ? memory_.fewestBetween(class_id, scan_start_s_, scan_end_s_)
-                               : memory_.fewestBetween(class_id, report_.started_s, t);
+    const int fewest_all = scanned ? memory_.fewestBetween(class_id, scan_start_s_, scan_end_s_)
+                                   : memory_.fewestBetween(class_id, report_.started_s, t);
+    // Each person seen twice is one track too many: of those kept, at most
+    // that many are doubles.
+    const int fewest =
+        std::max(0, static_cast<int>(seen.size()) - (static_cast<int>(all_seen) - fewest_all));
     json result = {
         {"class", cls},        {"count", seen.size()},
         {"count_min", fewest}, {"sure", fewest == static_cast<int>(seen.size())},
@@ -708,10 +726,10 @@ void MissionExecutor::instantSkill(const Step& st) {
     if (st.args.contains("as")) report_.results[st.args["as"].get<std::string>()] = result;
     std::string text;
     if (st.skill == "count") {
-      text = "I count " + countText(seen.size(), cls) +
+      text = "I count " + countText(seen.size(), cls) + near_text +
              (scanned ? " in the scan" : " so far on this mission") + doubt + ".";
     } else {
-      text = "I see " + countText(seen.size(), cls);
+      text = "I see " + countText(seen.size(), cls) + near_text;
       const auto state = vehicle_.state();
       for (std::size_t i = 0; i < seen.size() && i < 5; ++i)
         text += std::string(i ? "; " : ": ") + "one " + relativePlace(seen[i].position_m, state) +

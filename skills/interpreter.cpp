@@ -1,11 +1,12 @@
 #include "skills/interpreter.hpp"
 
 #include "skills/feedback.hpp"
+#include "skills/lexicon.hpp"
 
 #include <algorithm>
 #include <cctype>
 #include <cmath>
-#include <map>
+#include <functional>
 #include <numbers>
 #include <regex>
 #include <set>
@@ -17,17 +18,7 @@ using nlohmann::json;
 
 namespace {
 
-const std::map<std::string, int> kSmall = {
-    {"zero", 0},     {"one", 1},      {"two", 2},        {"three", 3},     {"four", 4},
-    {"five", 5},     {"six", 6},      {"seven", 7},      {"eight", 8},     {"nine", 9},
-    {"ten", 10},     {"eleven", 11},  {"twelve", 12},    {"thirteen", 13}, {"fourteen", 14},
-    {"fifteen", 15}, {"sixteen", 16}, {"seventeen", 17}, {"eighteen", 18}, {"nineteen", 19}};
-const std::map<std::string, int> kTens = {{"twenty", 20}, {"thirty", 30}, {"forty", 40},
-                                          {"fifty", 50},  {"sixty", 60},  {"seventy", 70},
-                                          {"eighty", 80}, {"ninety", 90}};
-const std::set<std::string> kUnitWords = {"m",       "meter",   "meters", "metre",   "metres",
-                                          "second",  "seconds", "minute", "minutes", "degree",
-                                          "degrees", "foot",    "feet",   "deg",     "s"};
+constexpr double kDeg = std::numbers::pi / 180.0;
 
 std::string fmtNum(double v) {
   std::ostringstream o;
@@ -35,20 +26,51 @@ std::string fmtNum(double v) {
   return o.str();
 }
 
-bool isNumberWord(const std::string& w) {
-  return kSmall.count(w) || kTens.count(w) || w == "hundred";
+double round2(double v) {
+  return std::round(v * 100.0) / 100.0;
 }
 
-/// Number words to digits, in a token list.
+std::vector<std::string> split(const std::string& s) {
+  std::vector<std::string> out;
+  std::istringstream in(s);
+  for (std::string w; in >> w;) out.push_back(w);
+  return out;
+}
+
+std::string join(const std::vector<std::string>& w) {
+  std::string s;
+  for (const auto& x : w) s += (s.empty() ? "" : " ") + x;
+  return s;
+}
+
+std::optional<double> numberOf(const std::string& w) {
+  static const std::regex number(R"(-?\d+(\.\d+)?)");
+  if (w.empty() || !std::regex_match(w, number)) return std::nullopt;
+  return std::stod(w);
+}
+
+bool isNumberWord(const Lexicon& lx, const std::string& w) {
+  return lx.numbers().count(w) || lx.tens().count(w) || w == "hundred";
+}
+
+/// Number words to digits, in a word list ("one and a half" → "1.5").
 std::vector<std::string> numbersToDigits(const std::vector<std::string>& in) {
+  const Lexicon& lx = lexicon();
+  const auto& units = lx.unitWords();
   std::vector<std::string> out;
   for (std::size_t i = 0; i < in.size();) {
     const std::string& w = in[i];
-    if (w == "once" || w == "twice" || w == "thrice") {
-      out.push_back(w == "once" ? "1" : w == "twice" ? "2" : "3");
-      out.push_back("times");
-      ++i;
-      continue;
+    // "twice"; "once" only where it ends a clause ("go forward 1 m once"),
+    // not as "once you have taken off".
+    if (const auto t = lx.times().find(w); t != lx.times().end()) {
+      const bool ends = i + 1 == in.size() || in[i + 1] == "," || in[i + 1] == "and" ||
+                        in[i + 1] == "then" || in[i + 1] == "more";
+      if (w != "once" || ends) {
+        out.push_back(std::to_string(t->second));
+        out.push_back("times");
+        ++i;
+        continue;
+      }
     }
     if (w == "couple" && !out.empty() && out.back() == "a") {
       out.back() = "2";
@@ -65,40 +87,40 @@ std::vector<std::string> numbersToDigits(const std::vector<std::string>& in) {
       i += 2;
       continue;
     }
-    if ((w == "a" || w == "an") && i + 1 < in.size() && kUnitWords.count(in[i + 1]) &&
-        in[i + 1] != "s" && in[i + 1] != "m") {
+    // "a meter", "a minute": one of it ("a m" and "a s" are not units).
+    if ((w == "a" || w == "an") && i + 1 < in.size() && units.count(in[i + 1]) &&
+        in[i + 1].size() > 2) {
       out.push_back("1");
       ++i;
       continue;
     }
-    static const std::regex number(R"(-?\d+(\.\d+)?)");
-    const bool digits = !w.empty() && std::regex_match(w, number);
-    if (!digits && !isNumberWord(w)) {
+    const auto digits = numberOf(w);
+    if (!digits && !isNumberWord(lx, w)) {
       out.push_back(w);
       ++i;
       continue;
     }
     double value = 0.0;
     if (digits) {
-      value = std::stod(w);
+      value = *digits;
       ++i;
     } else {
       int total = 0;
-      while (i < in.size() && isNumberWord(in[i])) {
-        if (kTens.count(in[i]))
-          total += kTens.at(in[i]);
-        else if (kSmall.count(in[i]))
-          total += kSmall.at(in[i]);
+      while (i < in.size() && isNumberWord(lx, in[i])) {
+        if (lx.tens().count(in[i]))
+          total += lx.tens().at(in[i]);
+        else if (lx.numbers().count(in[i]))
+          total += lx.numbers().at(in[i]);
         else
           total = std::max(1, total) * 100;
         ++i;
       }
       value = total;
-      if (i + 1 < in.size() && in[i] == "point" && (kSmall.count(in[i + 1]))) {
+      if (i + 1 < in.size() && in[i] == "point" && lx.numbers().count(in[i + 1])) {
         ++i;
         std::string dec;
-        while (i < in.size() && kSmall.count(in[i]) && kSmall.at(in[i]) < 10)
-          dec += std::to_string(kSmall.at(in[i++]));
+        while (i < in.size() && lx.numbers().count(in[i]) && lx.numbers().at(in[i]) < 10)
+          dec += std::to_string(lx.numbers().at(in[i++]));
         value += std::stod("0." + dec);
       }
     }
@@ -111,34 +133,169 @@ std::vector<std::string> numbersToDigits(const std::vector<std::string>& in) {
   return out;
 }
 
-std::vector<std::string> split(const std::string& s) {
+/// Units after numbers to the base units (m, s, deg, m/s), converted.
+std::vector<std::string> normalizeUnits(const std::vector<std::string>& in) {
+  const auto& units = lexicon().unitWords();
+  static const std::set<std::string> per = {"per", "a", "an", "each", "every"};
   std::vector<std::string> out;
-  std::istringstream in(s);
-  for (std::string w; in >> w;) out.push_back(w);
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    const auto u = units.find(in[i]);
+    if (u == units.end()) {
+      out.push_back(in[i]);
+      continue;
+    }
+    Unit unit = u->second;
+    std::size_t used = 1;
+    // "meters per second", "m a second": a speed.
+    if (unit.base == "m" && i + 2 < in.size() && per.count(in[i + 1]) && units.count(in[i + 2]) &&
+        units.at(in[i + 2]).name == "s") {
+      unit = {"m/s", unit.scale, "m/s"};
+      used = 3;
+    }
+    const auto value = out.empty() ? std::nullopt : numberOf(out.back());
+    if (value) out.back() = fmtNum(*value * unit.scale);
+    out.push_back(value ? unit.base : unit.name);
+    i += used - 1;
+  }
   return out;
 }
 
-std::string join(const std::vector<std::string>& w, std::size_t from = 0,
-                 std::size_t to = std::string::npos) {
-  std::string s;
-  for (std::size_t i = from; i < std::min(to, w.size()); ++i) s += (s.empty() ? "" : " ") + w[i];
-  return s;
+std::string replaceAll(const std::string& s, const std::regex& re, const std::string& with) {
+  return std::regex_replace(s, re, with);
 }
 
-std::string replaceAll(std::string s, const std::regex& re, const std::string& with) {
-  return std::regex_replace(s, re, with);
+// ------------------------------------------------------------- the grammar
+
+/// A clause: the tokens of one request part, fillers left out.
+using Tokens = std::vector<Token>;
+
+/// Matches a rule's pattern against a whole clause. Elements, space separated:
+/// "@go" (a concept), "%" (any direction, captured), "%left", "?where", "#"
+/// (any shape, captured), "$" (a speed), "N" (a number, captured), "W" (any one
+/// token, captured), "word", "a|b" (either word), "[x]" (x optional), "*" (the
+/// rest, captured, maybe empty) and "+" (the rest, at least one token).
+class Pattern {
+ public:
+  explicit Pattern(const std::string& p) : el_(split(p)) {}
+  bool match(const Tokens& t, std::vector<std::string>& caps) const {
+    caps.clear();
+    return at(t, 0, 0, caps);
+  }
+
+ private:
+  static bool one(const std::string& e, const Token& tok, std::vector<std::string>& caps) {
+    if (e == "N") {
+      if (!tok.kind.empty() || !numberOf(tok.name)) return false;
+      caps.push_back(tok.name);
+      return true;
+    }
+    if (e == "W") {
+      caps.push_back(tok.said);
+      return true;
+    }
+    if (e.find('|') != std::string::npos) {
+      std::istringstream in(e);
+      for (std::string alt; std::getline(in, alt, '|');)
+        if (one(alt, tok, caps)) return true;
+      return false;
+    }
+    const char k = e[0];
+    if (k == '@' || k == '%' || k == '?' || k == '#' || k == '$') {
+      if (tok.kind != std::string(1, k)) return false;
+      if (e.size() == 1) {
+        caps.push_back(tok.name);
+        return true;
+      }
+      return tok.name == e.substr(1);
+    }
+    return tok.kind.empty() && tok.name == e;
+  }
+  bool at(const Tokens& t, std::size_t ti, std::size_t ei, std::vector<std::string>& caps) const {
+    if (ei == el_.size()) return ti == t.size();
+    const std::string& e = el_[ei];
+    if (e == "*" || e == "+") {
+      if (e == "+" && ti >= t.size()) return false;
+      std::string rest;
+      for (std::size_t k = ti; k < t.size(); ++k) rest += (rest.empty() ? "" : " ") + t[k].said;
+      caps.push_back(rest);
+      return true;
+    }
+    const std::size_t mark = caps.size();
+    if (e.size() > 2 && e.front() == '[' && e.back() == ']') {
+      if (ti < t.size() && one(e.substr(1, e.size() - 2), t[ti], caps) &&
+          at(t, ti + 1, ei + 1, caps))
+        return true;
+      caps.resize(mark);
+      return at(t, ti, ei + 1, caps);
+    }
+    if (ti < t.size() && one(e, t[ti], caps) && at(t, ti + 1, ei + 1, caps)) return true;
+    caps.resize(mark);
+    return false;
+  }
+  std::vector<std::string> el_;
+};
+
+std::vector<std::string> wordsOf(const std::string& s) {
+  std::string t = s;
+  for (char& c : t)
+    if (c == '_' || c == ',' || c == '.') c = ' ';
+  return split(t);
+}
+
+std::string headingText(double yaw_rad) {
+  const double d = std::remainder(yaw_rad / kDeg, 360.0);
+  if (std::abs(d) < 1.0) return "+x";
+  if (std::abs(d - 90.0) < 1.0) return "+y";
+  if (std::abs(std::abs(d) - 180.0) < 1.0) return "-x";
+  if (std::abs(d + 90.0) < 1.0) return "-y";
+  return "heading " + fmtNum(std::round(d)) + "°";
 }
 
 struct Builder {
   const WorldInfo& world;
-  VehicleSnapshot v;
+  VehicleSnapshot v;            ///< the dry run: where the vehicle is as the steps go on
+  const VehicleSnapshot start;  ///< where it was when asked
   json steps = json::array();
   std::string problem;  ///< why a clause could not be read
-  bool stop = false, help = false;
+  std::vector<std::string> notes;
+  std::string answer;  ///< a question answered in words
+  bool stop = false, help = false, is_question = false;
   int counter = 0;
+  double speed = 0.0;
+  std::vector<double> move_frames;  ///< the headings "forward" was taken in, in order
+
+  Builder(const WorldInfo& w, const VehicleSnapshot& s) : world(w), v(s), start(s) {}
+
+  static bool needsFlight(const std::string& skill) {
+    return skill == "goto" || skill == "move" || skill == "turn" || skill == "hover" ||
+           skill == "scan" || skill == "fly_path" || skill == "return_home";
+  }
+
+  /// A motion asked for while landed takes off first, at the default height.
+  void ensureFlying() {
+    if (v.flying) return;
+    notes.push_back("I am on the ground, so I will take off first");
+    add({{"skill", "takeoff"}});
+  }
 
   void add(json step) {
-    Step st{step["skill"].get<std::string>(), step, ""};
+    const std::string skill = step["skill"].get<std::string>();
+    if (skill == "takeoff" && v.flying) {
+      notes.push_back("I am already flying, at " + fmtNum(round2(v.position_m.z())) + " m");
+      return;
+    }
+    // "come back and land": return_home lands.
+    if (skill == "land" && !steps.empty() && steps.back().value("skill", "") == "return_home")
+      return;
+    if (skill == "land" && !v.flying) {
+      notes.push_back("I am already on the ground");
+      return;
+    }
+    if (needsFlight(skill)) ensureFlying();
+    if ((skill == "move" || skill == "fly_path") && speed > 0 && !step.contains("speed_mps"))
+      step["speed_mps"] = speed;
+    if (skill == "goto" && speed > 0) step["speed_mps"] = speed;
+    Step st{skill, step, ""};
     st.args.erase("skill");
     // Defaults the dry run needs.
     if (st.skill == "fly_path" && !st.args.contains("loop")) st.args["loop"] = 1;
@@ -153,35 +310,51 @@ struct Builder {
     steps.push_back(std::move(step));
   }
 
-  /// A named place from words ("the end of the corridor", "behind the wall").
-  const Landmark* place(const std::string& phrase, std::string* said) {
-    static const std::set<std::string> filler = {"the",    "a",   "an",    "of",    "to",   "at",
-                                                 "please", "now", "point", "place", "area", "its"};
-    auto words = [&](const std::string& s) {
-      std::string t = s;
-      for (char& c : t)
-        if (c == '_' || c == '\'') c = ' ';
-      std::set<std::string> ws;
-      for (const auto& w : split(t))
-        if (!filler.count(w)) ws.insert(w);
-      return ws;
-    };
-    const auto want = words(phrase);
+  /// A named place from words ("the end of the corridor", "the far side of
+  /// the hall"): the landmark whose name, or else name and description, holds
+  /// every place word said (docs/interpreter.md).
+  const Landmark* place(const std::string& phrase, std::string* said, bool* ambiguous = nullptr) {
+    const Lexicon& lx = lexicon();
     *said = phrase;
+    std::vector<std::string> ws = wordsOf(phrase);
+    static const std::set<std::string> lead = {
+        "near",    "next",   "beside", "close", "by", "around", "to",   "at",
+        "towards", "toward", "into",   "over",  "in", "up",     "down", "along"};
+    while (!ws.empty() && lead.count(ws.front())) ws.erase(ws.begin());
+    if (ws.size() >= 2 && ws[0] == "front" && ws[1] == "of") ws.erase(ws.begin(), ws.begin() + 2);
+    const auto want_v = lx.placeWords(ws);
+    const std::set<std::string> want(want_v.begin(), want_v.end());
     if (want.empty()) return nullptr;
-    const Landmark* exact = nullptr;
-    std::vector<const Landmark*> partial;
+    struct Score {
+      bool exact = false, covered = false, named = false;
+      std::size_t shared = 0;
+      auto key() const { return std::make_tuple(exact, covered, named, shared); }
+    };
+    const Landmark* best = nullptr;
+    Score best_score;
+    bool tie = false;
     for (const auto& l : world.landmarks) {
-      const auto have = words(l.name);
-      if (have == want)
-        exact = &l;
-      else if (std::includes(have.begin(), have.end(), want.begin(), want.end()) ||
-               std::includes(want.begin(), want.end(), have.begin(), have.end()))
-        partial.push_back(&l);
+      const auto n_v = lx.placeWords(wordsOf(l.name));
+      const std::set<std::string> name(n_v.begin(), n_v.end());
+      auto d_v = lx.placeWords(wordsOf(l.description));
+      std::set<std::string> all(d_v.begin(), d_v.end());
+      all.insert(name.begin(), name.end());
+      Score s;
+      s.exact = name == want;
+      s.covered = std::includes(all.begin(), all.end(), want.begin(), want.end());
+      s.named = !name.empty() && std::includes(want.begin(), want.end(), name.begin(), name.end());
+      for (const auto& w : want) s.shared += name.count(w);
+      if (!s.covered && !s.named) continue;
+      if (!best || s.key() > best_score.key()) {
+        best = &l;
+        best_score = s;
+        tie = false;
+      } else if (s.key() == best_score.key()) {
+        tie = true;
+      }
     }
-    if (exact) return exact;
-    if (partial.size() == 1) return partial.front();
-    return nullptr;
+    if (ambiguous) *ambiguous = tie;
+    return tie ? nullptr : best;
   }
 
   std::string knownPlaces() const {
@@ -195,8 +368,20 @@ struct Builder {
     return s;
   }
 
-  /// Coordinates ("xyz 3 1 1.5", "x 3 y 1", "3 1") → goto fields.
-  bool coordinates(const std::string& phrase, json& step) {
+  bool unknownPlace(const std::string& said) {
+    bool ambiguous = false;
+    std::string dummy;
+    place(said, &dummy, &ambiguous);
+    problem = ambiguous
+                  ? "\"" + said + "\" could be more than one place here: " + knownPlaces() +
+                        ". Which one?"
+                  : "I don't know a place called \"" + said + "\" here. The places I know are " +
+                        knownPlaces() + ", or give coordinates like \"fly to 3, 1\".";
+    return false;
+  }
+
+  /// Coordinates ("xyz 3 1 1.5", "x 3 y 1") → goto fields.
+  static bool coordinates(const std::string& phrase, json& step) {
     std::smatch m;
     static const std::regex xyz(
         R"(^(?:xyz |coordinates? |position |point )?(-?[\d.]+) (-?[\d.]+)(?: (-?[\d.]+))?(?: m)?$)");
@@ -211,310 +396,476 @@ struct Builder {
     return false;
   }
 
-  void gotoPhrase(std::string phrase, double speed) {
-    json step = {{"skill", "goto"}};
-    if (speed > 0) step["speed_mps"] = speed;
-    if (coordinates(phrase, step)) return add(step);
+  /// Where the request began, at a flying height: "go back to where you started".
+  json origin() const {
+    const double z = start.flying ? start.position_m.z() : std::max(1.2, world.min_altitude_m);
+    return {{"x_m", round2(start.position_m.x())},
+            {"y_m", round2(start.position_m.y())},
+            {"z_m", round2(z)}};
+  }
+
+  /// A target: coordinates, a landmark, where the request began, or home.
+  bool target(const std::string& phrase, json& step) {
+    if (coordinates(phrase, step)) return true;
+    const Tokens t = lexicon().tokens(split(phrase));
+    if (std::any_of(t.begin(), t.end(), [](const Token& k) { return k.is("@", "origin"); })) {
+      step.update(origin());
+      return true;
+    }
     std::string said;
     if (const Landmark* l = place(phrase, &said)) {
       step["landmark"] = l->name;
-      return add(step);
+      return true;
     }
-    problem = "I don't know a place called \"" + said + "\" here. The places I know are " +
-              knownPlaces() + ", or give coordinates like \"fly to 3, 1\".";
+    return unknownPlace(said);
   }
 
-  void countAndReport(const std::string& where_text) {
+  bool gotoPhrase(const std::string& phrase) {
+    static const std::set<std::string> home = {"home", "base", "launch", "the base", "your base"};
+    if (home.count(phrase) && !world.findLandmark("home")) {
+      add({{"skill", "return_home"}});
+      return true;
+    }
+    json step = {{"skill", "goto"}};
+    if (!target(phrase, step)) return false;
+    add(step);
+    return true;
+  }
+
+  void move(const std::string& dir, double distance) {
+    json s = {{"skill", "move"}, {"direction", dir}, {"distance_m", distance}};
+    ensureFlying();
+    if (dir != "up" && dir != "down") {
+      const double h = std::round(std::remainder(v.yaw_rad / kDeg, 360.0) * 10.0) / 10.0;
+      s["heading_deg"] = h == -180.0 ? 180.0 : h;
+      move_frames.push_back(v.yaw_rad);
+    }
+    add(s);
+  }
+
+  /// A shape as a waypoint polygon from here, drawn forward then to the left
+  /// (or right), ending where it began.
+  void shape(const std::vector<Eigen::Vector2d>& corners, bool right, int loops) {
+    ensureFlying();
+    const Eigen::Vector3d p0 = v.position_m;
+    const Eigen::Vector3d fwd(std::cos(v.yaw_rad), std::sin(v.yaw_rad), 0.0);
+    const Eigen::Vector3d left = (right ? -1.0 : 1.0) * Eigen::Vector3d(-fwd.y(), fwd.x(), 0.0);
+    json wps = json::array();
+    for (const Eigen::Vector2d& c : corners) {
+      const Eigen::Vector3d p = p0 + c.x() * fwd + c.y() * left;
+      wps.push_back({{"x_m", round2(p.x())}, {"y_m", round2(p.y())}, {"z_m", round2(p.z())}});
+    }
+    move_frames.push_back(v.yaw_rad);
+    add({{"skill", "fly_path"}, {"waypoints", wps}, {"loop", std::max(1, loops)}});
+  }
+
+  void countAndReport(const std::string& where_text, const Landmark* near, bool scan_first) {
+    if (scan_first && v.flying) add({{"skill", "scan"}});
     const std::string name = counter++ == 0 ? "people" : "people" + std::to_string(counter);
-    add({{"skill", "count"}, {"class", "person"}, {"as", name}});
+    json c = {{"skill", "count"}, {"class", "person"}, {"as", name}};
+    if (near) c["near"] = near->name;
+    add(c);
     add({{"skill", "report"}, {"text", "People" + where_text + ": {" + name + "}."}});
   }
 
-  bool clause(std::string c);
+  bool clause(Tokens c, int& repeat);
+  bool shapeClause(const Tokens& c, const std::string& kind, int repeat);
+  bool answerQuestion(const Tokens& c);
 };
 
-double speedOf(std::string& c) {
-  std::smatch m;
-  static const std::regex at(
-      R"( at (-?[\d.]+) (?:m/s|mps|meters? per second|m per second|metres? per second))");
-  if (std::regex_search(c, m, at)) {
-    const double v = std::stod(m[1].str());
-    c = m.prefix().str() + m.suffix().str();
-    return v;
-  }
-  static const std::regex slow(R"( (slowly|carefully|gently)\b)");
-  if (std::regex_search(c, m, slow)) {
-    c = m.prefix().str() + m.suffix().str();
-    return 0.5;
-  }
-  static const std::regex fast(R"( (quickly|fast|at full speed)\b)");
-  if (std::regex_search(c, m, fast)) {
-    c = m.prefix().str() + m.suffix().str();
-    return 0.0;
-  }
-  return 0.0;
+/// The number before a unit in a clause ("with 2 m sides": 2), the first such.
+std::optional<double> amount(const Tokens& c, const std::string& unit, std::size_t from = 0) {
+  for (std::size_t i = from; i + 1 < c.size(); ++i)
+    if (c[i].kind.empty() && numberOf(c[i].name) && c[i + 1].kind.empty() && c[i + 1].name == unit)
+      return numberOf(c[i].name);
+  return std::nullopt;
 }
 
-bool Builder::clause(std::string c) {
-  std::smatch m;
-  // Politeness and filler at the front.
-  static const std::regex lead(
-      R"(^(?:(?:please|can you|could you|would you|will you|i want you to|i'd like you to|i would like you to|now|then|first|next|also|finally|and|ok|okay|hey|drone|so|just|go ahead and)\s+)+)");
-  c = std::regex_replace(c, lead, "");
-  static const std::regex tail(R"(\s+(?:please|now|for me|right now|thanks|thank you)$)");
-  c = std::regex_replace(c, tail, "");
-  if (c.empty()) return true;
+bool has(const Tokens& c, std::string_view kind, std::string_view name) {
+  return std::any_of(c.begin(), c.end(), [&](const Token& t) { return t.is(kind, name); });
+}
+bool hasWord(const Tokens& c, std::string_view w) {
+  return has(c, "", w);
+}
 
-  // Repetition: "... 3 times".
-  int repeat = 1;
-  static const std::regex times(R"(^(.*?) (\d+) times$)");
-  if (std::regex_match(c, m, times)) {
-    repeat = std::stoi(m[2].str());
-    c = m[1].str();
-  }
-  const std::size_t first_step = steps.size();
-  const double speed = speedOf(c);
+std::string saidFrom(const Tokens& c, std::size_t from) {
+  std::string s;
+  for (std::size_t i = from; i < c.size(); ++i) s += (s.empty() ? "" : " ") + c[i].said;
+  return s;
+}
 
-  static const std::regex stop_re(
-      R"(^(stop|abort|cancel|halt|freeze|emergency stop|stop everything|cancel (the )?mission|e-?stop)$)");
-  static const std::regex help_re(
-      R"(^(help|what can you do|hi|hello|hey there|what do you understand)$)");
-  static const std::regex takeoff(
-      R"(^(?:take ?off|launch|lift ?off|start flying|get airborne|go airborne)(?: (?:to|at|and climb to|and hover at|up to) (-?[\d.]+) m)?$)");
-  static const std::regex land(
-      R"(^(?:land|land here|land now|touch down|set down|descend and land|come down and land|put down)$)");
-  static const std::regex home(
-      R"(^(?:return|come back|go back|fly back|head back|return home|go home|come home|fly home|return to (?:home|base|the take-?off point|where you started|launch)|come back home|return to launch|rtl)(?: and land)?$)");
-  static const std::regex climb_to(
-      R"(^(?:(?:climb|ascend|rise|go up|fly up|descend|go down|come down) to|change altitude to|fly at|hold an altitude of) (?:an altitude of |altitude )?(-?[\d.]+) m(?: altitude| high)?$)");
-  static const std::regex move1(
-      R"(^(?:go|move|fly|head|step|drift|slide)?\s*(forward|forwards|ahead|back|backward|backwards|left|right|up|down)(?: by)? (-?[\d.]+) m$)");
-  static const std::regex move2(
-      R"(^(?:go|move|fly|head|step|drift|slide)?\s*(-?[\d.]+) m (forward|forwards|ahead|back|backward|backwards|left|right|up|down|to the left|to the right)$)");
-  static const std::regex updown(
-      R"(^(climb|ascend|rise|descend|drop|sink|lower)(?: by)? (-?[\d.]+) m$)");
-  static const std::regex move_nodist(
-      R"(^(?:go|move|fly|head|step)\s+(forward|forwards|ahead|back|backward|backwards|left|right|up|down)$)");
-  static const std::regex turn1(
-      R"(^(?:turn|rotate|yaw|spin)(?: to the)? (left|right)(?: by)?(?: (-?[\d.]+) deg)?$)");
-  static const std::regex turn2(
-      R"(^(?:turn|rotate|yaw|spin)(?: by)? (-?[\d.]+) deg(?: to the| to)? ?(left|right|clockwise|counterclockwise|anticlockwise|counter-clockwise)?$)");
-  static const std::regex turn_around(
-      R"(^(?:turn around|turn back|do a u-?turn|spin around|about face)$)");
-  static const std::regex heading(
-      R"(^(?:turn to|face|point|look|head)(?: to| toward| towards)?(?: the)? (north|south|east|west|heading (-?[\d.]+)(?: deg)?)$)");
-  static const std::regex hover(
-      R"(^(?:hover|wait|hold|stay|pause|hold position|stay there|stay here|hover in place|wait there)(?: (?:there|here|in place))?(?: for)?(?: (-?[\d.]+) (s|min))?$)");
-  static const std::regex scan(
-      R"(^(?:scan|look around|survey|sweep|have a look around|look around you|scan the area|scan around|scan the room|do a scan|do a (-?[\d.]+) deg scan|scan (-?[\d.]+) deg)$)");
-  static const std::regex how_many(
-      R"(^(?:how many (?:people|persons|humans|pedestrians)(?: (?:can you see|do you see|are there|are around|are here|did you see|are in view))?|count (?:the |all )?(?:people|persons|pedestrians|humans)(?: you see| in view| around)?)$)");
-  static const std::regex what_see(
-      R"(^(?:what do you see|what can you see|detect people|look for people|find people|who is there|is anyone there|is there anyone|are there (?:any )?people(?: around| here)?|do you see (?:anyone|any people|people))$)");
-  static const std::regex check_at(
-      R"(^(?:check|see|look|find out|tell me)(?: if| whether)? (?:there (?:are|is) )?(?:any )?(?:people|anyone|someone|persons?|somebody|a person) (.+)$)");
-  static const std::regex goto_re(
-      R"(^(?:go|fly|head|move|navigate|proceed|travel|get|come)(?: over| back)? (?:to|towards|toward|into) (.+)$)");
-  static const std::regex rect(
-      R"(^(?:fly|do|make|trace|draw)?\s*(?:a |an )?(-?[\d.]+)(?: m)? (?:by|x) (-?[\d.]+)(?: m)? (?:rectangle|rectangular path|box)(?: to the (left|right))?$)");
-  static const std::regex square(
-      R"(^(?:fly|do|make|trace|draw)?\s*(?:a |an )?(?:(-?[\d.]+) m square|square (?:of|with sides of|with side) (-?[\d.]+) m)(?: to the (left|right))?$)");
-  static const std::regex patrol(
-      R"(^(?:patrol|fly back and forth|go back and forth|shuttle) between (.+) & (.+)$)");
-
-  if (std::regex_match(c, stop_re)) {
-    stop = true;
-    return true;
-  }
-  if (std::regex_match(c, help_re)) {
-    help = true;
-    return true;
-  }
-  if (std::regex_match(c, m, takeoff)) {
-    json s = {{"skill", "takeoff"}};
-    if (m[1].matched) s["altitude_m"] = std::stod(m[1].str());
-    add(s);
-  } else if (std::regex_match(c, land)) {
-    // "come back and land": return_home already lands.
-    if (!steps.empty() && steps.back()["skill"] == "return_home") return true;
-    add({{"skill", "land"}});
-  } else if (std::regex_match(c, home)) {
-    add({{"skill", "return_home"}});
-  } else if (std::regex_match(c, m, climb_to)) {
-    if (!steps.empty() && steps.back()["skill"] == "takeoff") {
-      steps.back()["altitude_m"] = std::stod(m[1].str());
-      v.position_m.z() = std::stod(m[1].str());
-      return true;
-    }
-    add({{"skill", "goto"},
-         {"x_m", v.position_m.x()},
-         {"y_m", v.position_m.y()},
-         {"z_m", std::stod(m[1].str())}});
-  } else if (std::regex_match(c, m, move1) || std::regex_match(c, m, move2) ||
-             std::regex_match(c, m, updown)) {
-    std::string dir, dist;
-    if (std::isdigit(static_cast<unsigned char>(m[1].str()[0])) || m[1].str()[0] == '-') {
-      dist = m[1].str();
-      dir = m[2].str();
-    } else {
-      dir = m[1].str();
-      dist = m[2].str();
-    }
-    if (dir == "to the left") dir = "left";
-    if (dir == "to the right") dir = "right";
-    if (dir == "forwards" || dir == "ahead") dir = "forward";
-    if (dir == "backward" || dir == "backwards") dir = "back";
-    if (dir == "climb" || dir == "ascend" || dir == "rise") dir = "up";
-    if (dir == "descend" || dir == "drop" || dir == "sink" || dir == "lower") dir = "down";
-    json s = {{"skill", "move"}, {"direction", dir}, {"distance_m", std::stod(dist)}};
-    if (speed > 0) s["speed_mps"] = speed;
-    add(s);
-  } else if (std::regex_match(c, m, move_nodist)) {
-    problem = "How far should I go " + m[1].str() + "? Say for example \"go " + m[1].str() +
-              " 2 meters\".";
-    return false;
-  } else if (std::regex_match(c, m, turn1)) {
-    const double d = m[2].matched ? std::stod(m[2].str()) : 90.0;
-    add({{"skill", "turn"}, {"yaw_deg", m[1].str() == "left" ? d : -d}});
-  } else if (std::regex_match(c, m, turn2)) {
-    const double d = std::stod(m[1].str());
-    const std::string side = m[2].matched ? m[2].str() : "left";
-    const bool right = side == "right" || side == "clockwise";
-    add({{"skill", "turn"}, {"yaw_deg", right ? -d : d}});
-  } else if (std::regex_match(c, turn_around)) {
-    add({{"skill", "turn"}, {"yaw_deg", 180.0}});
-  } else if (std::regex_match(c, m, heading)) {
-    const std::string h = m[1].str();
-    const double deg = h == "east"    ? 0
-                       : h == "north" ? 90
-                       : h == "west"  ? 180
-                       : h == "south" ? -90
-                                      : std::stod(m[2].str());
-    add({{"skill", "turn"}, {"heading_deg", deg}});
-  } else if (std::regex_match(c, m, hover)) {
-    json s = {{"skill", "hover"}};
-    if (m[1].matched) s["duration_s"] = std::stod(m[1].str()) * (m[2].str() == "min" ? 60.0 : 1.0);
-    add(s);
-  } else if (std::regex_match(c, m, scan)) {
-    json s = {{"skill", "scan"}};
-    if (m[1].matched) s["sweep_deg"] = std::stod(m[1].str());
-    if (m[2].matched) s["sweep_deg"] = std::stod(m[2].str());
-    add(s);
-  } else if (std::regex_match(c, how_many)) {
-    if (v.flying) add({{"skill", "scan"}});
-    countAndReport(" seen");
-  } else if (std::regex_match(c, what_see)) {
-    if (v.flying) add({{"skill", "scan"}});
-    const std::string name = counter++ == 0 ? "seen" : "seen" + std::to_string(counter);
-    add({{"skill", "detect"}, {"class", "person"}, {"as", name}});
-    add({{"skill", "report"},
-         {"text", "People seen: {" + name + "}, at {" + name + ".positions}."}});
-  } else if (std::regex_match(c, m, check_at)) {
-    std::string where = m[1].str();
-    std::string said;
-    const Landmark* l = place(where, &said);
-    if (!l) {
-      problem = "I don't know a place called \"" + said + "\" here. The places I know are " +
-                knownPlaces() + ".";
-      return false;
-    }
-    if (!v.flying) add({{"skill", "takeoff"}});
-    add({{"skill", "goto"}, {"landmark", l->name}});
-    add({{"skill", "scan"}});
-    countAndReport(" " + where);
-  } else if (std::regex_match(c, m, patrol)) {
-    json wps = json::array();
-    for (int k = 1; k <= 2; ++k) {
-      json step;
-      std::string said;
-      if (coordinates(m[k].str(), step)) {
-        wps.push_back(step);
-      } else if (const Landmark* l = place(m[k].str(), &said)) {
-        wps.push_back({{"landmark", l->name}});
-      } else {
-        problem = "I don't know a place called \"" + said + "\" here. The places I know are " +
-                  knownPlaces() + ".";
+bool Builder::shapeClause(const Tokens& c, const std::string& kind, int repeat) {
+  const bool right = has(c, "%", "right");
+  if (kind == "back_and_forth") {
+    // "back and forth between A and B", "patrol between A and B 3 times".
+    const auto between =
+        std::find_if(c.begin(), c.end(), [](const Token& t) { return t.is("", "between"); });
+    if (between != c.end()) {
+      const std::string rest = saidFrom(c, static_cast<std::size_t>(between - c.begin()) + 1);
+      const std::size_t amp = rest.find(" & ");
+      if (amp == std::string::npos) {
+        problem =
+            "Between which two places? Say for example \"patrol between the start and " +
+            std::string(world.landmarks.empty() ? "3, 1" : placeName(world.landmarks.back().name)) +
+            "\".";
         return false;
       }
+      json wps = json::array();
+      for (const std::string& part : {rest.substr(0, amp), rest.substr(amp + 3)}) {
+        json wp;
+        if (!target(part, wp)) return false;
+        wps.push_back(wp);
+      }
+      ensureFlying();
+      add({{"skill", "fly_path"}, {"waypoints", wps}, {"loop", std::max(1, repeat)}});
+      return true;
     }
-    json s = {{"skill", "fly_path"}, {"waypoints", wps}, {"loop", std::max(1, repeat)}};
-    if (speed > 0) s["speed_mps"] = speed;
-    repeat = 1;
-    add(s);
-  } else if (std::regex_match(c, m, rect) || std::regex_match(c, m, square)) {
-    double a = 0, b = 0;
-    std::string side;
-    if (m.size() == 4 && m[1].matched && m[2].matched && c.find("square") == std::string::npos) {
-      a = std::stod(m[1].str());
-      b = std::stod(m[2].str());
-      side = m[3].str();
-    } else {
-      a = b = std::stod(m[1].matched ? m[1].str() : m[2].str());
-      side = m[3].str();
-    }
-    const double sgn = side == "right" ? -1.0 : 1.0;
-    const Eigen::Vector3d p0 = v.position_m;
-    const Eigen::Vector3d fwd(std::cos(v.yaw_rad), std::sin(v.yaw_rad), 0.0);
-    const Eigen::Vector3d left = sgn * Eigen::Vector3d(-fwd.y(), fwd.x(), 0.0);
-    json wps = json::array();
-    for (const Eigen::Vector3d& p :
-         {Eigen::Vector3d(p0 + a * fwd), Eigen::Vector3d(p0 + a * fwd + b * left),
-          Eigen::Vector3d(p0 + b * left), p0}) {
-      wps.push_back({{"x_m", std::round(p.x() * 100) / 100},
-                     {"y_m", std::round(p.y() * 100) / 100},
-                     {"z_m", std::round(p.z() * 100) / 100}});
-    }
-    if (!v.flying) {
-      problem = "I need to be flying to fly a rectangle; say \"take off and fly a " + fmtNum(a) +
-                " by " + fmtNum(b) + " meter rectangle\".";
+    const auto d = amount(c, "m");
+    if (!d) {
+      problem =
+          "Back and forth between which places, or how far? Say for example \"fly back and "
+          "forth 3 meters\".";
       return false;
     }
-    json s = {{"skill", "fly_path"}, {"waypoints", wps}, {"loop", std::max(1, repeat)}};
-    if (speed > 0) s["speed_mps"] = speed;
-    repeat = 1;
-    add(s);
-  } else if (std::regex_match(c, m, goto_re)) {
-    std::string target = m[1].str();
-    static const std::regex home_words(
-        R"(^(?:home|base|the take-?off point|where you started|launch)$)");
-    if (std::regex_match(target, home_words) && !world.findLandmark("home")) {
-      add({{"skill", "return_home"}});
-    } else {
-      gotoPhrase(target, speed);
-      if (!problem.empty()) return false;
+    std::string dir = "forward";
+    for (const auto& t : c)
+      if (t.kind == "%" && t.name != "back" && t.name != "up" && t.name != "down") dir = t.name;
+    const Eigen::Vector2d out = dir == "left"    ? Eigen::Vector2d(0, *d)
+                                : dir == "right" ? Eigen::Vector2d(0, -*d)
+                                                 : Eigen::Vector2d(*d, 0);
+    shape({out, Eigen::Vector2d::Zero()}, false, repeat);
+    return true;
+  }
+  if (kind == "circle") {
+    std::optional<double> r;
+    for (std::size_t i = 0; i + 1 < c.size(); ++i) {
+      if (c[i].is("", "radius")) r = amount(c, "m", i);
+      if (c[i].is("", "diameter") && amount(c, "m", i)) r = *amount(c, "m", i) / 2.0;
     }
-  } else {
-    problem = "I didn't understand \"" + c + "\".";
+    if (!r && amount(c, "m")) r = *amount(c, "m") / 2.0;  // "a 2 m circle": its diameter
+    if (!r) {
+      problem = "How big a circle? Say for example \"fly a circle with a radius of 1 meter\".";
+      return false;
+    }
+    // Twelve points, starting here, the centre to the left (or right).
+    std::vector<Eigen::Vector2d> pts;
+    for (int k = 1; k <= 12; ++k) {
+      const double a = -std::numbers::pi / 2 + k * std::numbers::pi / 6;
+      pts.emplace_back(*r * std::cos(a), *r + *r * std::sin(a));
+    }
+    pts.back() = Eigen::Vector2d::Zero();
+    shape(pts, right, repeat);
+    return true;
+  }
+  // Polygons: the sides from "N by M", "N m", "with N m sides".
+  std::vector<double> sides;
+  for (std::size_t i = 0; i < c.size(); ++i)
+    if (c[i].kind.empty() && numberOf(c[i].name)) sides.push_back(*numberOf(c[i].name));
+  if (sides.empty()) {
+    problem = "How big? Say for example \"fly a " +
+              std::string(kind == "rectangle" ? "3 by 2 meter" : "2 meter") + " " + kind + "\".";
     return false;
   }
-  if (repeat > 1) {
-    json body = json::array();
-    for (std::size_t i = first_step; i < steps.size(); ++i) body.push_back(steps[i]);
-    steps.erase(steps.begin() + static_cast<long>(first_step), steps.end());
-    // Re-add through the dry run, so later steps see the repeated motion.
-    for (int r = 1; r < repeat; ++r)
-      for (const auto& s : body) {
-        Step st{s["skill"].get<std::string>(), s, ""};
-        st.args.erase("skill");
-        if (v.flying) expectedDuration(st, world, v);
-      }
-    steps.push_back({{"repeat", repeat}, {"steps", body}});
+  const double a = sides[0], b = kind == "rectangle" && sides.size() > 1 ? sides[1] : sides[0];
+  if (kind == "triangle") {
+    shape({{a, 0.0}, {a / 2, a * std::sqrt(3.0) / 2}, {0.0, 0.0}}, right, repeat);
+  } else {
+    shape({{a, 0.0}, {a, b}, {0.0, b}, {0.0, 0.0}}, right, repeat);
   }
   return true;
 }
 
+bool Builder::answerQuestion(const Tokens& c) {
+  const Lexicon& lx = lexicon();
+  (void)lx;
+  const std::string kind = c.front().name;
+  const VehicleSnapshot& s = start;
+  auto nearest = [&]() -> std::string {
+    const Landmark* best = nullptr;
+    double d_best = 2.0;
+    for (const auto& l : world.landmarks) {
+      const double d = (l.position_m.head<2>() - s.position_m.head<2>()).norm();
+      if (d < d_best) {
+        d_best = d;
+        best = &l;
+      }
+    }
+    return best ? ", near " + placeName(best->name) : "";
+  };
+  const std::string where = std::string(s.flying ? "flying at " : "on the ground at ") +
+                            pointText(s.position_m) + nearest() + ", facing along " +
+                            headingText(s.yaw_rad) + ", " +
+                            fmtNum(round2((s.position_m.head<2>() - s.home_m.head<2>()).norm())) +
+                            " m from where I took off";
+  const std::string battery = s.battery_pct >= 0.0
+                                  ? "My battery is at " + fmtNum(std::round(s.battery_pct)) + " %"
+                                  : "I cannot read my battery level";
+  is_question = true;
+  if (kind == "where")
+    answer = "I am " + where + ".";
+  else if (kind == "battery")
+    answer = battery + ".";
+  else
+    answer = "I am " + where + ". " + battery + ".";
+  return true;
+}
+
+bool Builder::clause(Tokens c, int& repeat) {
+  const Lexicon& lx = lexicon();
+  std::vector<std::string> m;
+  // Speed words anywhere: "slowly", "at 0.8 m/s".
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    if (c[i].kind == "$") {
+      speed = lx.speed(c[i].name);
+      c.erase(c.begin() + static_cast<long>(i--));
+    } else if (i + 2 < c.size() && c[i].is("", "at") && numberOf(c[i + 1].name) &&
+               c[i + 2].is("", "m/s")) {
+      speed = *numberOf(c[i + 1].name);
+      c.erase(c.begin() + static_cast<long>(i), c.begin() + static_cast<long>(i) + 3);
+      --i;
+    }
+  }
+  // "right here", "right now": emphasis, not a direction.
+  for (std::size_t i = 0; i + 1 < c.size(); ++i)
+    if (c[i].is("%", "right") && c[i + 1].kind.empty() &&
+        (c[i + 1].name == "here" || c[i + 1].name == "there" || c[i + 1].name == "now"))
+      c.erase(c.begin() + static_cast<long>(i));
+  // Repetition: "... 3 times", "... 3 more times".
+  if (c.size() >= 3 && c.back().is("", "times") && numberOf(c[c.size() - 2].name)) {
+    repeat = static_cast<int>(*numberOf(c[c.size() - 2].name));
+    c.resize(c.size() - 2);
+  }
+  if (c.empty()) return true;
+  auto is = [&](const char* p) { return Pattern(p).match(c, m); };
+  auto num = [&](std::size_t i) { return std::stod(m.at(i)); };
+
+  if (c.front().kind == "?" &&
+      (c.front().name == "where" || c.front().name == "battery" || c.front().name == "status"))
+    return answerQuestion(c);
+  if (is("@stop")) return stop = true;
+  if (is("@help")) return help = true;
+
+  // Take-off and landing.
+  if (is("@takeoff") || is("@takeoff to|at|up|and N m") || is("@takeoff up to N m") ||
+      is("@takeoff and @ascend to N m") || is("@takeoff [and] @hover at N m")) {
+    json s = {{"skill", "takeoff"}};
+    if (!m.empty()) s["altitude_m"] = num(0);
+    add(s);
+    return true;
+  }
+  if (is("@land [here|now|there|immediately]") || is("@descend") || is("@descend [and] @land") ||
+      is("@land on the ground") || is("@go @land")) {
+    add({{"skill", "land"}});
+    return true;
+  }
+  // Altitude: "climb to 2 m" (a take-off when landed).
+  if (is("@ascend|@descend|@go to [an] [altitude] [of] N m [altitude|high|up]") ||
+      is("change altitude to N m") || is("@go|@hover at [an] [altitude] [of] N m") ||
+      is("@go|@ascend|@descend @ascend|@descend to N m") ||
+      is("hold|keep|maintain [an] altitude [of] N m") || is("@hover at N m")) {
+    const double z = num(0);
+    if (!steps.empty() && steps.back()["skill"] == "takeoff") {
+      steps.back()["altitude_m"] = z;
+      v.position_m.z() = z;
+      return true;
+    }
+    if (!v.flying) {
+      add({{"skill", "takeoff"}, {"altitude_m", z}});
+      return true;
+    }
+    add({{"skill", "goto"}, {"x_m", v.position_m.x()}, {"y_m", v.position_m.y()}, {"z_m", z}});
+    return true;
+  }
+  // Home and back.
+  if (is("@home [and] [@land]") || is("@back_verb [home|here] [and] [@land]") || is("@go @home") ||
+      is("@back_verb to home|base")) {
+    add({{"skill", "return_home"}});
+    return true;
+  }
+  if (is("@back_verb|@go [to] @origin") || is("@back_verb|@go [back] to @origin")) {
+    json s = {{"skill", "goto"}};
+    s.update(origin());
+    add(s);
+    return true;
+  }
+  // Relative moves.
+  if (is("[@go] % [by|for] N m") || is("[@go] N m [to] %")) {
+    const bool dist_first = numberOf(m[0]).has_value();
+    move(dist_first ? m[1] : m[0], num(dist_first ? 0 : 1));
+    return true;
+  }
+  if (is("@back_verb [by|for] N m")) {
+    move("back", num(0));
+    return true;
+  }
+  if (is("@ascend [by|for] N m") || is("@go @ascend [by] N m")) {
+    move("up", num(0));
+    return true;
+  }
+  if (is("@descend [by|for] N m") || is("@go @descend [by] N m")) {
+    move("down", num(0));
+    return true;
+  }
+  if (is("@go N m")) {
+    problem = "Which way should I go " + m[0] +
+              " m? Say forward, back, left, right, up or down, or name a place.";
+    return false;
+  }
+  if (is("@go %") || is("@ascend") || is("@go [a] [little] [bit] %")) {
+    const std::string dir = m.empty() ? "up" : m.back();
+    problem = "How far should I go " + dir + "? Say for example \"go " + dir + " 2 meters\".";
+    return false;
+  }
+  // Turns and headings.
+  if (is("@turn %left|%right [by] [N] [deg]") || is("@turn to the %left|%right [by] [N] [deg]") ||
+      is("@turn [by] N deg [to] [the] [%left|%right]") ||
+      is("@turn [by] N deg clockwise|counterclockwise|anticlockwise|counter-clockwise")) {
+    // Captures: a direction name and/or a number, in either order.
+    double d = 90.0;
+    bool right = false;  // to the left unless "right" or "clockwise" is said
+    for (const auto& x : m)
+      if (numberOf(x)) d = *numberOf(x);
+    if (has(c, "%", "right") || hasWord(c, "clockwise")) right = true;
+    add({{"skill", "turn"}, {"yaw_deg", right ? -d : d}});
+    return true;
+  }
+  if (is("@turn around") || is("@turn %back") || is("@turn around|%back N deg") ||
+      is("do a u-turn|uturn") || is("about face|about-face") || is("@turn the other way")) {
+    add({{"skill", "turn"}, {"yaw_deg", 180.0}});
+    return true;
+  }
+  if (is("@turn|face|point|look|@go [to] [towards|toward|to] [the] W") ||
+      is("@turn to face [the] W") || is("@turn to heading N [deg]") || is("face heading N [deg]")) {
+    const std::string h = m.back();
+    const auto deg = numberOf(h)              ? numberOf(h)
+                     : lx.headings().count(h) ? std::optional<double>(lx.headings().at(h))
+                                              : std::nullopt;
+    if (deg) {  // else not a heading: read on (it may be a place)
+      add({{"skill", "turn"}, {"heading_deg", *deg}});
+      return true;
+    }
+  }
+  // Hovering and waiting: "hover", "wait here for a minute", "after 5 seconds".
+  if (is("@hover [here|there] [in] [place] [for] [N] [s|min]") ||
+      is("@hover where [for] [N] [s|min]") || is("@hover for a while|bit|moment") ||
+      is("[for] N s|min") || is("@hover [there|here] [for] N s|min")) {
+    json s = {{"skill", "hover"}};
+    for (std::size_t i = 0; i < m.size(); ++i)
+      if (numberOf(m[i])) s["duration_s"] = num(i);
+    add(s);
+    return true;
+  }
+  // Scans.
+  if (is("@scan [around] [the] [corridor|area|room|surroundings|everything]") ||
+      is("do a N deg @scan") || is("@scan N deg") || is("@scan [around] N deg") ||
+      is("@turn around and look")) {
+    json s = {{"skill", "scan"}};
+    if (!m.empty()) s["sweep_deg"] = num(0);
+    add(s);
+    return true;
+  }
+  // Shapes and patrols.
+  for (const auto& t : c)
+    if (t.kind == "#") return shapeClause(c, t.name, std::exchange(repeat, 1));
+  // Counting, detecting, and who is at a place.
+  if (c.front().kind == "?" && (c.front().name == "how_many" || c.front().name == "anyone" ||
+                                c.front().name == "check_at" || c.front().name == "what_see")) {
+    const std::string kind = c.front().name;
+    std::size_t from = 1;
+    // "how many people", "count the people": what is counted is people.
+    if (kind == "how_many") {
+      from = 0;
+      for (std::size_t i = 1; i < c.size() && i < 4 && !from; ++i)
+        if (c[i].is("@", "people")) from = i + 1;
+      if (!from) {
+        problem = "I can only count people. Say for example \"how many people can you see\".";
+        return false;
+      }
+    }
+    // Past tense: what was seen, without a new scan.
+    static const std::set<std::string> past = {"saw",     "seen",    "did",   "were",
+                                               "counted", "spotted", "found", "noticed",
+                                               "met",     "passed",  "had"};
+    static const std::set<std::string> at = {"at",     "near",   "by",    "in",
+                                             "behind", "around", "close", "next",
+                                             "beside", "inside", "on",    "over"};
+    static const std::set<std::string> here = {"here", "there", "view", "sight",  "around",
+                                               "me",   "area",  "now",  "nearby", "right"};
+    bool was_past = false;
+    std::size_t loc = c.size();
+    for (std::size_t i = from; i < c.size(); ++i) {
+      if (c[i].kind.empty() && past.count(c[i].name)) was_past = true;
+      const bool in_view = c[i].name == "in" && i + 1 < c.size() &&
+                           (c[i + 1].name == "view" || c[i + 1].name == "sight");
+      if (loc == c.size() && c[i].kind.empty() && at.count(c[i].name) && !in_view) loc = i;
+    }
+    // The place: the words from the preposition on, unless they only say "here".
+    const Landmark* l = nullptr;
+    std::string where_said;
+    if (loc < c.size()) {
+      std::vector<std::string> content;
+      for (std::size_t i = loc; i < c.size(); ++i)
+        if (!c[i].kind.empty() || past.count(c[i].name))
+          break;
+        else
+          where_said += (where_said.empty() ? "" : " ") + c[i].said;
+      for (const auto& w : lexicon().placeWords(wordsOf(where_said)))
+        if (!here.count(w) && !at.count(w)) content.push_back(w);
+      if (!content.empty()) {
+        std::string said;
+        l = place(where_said, &said);
+        if (!l) return unknownPlace(where_said);
+      }
+    }
+    const std::string where_text = l ? " " + where_said : "";
+    if (kind == "check_at" && l) {
+      // "check if there are people at the end of the corridor": go and look.
+      add({{"skill", "goto"}, {"landmark", l->name}});
+      countAndReport(where_text, nullptr, true);
+      return true;
+    }
+    if (kind == "what_see") {
+      if (v.flying && !was_past) add({{"skill", "scan"}});
+      const std::string name = counter++ == 0 ? "seen" : "seen" + std::to_string(counter);
+      json d = {{"skill", "detect"}, {"class", "person"}, {"as", name}};
+      if (l) d["near"] = l->name;
+      add(d);
+      add({{"skill", "report"},
+           {"text",
+            "People seen" + where_text + ": {" + name + "}, at {" + name + ".positions}."}});
+      return true;
+    }
+    if (kind == "anyone" && !l) {  // "is anyone there"
+      if (v.flying) add({{"skill", "scan"}});
+      add({{"skill", "detect"}, {"class", "person"}, {"as", "seen"}});
+      add({{"skill", "report"}, {"text", "People seen: {seen}, at {seen.positions}."}});
+      return true;
+    }
+    countAndReport(l ? where_text : std::string(" seen"), l, !was_past);
+    return true;
+  }
+  // Going to places: "fly to the end of the corridor", "go back to the start".
+  if (is("@go|@back_verb [to|towards|toward|into|onto] +")) {
+    return gotoPhrase(m.back());
+  }
+  // No verb but a place, after a motion: "then the end of the corridor".
+  problem = "I didn't understand \"" + saidFrom(c, 0) + "\".";
+  return false;
+}
+
 const char* kHelp =
     "I can take off, land, fly to a place (%s) or to coordinates, move forward, back, left, "
-    "right, up or down by a distance, turn, hover, scan around, count or look for people, fly a "
-    "rectangle, patrol between two places, and come back home. For example: \"take off and fly "
-    "to %s\", \"go forward 3 meters then turn left\", \"how many people can you see\", \"come "
-    "back and land\".";
+    "right, up or down by a distance, turn, hover, scan around, count or look for people, fly "
+    "squares, rectangles, triangles and circles, go back and forth or patrol between two places, "
+    "go back to where I started, come back home, and tell you where I am and how my battery is. "
+    "For example: \"fly to %s\", \"go forward 3 meters then turn left\", \"how many people can "
+    "you see\", \"come back and land\".";
 
 std::string helpText(const Builder& b) {
   std::string places = b.knownPlaces();
   std::string example =
       b.world.landmarks.empty() ? "3, 1" : placeName(b.world.landmarks.back().name);
-  char buf[1024];
+  char buf[1200];
   std::snprintf(buf, sizeof buf, kHelp, places.c_str(), example.c_str());
   return buf;
 }
@@ -523,6 +874,66 @@ std::string lowerFirst(std::string s) {
   if (!s.empty()) s[0] = static_cast<char>(std::tolower(static_cast<unsigned char>(s[0])));
   if (!s.empty() && s.back() == '.') s.pop_back();
   return s;
+}
+
+std::string upperFirst(std::string s) {
+  if (!s.empty()) s[0] = static_cast<char>(std::toupper(static_cast<unsigned char>(s[0])));
+  return s;
+}
+
+/// A request's parts in the order they are to be done. Connectives that say
+/// the order: "X after Y" and "after Y, X" do Y first; "before Y, X" does X
+/// first; "X, but first Y" does Y first; every other joiner keeps the order.
+struct Part {
+  Tokens tokens;
+  std::string mark;  ///< the connective before it: "", "sequence", "after", "before", "first"
+  bool comma_after = false;
+};
+
+std::vector<Tokens> ordered(const Tokens& all) {
+  std::vector<Part> parts(1);
+  for (const Token& t : all) {
+    if (t.kind == "^" || t.is("", ",")) {
+      if (parts.back().tokens.empty()) {
+        // "and then after taking off": the strongest mark stays.
+        if (t.kind == "^" && (parts.back().mark.empty() || parts.back().mark == "sequence"))
+          parts.back().mark = t.name;
+        continue;
+      }
+      if (t.is("", ",")) parts.back().comma_after = true;
+      parts.push_back({{}, t.kind == "^" ? t.name : "", false});
+      continue;
+    }
+    if (t.kind == "~") continue;
+    parts.back().tokens.push_back(t);
+  }
+  if (parts.back().tokens.empty()) parts.pop_back();
+  // "when you get there", "once you arrive": nothing to do.
+  static const Pattern arrive("[@go|arrive|reach|are|at] [there|it|that|arrive]");
+  std::vector<std::string> caps;
+  parts.erase(std::remove_if(
+                  parts.begin(), parts.end(),
+                  [&](const Part& p) { return p.mark == "after" && arrive.match(p.tokens, caps); }),
+              parts.end());
+  std::vector<Tokens> out;
+  std::vector<std::size_t> order;
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    const Part& p = parts[i];
+    const bool leads = i == 0 || p.comma_after;  // "after Y, X" / "before Y, X"
+    if (p.mark == "after" && !leads && !order.empty()) {
+      order.insert(order.end() - 1, i);
+    } else if (p.mark == "first" && i > 0) {
+      order.insert(order.begin(), i);
+    } else if (p.mark == "before" && leads && i + 1 < parts.size()) {
+      order.push_back(i + 1);
+      order.push_back(i);
+      ++i;
+    } else {
+      order.push_back(i);
+    }
+  }
+  for (std::size_t k : order) out.push_back(parts[k].tokens);
+  return out;
 }
 
 }  // namespace
@@ -545,8 +956,8 @@ std::string normalizeRequest(std::string_view text) {
   }
   // Sentence ends: a dot not between digits.
   t = replaceAll(t, std::regex(R"(\.(?!\d))"), " , ");
-  t = replaceAll(t, std::regex(R"((\d)(m|cm|ft|s|deg|m/s)\b)"), "$1 $2");
-  std::vector<std::string> words = numbersToDigits(split(t));
+  t = replaceAll(t, std::regex(R"((\d)(m|cm|mm|ft|s|deg|m/s|min|in|yd)\b)"), "$1 $2");
+  std::vector<std::string> words = normalizeUnits(numbersToDigits(split(t)));
   t = join(words);
   // Coordinates "3 , 1 , 1.5" (commas became separators above) and "( 3 , 1 )".
   t = replaceAll(t, std::regex(R"((-?\d+(?:\.\d+)?) , (-?\d+(?:\.\d+)?) , (-?\d+(?:\.\d+)?)\b)"),
@@ -555,56 +966,55 @@ std::string normalizeRequest(std::string_view text) {
       t,
       std::regex(R"((to|at|point|coordinates?|position) (-?\d+(?:\.\d+)?) , (-?\d+(?:\.\d+)?)\b)"),
       "$1 xyz $2 $3");
-  // Units.
-  t = replaceAll(t, std::regex(R"(\b(meters|meter|metres|metre)\b)"), "m");
-  t = replaceAll(t, std::regex(R"(\b(degrees|degree)\b)"), "deg");
-  t = replaceAll(t, std::regex(R"(\b(seconds|second|secs|sec)\b)"), "s");
-  t = replaceAll(t, std::regex(R"(\b(minutes|minute|mins)\b)"), "min");
-  t = replaceAll(t, std::regex(R"(\bm per s\b|\bm/s\b)"), "m/s");
-  t = replaceAll(t, std::regex(R"(\b(-?\d+(?:\.\d+)?) (?:cm|centimeters|centimetres)\b)"), "#CM$1");
-  t = replaceAll(t, std::regex(R"(\b(-?\d+(?:\.\d+)?) (?:ft|feet|foot)\b)"), "#FT$1");
-  // Unit conversions to metres.
-  std::smatch m;
-  static const std::regex cm(R"(#CM(-?[\d.]+))"), ft(R"(#FT(-?[\d.]+))");
-  while (std::regex_search(t, m, cm))
-    t = m.prefix().str() + fmtNum(std::stod(m[1].str()) / 100.0) + " m" + m.suffix().str();
-  while (std::regex_search(t, m, ft))
-    t = m.prefix().str() + fmtNum(std::stod(m[1].str()) * 0.3048) + " m" + m.suffix().str();
-  t = replaceAll(t, std::regex(R"(\bthe drone\b|\bdrone\b)"), " ");
   return join(split(t));
 }
 
 Interpretation interpret(std::string_view text, const WorldInfo& world,
                          const VehicleSnapshot& vehicle, const ScriptLimits& limits) {
   Interpretation out;
-  Builder b{world, vehicle, json::array(), {}, false, false, 0};
-  std::string t = normalizeRequest(text);
-  // Protect "between A and B" from the clause split.
-  t = replaceAll(t, std::regex(R"(between (.+?) and )"), "between $1 & ");
-  t = replaceAll(
-      t, std::regex(R"(\b(and then|after that|afterwards|and finally|and after that)\b)"), " , ");
-  t = replaceAll(t, std::regex(R"(\b(then|and)\b)"), " , ");
-  std::vector<std::string> clauses;
-  {
-    std::string cur;
-    for (const auto& w : split(t)) {
-      if (w == ",") {
-        if (!cur.empty()) clauses.push_back(cur);
-        cur.clear();
-      } else {
-        cur += (cur.empty() ? "" : " ") + w;
-      }
+  Builder b(world, vehicle);
+  Tokens all = lexicon().tokens(split(normalizeRequest(text)));
+  // "between A and B": that "and" joins two places, not two requests.
+  for (std::size_t i = 0; i < all.size(); ++i)
+    if (all[i].is("", "between"))
+      for (std::size_t k = i + 1; k < all.size(); ++k)
+        if (all[k].kind == "^" && all[k].said == "and") {
+          all[k] = {"", "&", "&"};
+          break;
+        }
+  std::vector<Tokens> clauses = ordered(all);
+  // "go a bit higher, 50 cm": a distance alone completes the motion before it.
+  static const Pattern distance("N m");
+  std::vector<std::string> caps;
+  for (std::size_t i = 1; i < clauses.size(); ++i)
+    if (distance.match(clauses[i], caps)) {
+      clauses[i - 1].insert(clauses[i - 1].end(), clauses[i].begin(), clauses[i].end());
+      clauses.erase(clauses.begin() + static_cast<long>(i--));
     }
-    if (!cur.empty()) clauses.push_back(cur);
-  }
   if (clauses.empty()) {
     out.reply = "Say what the drone should do. " + helpText(b);
     return out;
   }
   for (const auto& c : clauses) {
-    if (!b.clause(c)) {
+    const std::size_t first_step = b.steps.size();
+    int repeat = 1;
+    b.speed = 0.0;
+    if (!b.clause(c, repeat)) {
       out.reply = b.problem + " " + helpText(b);
       return out;
+    }
+    if (repeat > 1 && b.steps.size() > first_step) {
+      json body = json::array();
+      for (std::size_t i = first_step; i < b.steps.size(); ++i) body.push_back(b.steps[i]);
+      b.steps.erase(b.steps.begin() + static_cast<long>(first_step), b.steps.end());
+      // The dry run saw the body once; the later steps see it repeated.
+      for (int r = 1; r < repeat; ++r)
+        for (const auto& s : body) {
+          Step st{s["skill"].get<std::string>(), s, ""};
+          st.args.erase("skill");
+          if (b.v.flying) expectedDuration(st, world, b.v);
+        }
+      b.steps.push_back({{"repeat", repeat}, {"steps", body}});
     }
   }
   if (b.stop && b.steps.empty()) {
@@ -613,13 +1023,24 @@ Interpretation interpret(std::string_view text, const WorldInfo& world,
     out.reply = "Stopping: braking and hovering.";
     return out;
   }
+  if (b.is_question && b.steps.empty()) {
+    out.understood = true;
+    out.question = true;
+    out.reply = b.answer;
+    return out;
+  }
   if (b.help && b.steps.empty()) {
     out.understood = true;
     out.reply = helpText(b);
     return out;
   }
+  std::string notes;
+  for (const auto& n : b.notes)
+    if (notes.find(n) == std::string::npos) notes += (notes.empty() ? "" : "; ") + n;
   if (b.steps.empty()) {
-    out.reply = "I didn't find anything to do in that. " + helpText(b);
+    out.understood = !notes.empty();
+    out.reply = notes.empty() ? "I didn't find anything to do in that. " + helpText(b)
+                              : upperFirst(notes) + ".";
     return out;
   }
   json script = {{"version", 1}, {"steps", b.steps}};
@@ -641,8 +1062,17 @@ Interpretation interpret(std::string_view text, const WorldInfo& world,
     plan += (plan.empty() ? "" : ", then ") + lowerFirst(s);
   }
   if (r.steps.size() > 12) plan += ", ...";
-  if (!plan.empty()) plan[0] = static_cast<char>(std::toupper(static_cast<unsigned char>(plan[0])));
-  out.reply = plan + ".";
+  out.reply = (notes.empty() ? "" : upperFirst(notes) + ". ") + upperFirst(plan) + ".";
+  // The frame "forward" is taken in, said once per heading.
+  std::string frames;
+  double last = 1e9;
+  for (double y : b.move_frames) {
+    if (std::abs(std::remainder(y - last, 2 * std::numbers::pi)) < 1e-3) continue;
+    frames += std::string(frames.empty() ? " Forward is along " : "; after the turn, along ") +
+              headingText(y);
+    last = y;
+  }
+  if (!frames.empty()) out.reply += frames + ".";
   return out;
 }
 

@@ -1,8 +1,9 @@
 #pragma once
 // The builtin provider: plain English to a skill script, offline and
-// deterministic (docs/interpreter.md lists what it understands). It never
-// guesses a motion: a request with any part it cannot read gets a helpful
-// reply and no script.
+// deterministic (docs/interpreter.md lists what it understands). Its words
+// are skills/lexicon.json; its grammar is a table of short rules over them.
+// It never guesses a motion: a request with any part it cannot read gets a
+// helpful reply and no script.
 
 #include "skills/script.hpp"
 
@@ -19,6 +20,7 @@ struct Interpretation {
   std::string reply;                     ///< what to tell the user
   std::optional<nlohmann::json> script;  ///< a validated script, when there is one
   bool stop = false;                     ///< the user asked to stop / cancel
+  bool question = false;  ///< a question about the vehicle, answered in `reply` from its state
 };
 
 Interpretation interpret(std::string_view text, const WorldInfo& world,

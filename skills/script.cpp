@@ -123,7 +123,11 @@ Eigen::Vector3d resolvePoint(const json& point, const WorldInfo& world,
 Eigen::Vector3d moveTarget(const json& args, const VehicleSnapshot& vehicle) {
   const std::string dir = args["direction"].get<std::string>();
   const double d = args["distance_m"].get<double>();
-  const Eigen::Vector3d fwd(std::cos(vehicle.yaw_rad), std::sin(vehicle.yaw_rad), 0.0);
+  // "forward" is the heading given with the step, else the one it starts in.
+  const double yaw = args.contains("heading_deg")
+                         ? args["heading_deg"].get<double>() * std::numbers::pi / 180.0
+                         : vehicle.yaw_rad;
+  const Eigen::Vector3d fwd(std::cos(yaw), std::sin(yaw), 0.0);
   const Eigen::Vector3d left(-fwd.y(), fwd.x(), 0.0);
   Eigen::Vector3d delta = Eigen::Vector3d::Zero();
   if (dir == "forward") delta = d * fwd;

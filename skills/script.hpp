@@ -29,6 +29,7 @@ struct VehicleSnapshot {
   Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
   double yaw_rad = 0.0;
   Eigen::Vector3d home_m = Eigen::Vector3d::Zero();  ///< take-off point (x, y), floor z
+  double battery_pct = -1.0;                         ///< state of charge, -1 when unknown
 };
 
 /// One skill call after expansion.

@@ -113,10 +113,14 @@ std::vector<SkillSpec> makeLibrary() {
         text("landmark", "a named place of the world"), speed()}});
   lib.push_back(
       {"move",
-       "Move relative to the vehicle (body frame: forward is where it faces), "
-       "avoiding obstacles.",
+       "Move relative to the vehicle, avoiding obstacles: forward is heading_deg when given "
+       "(the heading the user meant, e.g. the one the vehicle had when asked), else where the "
+       "vehicle faces when the step starts.",
        {text("direction", "which way", {"forward", "back", "left", "right", "up", "down"}, true),
-        number("distance_m", "how far, m", 0.1, 50.0, std::nullopt, true), speed()}});
+        number("distance_m", "how far, m", 0.1, 50.0, std::nullopt, true),
+        number("heading_deg", "the heading forward is taken in, degrees (0 = +x, 90 = +y)", -360,
+               360),
+        speed()}});
   lib.push_back({"turn",
                  "Rotate in place: yaw_deg relative (positive is to the left, "
                  "counter-clockwise) or heading_deg absolute (0 = +x, 90 = +y).",
@@ -131,11 +135,17 @@ std::vector<SkillSpec> makeLibrary() {
                  {number("sweep_deg", "how far to rotate, degrees", 10.0, 360.0, 360.0)}});
   lib.push_back({"detect",
                  "List the objects of a class seen in the last scan, or visible now when no "
-                 "scan was made, with their positions.",
-                 {text("class", "object class", {"person"}, false, "person"), resultName()}});
+                 "scan was made, with their positions; only those within radius_m of a landmark "
+                 "when near is given.",
+                 {text("class", "object class", {"person"}, false, "person"), resultName(),
+                  text("near", "a named place of the world"),
+                  number("radius_m", "how near to it, m", 0.5, 20.0, 3.0)}});
   lib.push_back({"count",
-                 "Count the objects of a class seen in the last scan, or visible now.",
-                 {text("class", "object class", {"person"}, false, "person"), resultName()}});
+                 "Count the objects of a class seen in the last scan, or visible now; only those "
+                 "within radius_m of a landmark when near is given.",
+                 {text("class", "object class", {"person"}, false, "person"), resultName(),
+                  text("near", "a named place of the world"),
+                  number("radius_m", "how near to it, m", 0.5, 20.0, 3.0)}});
   {
     FieldSpec t = text("text", "what to tell the user; {name} inserts a stored result", {}, true);
     t.max_length = 500;
@@ -169,7 +179,7 @@ json typeSchema(const FieldSpec& f, const WorldInfo* world) {
     case FieldType::kString: {
       s["type"] = "string";
       std::vector<std::string> choices = f.choices;
-      if (f.name == "landmark" && world)
+      if ((f.name == "landmark" || f.name == "near") && world)
         for (const auto& l : world->landmarks) choices.push_back(l.name);
       if (!choices.empty()) s["enum"] = choices;
       if (f.identifier) s["pattern"] = "^[a-z_][a-z0-9_]*$";
@@ -393,7 +403,7 @@ json validateCall(const json& step, const WorldInfo& world, const std::string& p
           problems.push_back({fp, "'" + s + "' must be a lower-case name (letters, digits, _)"});
           break;
         }
-        if (f.name == "landmark" && !world.findLandmark(s)) {
+        if ((f.name == "landmark" || f.name == "near") && !world.findLandmark(s)) {
           std::string names;
           for (const auto& x : world.landmarks) names += (names.empty() ? "" : ", ") + x.name;
           problems.push_back({fp, "unknown landmark '" + s + "' (this world has: " + names + ")"});

@@ -395,6 +395,14 @@ ApiReply Agent::chat(const std::string& text, const std::string& source) {
   // A stop request never waits for (or depends on) a language model.
   const skills::Interpretation in = skills::interpret(text, loop_.world(), ctx.vehicle, ctx.limits);
   if (in.stop) return stopRequested("", "builtin", /*say_mission=*/true);
+  // "where are you", "what is your battery": answered from the vehicle's
+  // state, also while a mission runs, without a model.
+  if (in.question) {
+    publishReply(in.reply, {{"provider", "builtin"}});
+    ApiReply r;
+    r.body = {{"reply", in.reply}, {"repairs", 0}};
+    return r;
+  }
   if (snap->running) {
     const std::string reply = "I am busy with mission " + snap->mission_id +
                               "; say stop to end it, or wait until it is done.";

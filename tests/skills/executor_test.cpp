@@ -282,6 +282,27 @@ TEST(Executor, TurnScanAndRelativeMoves) {
   EXPECT_EQ(exec.report().results["n"]["source"], "last scan");
 }
 
+// The request whose second move went off toward the geofence:
+// "forward" was taken in the heading the autopilot had turned to while flying
+// right. The interpreter now gives each move the heading of the request.
+TEST(Executor, ForwardIsTheWayTheVehicleFacedWhenAsked) {
+  vehicle::SimVehicle flight(emptyCorridor());
+  MissionExecutor exec(flight);
+  const char* request = "take off then fly right one meter then fly forward two meters then land";
+  const Interpretation in = interpret(request, exec.world(), exec.snapshot());
+  ASSERT_TRUE(in.script) << in.reply;
+  EXPECT_NE(in.reply.find("Forward is along +x"), std::string::npos) << in.reply;
+  ASSERT_TRUE(exec.start("m", stepsOf(*in.script, exec.world(), exec.snapshot())));
+  runMission(exec, flight, 90.0);
+  ASSERT_EQ(exec.status(), MissionStatus::kSucceeded) << exec.report().reason;
+  // From (0.5, 0): 1 m to the right (-y), then 2 m along +x.
+  const auto& q = flight.world().uav();
+  EXPECT_NEAR(q.position_m.x(), 2.5, 0.35);
+  EXPECT_NEAR(q.position_m.y(), -1.0, 0.35);
+  EXPECT_TRUE(exec.landed());
+  EXPECT_FALSE(flight.collided());
+}
+
 TEST(Executor, SameSeedSameMission) {
   auto once = [](std::uint64_t seed) {
     vehicle::SimVehicleOptions o;

@@ -7,6 +7,9 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <sstream>
+
 namespace sf::skills {
 namespace {
 
@@ -55,14 +58,14 @@ const Phrasing kTable[] = {
     {true, "fly to the end of the corridor slowly", "goto landmark=end_of_corridor speed_mps=0.5"},
     {true, "fly to the end of the corridor at 0.8 m/s",
      "goto landmark=end_of_corridor speed_mps=0.8"},
-    {true, "go forward 3 meters", "move direction=forward distance_m=3.0"},
-    {true, "move left one metre", "move direction=left distance_m=1.0"},
-    {true, "go back 1.5 m", "move direction=back distance_m=1.5"},
-    {true, "move 1 m to the right", "move direction=right distance_m=1.0"},
+    {true, "go forward 3 meters", "move direction=forward distance_m=3.0 heading_deg=0.0"},
+    {true, "move left one metre", "move direction=left distance_m=1.0 heading_deg=0.0"},
+    {true, "go back 1.5 m", "move direction=back distance_m=1.5 heading_deg=0.0"},
+    {true, "move 1 m to the right", "move direction=right distance_m=1.0 heading_deg=0.0"},
     {true, "climb 0.5 m", "move direction=up distance_m=0.5"},
     {true, "go up half a meter", "move direction=up distance_m=0.5"},
     {true, "descend 50 cm", "move direction=down distance_m=0.5"},
-    {true, "go forward 3 feet", "move direction=forward distance_m=0.914"},
+    {true, "go forward 3 feet", "move direction=forward distance_m=0.914 heading_deg=0.0"},
     {true, "climb to 2 m", "goto x_m=5.0 y_m=0.0 z_m=2.0"},
     {true, "turn left", "turn yaw_deg=90.0"},
     {true, "turn right 45 degrees", "turn yaw_deg=-45.0"},
@@ -95,17 +98,20 @@ const Phrasing kTable[] = {
      "{\"x_m\":5.0,\"y_m\":1.0,\"z_m\":1.2},{\"x_m\":5.0,\"y_m\":0.0,\"z_m\":1.2}]"},
     {true, "patrol between the start and the end of the corridor 3 times",
      "fly_path loop=3 waypoints=[{\"landmark\":\"start\"},{\"landmark\":\"end_of_corridor\"}]"},
-    {true, "go forward 1 meter 3 times", "repeat 3 [move direction=forward distance_m=1.0]"},
+    {true, "go forward 1 meter 3 times",
+     "repeat 3 [move direction=forward distance_m=1.0 heading_deg=0.0]"},
     {true, "go forward 1 meter twice then turn left",
-     "repeat 2 [move direction=forward distance_m=1.0] | turn yaw_deg=90.0"},
+     "repeat 2 [move direction=forward distance_m=1.0 heading_deg=0.0] | turn yaw_deg=90.0"},
     {true, "go forward 1 meter and then go back 1 meter",
-     "move direction=forward distance_m=1.0 | move direction=back distance_m=1.0"},
+     "move direction=forward distance_m=1.0 heading_deg=0.0 | move direction=back distance_m=1.0 "
+     "heading_deg=0.0"},
     {true, "come back and land", "return_home"},
     {true, "return home", "return_home"},
     {true, "go home", "return_home"},
     {false,
      "take off, go forward 3 meters then turn left and hover for ten seconds, come back and land",
-     "takeoff | move direction=forward distance_m=3.0 | turn yaw_deg=90.0 | hover duration_s=10.0 "
+     "takeoff | move direction=forward distance_m=3.0 heading_deg=0.0 | turn yaw_deg=90.0 | hover "
+     "duration_s=10.0 "
      "| "
      "return_home"},
     // Stop requests: no script, the caller stops the mission.
@@ -113,11 +119,11 @@ const Phrasing kTable[] = {
     {true, "cancel the mission", "STOP"},
     {true, "emergency stop", "STOP"},
     // Refusals and questions: no script, never a guessed motion.
-    {true, "fly to the door", ""},                  // no such landmark here
-    {true, "go forward", ""},                       // how far?
-    {true, "go forward 30 meters", ""},             // out of the geofence
-    {true, "fly a 4 by 4 meter rectangle", ""},     // the corridor is 4 m wide
-    {false, "fly to the end of the corridor", ""},  // landed: take off first
+    {true, "fly to the door", ""},               // no such landmark here
+    {true, "go forward", ""},                    // how far?
+    {true, "go forward 30 meters", ""},          // out of the geofence
+    {true, "fly a 4 by 4 meter rectangle", ""},  // the corridor is 4 m wide
+    {false, "fly to the end of the corridor", "takeoff | goto landmark=end_of_corridor"},
     {false, "make me a sandwich", ""},
     {false, "take off and do a barrel roll", ""},  // one unknown part refuses the whole request
     {false, "fly to the moon", ""},
@@ -159,6 +165,82 @@ TEST_F(InterpreterTable, EveryPhrasingGivesItsScriptOrNone) {
   EXPECT_EQ(handled, static_cast<int>(std::size(kTable)));
 }
 
+/// One line of tests/skills/data/plain_english.tsv.
+struct Request {
+  bool flying;
+  std::string scenario, text, want;
+};
+
+std::vector<Request> plainEnglish() {
+  std::ifstream in(std::string(SAFEFLIGHT_SOURCE_DIR) + "/tests/skills/data/plain_english.tsv");
+  std::vector<Request> out;
+  for (std::string line; std::getline(in, line);) {
+    if (line.empty() || line[0] == '#') continue;
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, '\t');) f.push_back(x);
+    if (f.size() != 4) ADD_FAILURE() << "bad line: " << line;
+    if (f.size() == 4) out.push_back({f[0] == "flying", f[1], f[2], f[3]});
+  }
+  return out;
+}
+
+/// A circle of radius r through the start, ending there: every waypoint r from one centre.
+bool isCircle(const json& steps, const Eigen::Vector3d& from, double r) {
+  if (steps.size() != 1 || steps[0]["skill"] != "fly_path") return false;
+  const json& w = steps[0]["waypoints"];
+  if (w.size() < 8) return false;
+  std::vector<Eigen::Vector2d> p;
+  for (const auto& x : w) p.emplace_back(x["x_m"].get<double>(), x["y_m"].get<double>());
+  if ((p.back() - from.head<2>()).norm() > 0.02) return false;
+  Eigen::Vector2d c = Eigen::Vector2d::Zero();
+  for (const auto& q : p) c += q / static_cast<double>(p.size());
+  for (const auto& q : p)
+    if (std::abs((q - c).norm() - r) > 0.03) return false;
+  return true;
+}
+
+// Requests written the way people talk, not the way the rules were written:
+// each must end in the mission meant, an answer in words, or a refusal.
+TEST(PlainEnglish, OrdinaryRequestsEndInTheMissionMeant) {
+  const auto requests = plainEnglish();
+  ASSERT_GE(requests.size(), 30u);
+  int right = 0;
+  for (const Request& q : requests) {
+    const sim::Scenario s = sim::loadScenario(std::string(SAFEFLIGHT_SOURCE_DIR) + "/scenarios/" +
+                                              q.scenario + ".json");
+    const WorldInfo world = worldInfo(vehicle::siteOf(s));
+    VehicleSnapshot v;
+    v.position_m = q.flying ? Eigen::Vector3d(5.0, 0.0, 1.2) : Eigen::Vector3d(0.5, 0.0, 0.0);
+    v.home_m = {0.5, 0.0, 0.0};
+    v.flying = q.flying;
+    v.battery_pct = 87.0;
+    const Interpretation r = interpret(q.text, world, v);
+    bool ok = false;
+    if (q.want == "STOP") {
+      ok = r.stop && !r.script;
+    } else if (q.want == "REFUSE") {
+      ok = !r.script && !r.stop && !r.reply.empty();
+    } else if (q.want.rfind("SAY: ", 0) == 0) {
+      ok = !r.script && r.understood && r.reply.find(q.want.substr(5)) != std::string::npos;
+    } else if (q.want.rfind("CIRCLE ", 0) == 0) {
+      ok = r.script && isCircle((*r.script)["steps"], v.position_m, std::stod(q.want.substr(7)));
+    } else {
+      ok = r.script && summary((*r.script)["steps"]) == q.want;
+    }
+    if (r.script) {
+      const auto val = validateScript(*r.script, world, v);
+      EXPECT_TRUE(val.ok()) << q.text << ": " << toString(val.problems);
+    }
+    EXPECT_TRUE(ok) << "\"" << q.text << "\" (" << q.scenario << ", "
+                    << (q.flying ? "flying" : "landed") << ")\n  want: " << q.want
+                    << "\n  got:  " << (r.script ? summary((*r.script)["steps"]) : "no script")
+                    << "\n  reply: " << r.reply;
+    right += ok;
+  }
+  std::printf("plain English: %d of %zu as meant\n", right, requests.size());
+}
+
 TEST_F(InterpreterTable, RefusalsExplainAndSuggest) {
   const auto door = interpret("fly to the door", world_, flying_);
   EXPECT_NE(door.reply.find("end of corridor"), std::string::npos)
@@ -169,6 +251,7 @@ TEST_F(InterpreterTable, RefusalsExplainAndSuggest) {
   EXPECT_NE(fence.reply.find("geofence"), std::string::npos) << fence.reply;
   const auto landed = interpret("fly to the end of the corridor", world_, landed_);
   EXPECT_NE(landed.reply.find("take off first"), std::string::npos) << landed.reply;
+  EXPECT_TRUE(landed.script.has_value());
 }
 
 TEST_F(InterpreterTable, APlaceNamedByAPrepositionIsListedWhole) {
