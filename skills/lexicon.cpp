@@ -71,6 +71,9 @@ Lexicon::Lexicon(std::string_view json_text) {
     if (a.words.size() != b.words.size()) return a.words.size() > b.words.size();
     return (a.token.kind != "~") && (b.token.kind == "~");
   });
+  if (doc.contains("voice"))
+    for (const auto& w : need(doc["voice"], "leave_out"))
+      phrases_["voice/leave_out"].push_back(w.get<std::string>());
   for (const auto& [w, v] : need(doc, "numbers").items()) numbers_[w] = v.get<int>();
   for (const auto& [w, v] : need(doc, "tens").items()) tens_[w] = v.get<int>();
   for (const auto& [w, v] : need(doc, "times").items()) times_[w] = v.get<int>();

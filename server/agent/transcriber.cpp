@@ -2,6 +2,7 @@
 
 #include "server/agent/http_client.hpp"
 #include "server/agent/log.hpp"
+#include "skills/lexicon.hpp"
 
 #include <curl/curl.h>
 #include <pocketsphinx.h>
@@ -34,10 +35,14 @@ std::vector<std::string> words(const std::string& text) {
   return out;
 }
 
-/// "a | b | c" of the alternatives whose every word is known.
+/// "a | b | c" of the alternatives whose every word is known; with `weighted`,
+/// the first ones (the lexicon lists the usual words first) are more likely:
+/// "/4/ a | /3/ b | /1/ c".
 std::string alternatives(const std::vector<std::string>& options,
-                         const std::function<bool(const std::string&)>& known) {
+                         const std::function<bool(const std::string&)>& known,
+                         bool weighted = false) {
   std::string out;
+  int rank = 0;
   for (const auto& o : options) {
     // Keep the JSGF syntax of the option; check only its plain words.
     std::string plain;
@@ -47,7 +52,9 @@ std::string alternatives(const std::vector<std::string>& options,
     std::istringstream in(plain);
     for (std::string w; in >> w;)
       if (w[0] != '<' && !known(w)) ok = false;
-    if (ok) out += (out.empty() ? "" : " | ") + o;
+    if (!ok) continue;
+    const std::string w = weighted ? "/" + std::to_string(std::max(1, 4 - rank++)) + "/ " : "";
+    out += (out.empty() ? "" : " | ") + w + o;
   }
   return out.empty() ? "<NULL>" : out;
 }
@@ -193,6 +200,25 @@ class Whisper final : public Transcriber {
 
 std::string commandGrammar(const skills::WorldInfo& world,
                            const std::function<bool(const std::string&)>& known) {
+  // The words are the interpreter's (skills/lexicon.json): what can be typed
+  // can be said. The grammar's shape is the interpreter's rules, spoken.
+  const skills::Lexicon& lx = skills::lexicon();
+  auto alt = [&](const std::vector<std::string>& o) { return alternatives(o, known, true); };
+  const auto left_out = lx.phrases("voice", "leave_out");
+  auto words = [&](const std::string& table, const std::string& name) {
+    std::vector<std::string> out;
+    for (const auto& p : lx.phrases(table, name))
+      if (p.find_first_of("-'/") == std::string::npos &&
+          std::find(left_out.begin(), left_out.end(), p) == left_out.end())
+        out.push_back(p);
+    return out;
+  };
+  auto all = [&](const std::string& table, std::initializer_list<const char*> names) {
+    std::vector<std::string> out;
+    for (const char* n : names)
+      for (const auto& p : words(table, n)) out.push_back(p);
+    return out;
+  };
   std::vector<std::string> places;
   for (const auto& l : world.landmarks) {
     std::string name = l.name;
@@ -203,32 +229,38 @@ std::string commandGrammar(const skills::WorldInfo& world,
       with_the.insert(of + 4, "[the] ");
     places.push_back(with_the);
   }
-  auto alt = [&](const std::vector<std::string>& o) { return alternatives(o, known); };
   std::ostringstream g;
   g << "#JSGF V1.0;\ngrammar safeflight;\n"
-    << "public <request> = <clause> ( [<joiner>] <clause> )* ;\n"
-    << "<joiner> = " << alt({"and", "then", "and then", "after that"}) << ";\n"
+    << "public <request> = <clause> ( [<joiner>] <clause> )*;\n"
+    << "<joiner> = " << alt(words("connectives", "sequence")) << ";\n"
     << "<clause> = <takeoff> | <land> | <goto> | <move> | <turn> | <hover> | <scan> | <count> | "
-       "<home> | <stop> | <rect> | <check> | <see>;\n"
-    << "<takeoff> = take off [to <number> <meters>] | " << alt({"launch"}) << ";\n"
-    << "<land> = land [now] [please];\n"
-    << "<goto> = (fly | go | head) to [the] <place> [slowly];\n"
+       "<home> | <stop> | <shape> | <check> | <see> | <question>;\n"
+    << "<takeoff> = (" << alt(words("concepts", "takeoff")) << ") [to <number> <meters>];\n"
+    << "<land> = (" << alt(all("concepts", {"land", "descend"})) << ") [now] [here];\n"
+    << "<goto> = (" << alt(words("concepts", "go")) << ") to [the] <place> [<speed>];\n"
     << "<place> = " << alt(places.empty() ? std::vector<std::string>{"start"} : places) << ";\n"
-    << "<move> = (go | move | fly) <direction> <number> <meters> | (go | move | fly) <number> "
-       "<meters> [to the] <direction> | (climb | descend) <number> <meters>;\n"
+    << "<speed> = " << alt(all("speeds", {"slow", "fast"})) << ";\n"
+    << "<move> = (" << alt(words("concepts", "go")) << ") <direction> <number> <meters> | ("
+    << alt(words("concepts", "go")) << ") <number> <meters> <direction> | ("
+    << alt(all("concepts", {"ascend", "descend"})) << ") <number> <meters>;\n"
     << "<direction> = "
-    << alt({"forward", "forwards", "back", "backward", "backwards", "left", "right", "up", "down"})
-    << ";\n"
-    << "<turn> = turn (left | right | around) [<number> degrees] | rotate <number> degrees ["
-    << alt({"clockwise", "counterclockwise", "anticlockwise"}) << "];\n"
-    << "<hover> = hover [for <number> (seconds | minutes)] | wait <number> (seconds | minutes);\n"
-    << "<scan> = scan | look around;\n"
-    << "<count> = how many people (can you see | are there) | count the people;\n"
-    << "<see> = what do you see;\n"
-    << "<home> = come back | return home | go home;\n"
-    << "<stop> = stop | cancel [the mission] | abort | emergency stop;\n"
-    << "<rect> = fly a <number> by <number> (meter | metre) rectangle [to the (left | right)];\n"
-    << "<check> = check if there are people behind the wall;\n"
+    << alt(all("directions", {"forward", "back", "left", "right", "up", "down"})) << ";\n"
+    << "<turn> = (" << alt(words("concepts", "turn")) << ") (left | right | around) [<number> "
+    << "degrees] | (" << alt(words("concepts", "turn")) << ") <number> degrees ["
+    << alt({"clockwise", "counterclockwise", "anticlockwise", "left", "right"}) << "];\n"
+    << "<hover> = (" << alt(words("concepts", "hover")) << ") [for <number> (seconds | minutes)];\n"
+    << "<scan> = " << alt(words("concepts", "scan")) << ";\n"
+    << "<count> = (" << alt(words("questions", "how_many")) << ") [the] people [("
+    << alt({"can you see", "are there", "do you see", "did you see", "you saw"}) << ")];\n"
+    << "<see> = " << alt(words("questions", "what_see")) << ";\n"
+    << "<question> = " << alt(all("questions", {"where", "battery", "status"})) << ";\n"
+    << "<home> = " << alt(all("concepts", {"home", "back_verb"})) << ";\n"
+    << "<stop> = " << alt(words("concepts", "stop")) << ";\n"
+    << "<shape> = fly a <number> (meter | metre) (square | triangle) | fly a <number> by <number> "
+       "(meter | metre) rectangle [to the (left | right)] | fly a circle with a radius of <number> "
+       "<meters>;\n"
+    << "<check> = (" << alt(words("questions", "check_at")) << ") (at | near | behind) [the] "
+    << "<place>;\n"
     << "<meters> = " << alt({"meter", "meters", "metre", "metres"}) << ";\n"
     << "<digit> = one | two | three | four | five | six | seven | eight | nine;\n"
     << "<teen> = ten | eleven | twelve | thirteen | fourteen | fifteen | sixteen | seventeen | "

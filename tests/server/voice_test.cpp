@@ -183,9 +183,9 @@ TEST(SpokenCommands, MostSynthesizedCommandsGiveTheIntendedScript) {
     total += r.errors;
     intended += r.intended;
   }
-  // Measured (deterministic): WER 0.083, 22 of 24 intended (docs/voice.md); the
-  // margins are one more mistake of each kind.
-  EXPECT_LE(total.rate(), 0.10);
+  // Measured (deterministic): WER 0.064, 22 of 24 intended (docs/voice.md); the
+  // margins are two more word errors and one more wrong script.
+  EXPECT_LE(total.rate(), 0.085);
   EXPECT_GE(intended, 21) << "of " << results.size();
   // Deterministic: the same audio gives the same words.
   const auto again = evaluateSpoken(*ps, world, landed, flying, {spokenCommands()[4]});
