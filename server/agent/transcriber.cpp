@@ -205,11 +205,15 @@ std::string commandGrammar(const skills::WorldInfo& world,
   const skills::Lexicon& lx = skills::lexicon();
   auto alt = [&](const std::vector<std::string>& o) { return alternatives(o, known, true); };
   const auto left_out = lx.phrases("voice", "leave_out");
+  // The first phrases of each list (the usual ones): every phrase more makes
+  // the search wider and slower.
+  constexpr std::size_t kMaxSpoken = 8;
   auto words = [&](const std::string& table, const std::string& name) {
     std::vector<std::string> out;
     for (const auto& p : lx.phrases(table, name))
       if (p.find_first_of("-'/") == std::string::npos &&
-          std::find(left_out.begin(), left_out.end(), p) == left_out.end())
+          std::find(left_out.begin(), left_out.end(), p) == left_out.end() &&
+          out.size() < kMaxSpoken)
         out.push_back(p);
     return out;
   };
