@@ -262,6 +262,7 @@ struct Builder {
   bool stop = false, help = false, is_question = false;
   int counter = 0;
   double speed = 0.0;
+  std::string clause_said;          ///< the clause being read, as said
   std::vector<double> move_frames;  ///< the headings "forward" was taken in, in order
 
   Builder(const WorldInfo& w, const VehicleSnapshot& s) : world(w), v(s), start(s) {}
@@ -849,7 +850,7 @@ bool Builder::clause(Tokens c, int& repeat) {
     return gotoPhrase(m.back());
   }
   // No verb but a place, after a motion: "then the end of the corridor".
-  problem = "I didn't understand \"" + saidFrom(c, 0) + "\".";
+  problem = "I didn't understand \"" + clause_said + "\".";
   return false;
 }
 
@@ -886,11 +887,12 @@ std::string upperFirst(std::string s) {
 /// first; "X, but first Y" does Y first; every other joiner keeps the order.
 struct Part {
   Tokens tokens;
+  std::string said;  ///< its words as said, fillers too
   std::string mark;  ///< the connective before it: "", "sequence", "after", "before", "first"
   bool comma_after = false;
 };
 
-std::vector<Tokens> ordered(const Tokens& all) {
+std::vector<std::pair<Tokens, std::string>> ordered(const Tokens& all) {
   std::vector<Part> parts(1);
   for (const Token& t : all) {
     if (t.kind == "^" || t.is("", ",")) {
@@ -901,13 +903,15 @@ std::vector<Tokens> ordered(const Tokens& all) {
         continue;
       }
       if (t.is("", ",")) parts.back().comma_after = true;
-      parts.push_back({{}, t.kind == "^" ? t.name : "", false});
+      parts.push_back({{}, "", t.kind == "^" ? t.name : "", false});
       continue;
     }
+    parts.back().said += (parts.back().said.empty() ? "" : " ") + t.said;
     if (t.kind == "~") continue;
     parts.back().tokens.push_back(t);
   }
   if (parts.back().tokens.empty()) parts.pop_back();
+  for (Part& p : parts) p.said = std::regex_replace(p.said, std::regex(" & "), " and ");
   // "when you get there", "once you arrive": nothing to do.
   static const Pattern arrive("[@go|arrive|reach|are|at] [there|it|that|arrive]");
   std::vector<std::string> caps;
@@ -915,7 +919,7 @@ std::vector<Tokens> ordered(const Tokens& all) {
                   parts.begin(), parts.end(),
                   [&](const Part& p) { return p.mark == "after" && arrive.match(p.tokens, caps); }),
               parts.end());
-  std::vector<Tokens> out;
+  std::vector<std::pair<Tokens, std::string>> out;
   std::vector<std::size_t> order;
   for (std::size_t i = 0; i < parts.size(); ++i) {
     const Part& p = parts[i];
@@ -932,7 +936,7 @@ std::vector<Tokens> ordered(const Tokens& all) {
       order.push_back(i);
     }
   }
-  for (std::size_t k : order) out.push_back(parts[k].tokens);
+  for (std::size_t k : order) out.emplace_back(parts[k].tokens, parts[k].said);
   return out;
 }
 
@@ -982,23 +986,26 @@ Interpretation interpret(std::string_view text, const WorldInfo& world,
           all[k] = {"", "&", "&"};
           break;
         }
-  std::vector<Tokens> clauses = ordered(all);
+  auto clauses = ordered(all);
   // "go a bit higher, 50 cm": a distance alone completes the motion before it.
   static const Pattern distance("N m");
   std::vector<std::string> caps;
   for (std::size_t i = 1; i < clauses.size(); ++i)
-    if (distance.match(clauses[i], caps)) {
-      clauses[i - 1].insert(clauses[i - 1].end(), clauses[i].begin(), clauses[i].end());
+    if (distance.match(clauses[i].first, caps)) {
+      auto& prev = clauses[i - 1];
+      prev.first.insert(prev.first.end(), clauses[i].first.begin(), clauses[i].first.end());
+      prev.second += ", " + clauses[i].second;
       clauses.erase(clauses.begin() + static_cast<long>(i--));
     }
   if (clauses.empty()) {
     out.reply = "Say what the drone should do. " + helpText(b);
     return out;
   }
-  for (const auto& c : clauses) {
+  for (const auto& [c, said] : clauses) {
     const std::size_t first_step = b.steps.size();
     int repeat = 1;
     b.speed = 0.0;
+    b.clause_said = said;
     if (!b.clause(c, repeat)) {
       out.reply = b.problem + " " + helpText(b);
       return out;
