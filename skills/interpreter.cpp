@@ -345,6 +345,12 @@ struct Builder {
       s.covered = std::includes(all.begin(), all.end(), want.begin(), want.end());
       s.named = !name.empty() && std::includes(want.begin(), want.end(), name.begin(), name.end());
       for (const auto& w : want) s.shared += name.count(w);
+      // A name said with more words than it explains ("the wall to the other
+      // side") is not that place, unless the rest only says the area.
+      if (s.named && !s.covered) {
+        for (const auto& w : want)
+          if (!name.count(w) && w != "corridor") s.named = false;
+      }
       if (!s.covered && !s.named) continue;
       if (!best || s.key() > best_score.key()) {
         best = &l;
@@ -467,6 +473,21 @@ struct Builder {
     if (near) c["near"] = near->name;
     add(c);
     add({{"skill", "report"}, {"text", "People" + where_text + ": {" + name + "}."}});
+  }
+
+  /// "climb to 2 m": the take-off's height right after one, a take-off when
+  /// landed, else a climb or descent where the vehicle is.
+  void climbTo(double z) {
+    if (!steps.empty() && steps.back()["skill"] == "takeoff") {
+      steps.back()["altitude_m"] = z;
+      v.position_m.z() = z;
+      return;
+    }
+    if (!v.flying) {
+      add({{"skill", "takeoff"}, {"altitude_m", z}});
+      return;
+    }
+    add({{"skill", "goto"}, {"x_m", v.position_m.x()}, {"y_m", v.position_m.y()}, {"z_m", z}});
   }
 
   bool clause(Tokens c, int& repeat);
@@ -626,6 +647,11 @@ bool Builder::clause(Tokens c, int& repeat) {
       --i;
     }
   }
+  // "drop down", "rise up": the direction says the verb again.
+  for (std::size_t i = 0; i + 1 < c.size(); ++i)
+    if ((c[i].is("@", "descend") && c[i + 1].is("%", "down")) ||
+        (c[i].is("@", "ascend") && c[i + 1].is("%", "up")))
+      c.erase(c.begin() + static_cast<long>(i + 1));
   // "right here", "right now": emphasis, not a direction.
   for (std::size_t i = 0; i + 1 < c.size(); ++i)
     if (c[i].is("%", "right") && c[i + 1].kind.empty() &&
@@ -659,23 +685,42 @@ bool Builder::clause(Tokens c, int& repeat) {
     add({{"skill", "land"}});
     return true;
   }
+  if (is("@land at|on|by|near|beside|next|in +")) {
+    if (!gotoPhrase(m.back())) return false;
+    add({{"skill", "land"}});
+    return true;
+  }
   // Altitude: "climb to 2 m" (a take-off when landed).
   if (is("@ascend|@descend|@go to [an] [altitude] [of] N m [altitude|high|up]") ||
       is("change altitude to N m") || is("@go|@hover at [an] [altitude] [of] N m") ||
       is("@go|@ascend|@descend @ascend|@descend to N m") ||
       is("hold|keep|maintain [an] altitude [of] N m") || is("@hover at N m")) {
-    const double z = num(0);
-    if (!steps.empty() && steps.back()["skill"] == "takeoff") {
-      steps.back()["altitude_m"] = z;
-      v.position_m.z() = z;
-      return true;
-    }
-    if (!v.flying) {
-      add({{"skill", "takeoff"}, {"altitude_m", z}});
-      return true;
-    }
-    add({{"skill", "goto"}, {"x_m", v.position_m.x()}, {"y_m", v.position_m.y()}, {"z_m", z}});
+    climbTo(num(0));
     return true;
+  }
+  // "to a height of 2 m", "set altitude to 2 m", "take off to an altitude of 1.5 m":
+  // a word for height, a number, and nothing but verbs around them.
+  if (has(c, "=", "altitude")) {
+    static const std::set<std::string> glue = {
+        "a",      "an",     "of",   "to",       "at",   "your", "the", "my", "set",
+        "change", "adjust", "keep", "maintain", "hold", "m",    "new", "go"};
+    bool only = true, takeoff = false;
+    for (const auto& t : c) {
+      if (t.kind == "=" || (t.kind.empty() && (numberOf(t.name) || glue.count(t.name)))) continue;
+      if (t.kind == "@" && (t.name == "go" || t.name == "ascend" || t.name == "descend" ||
+                            t.name == "hover" || t.name == "takeoff")) {
+        takeoff |= t.name == "takeoff";
+        continue;
+      }
+      only = false;
+    }
+    if (const auto z = amount(c, "m"); z && only) {
+      if (takeoff && !v.flying)
+        add({{"skill", "takeoff"}, {"altitude_m", *z}});
+      else
+        climbTo(*z);
+      return true;
+    }
   }
   // Home and back.
   if (is("@home [and] [@land]") || is("@back_verb [home|here] [and] [@land]") || is("@go @home") ||
@@ -683,7 +728,8 @@ bool Builder::clause(Tokens c, int& repeat) {
     add({{"skill", "return_home"}});
     return true;
   }
-  if (is("@back_verb|@go [to] @origin") || is("@back_verb|@go [back] to @origin")) {
+  if (is("@back_verb|@go [to] @origin") || is("@back_verb|@go [back] to @origin") ||
+      is("%back [again]") || is("@go %back [again]")) {
     json s = {{"skill", "goto"}};
     s.update(origin());
     add(s);
@@ -746,9 +792,21 @@ bool Builder::clause(Tokens c, int& repeat) {
       return true;
     }
   }
+  // "face the end of the corridor", "look toward the door": the heading to a place.
+  if (is("@turn|face|look|point [to|towards|toward|at] [face] +")) {
+    std::string said;
+    if (const Landmark* l = place(m.back(), &said)) {
+      ensureFlying();
+      const Eigen::Vector2d d = l->position_m.head<2>() - v.position_m.head<2>();
+      if (d.norm() > 0.3) {
+        add({{"skill", "turn"}, {"heading_deg", std::round(std::atan2(d.y(), d.x()) / kDeg)}});
+        return true;
+      }
+    }
+  }
   // Hovering and waiting: "hover", "wait here for a minute", "after 5 seconds".
   if (is("@hover [here|there] [in] [place] [for] [N] [s|min]") ||
-      is("@hover where [for] [N] [s|min]") || is("@hover for a while|bit|moment") ||
+      is("@hover where [for] [N] [s|min]") || is("@hover [for] [a] while|bit|moment") ||
       is("[for] N s|min") || is("@hover [there|here] [for] N s|min")) {
     json s = {{"skill", "hover"}};
     for (std::size_t i = 0; i < m.size(); ++i)
@@ -759,6 +817,8 @@ bool Builder::clause(Tokens c, int& repeat) {
   // Scans.
   if (is("@scan [around] [the] [corridor|area|room|surroundings|everything]") ||
       is("do a N deg @scan") || is("@scan N deg") || is("@scan [around] N deg") ||
+      is("do a N [deg] [@turn|@scan]") ||
+      is("do|make|perform|run [a|an] [full|complete|short|little|new] @scan") ||
       is("@turn around and look")) {
     json s = {{"skill", "scan"}};
     if (!m.empty()) s["sweep_deg"] = num(0);
@@ -790,8 +850,10 @@ bool Builder::clause(Tokens c, int& repeat) {
     static const std::set<std::string> at = {"at",     "near",   "by",    "in",
                                              "behind", "around", "close", "next",
                                              "beside", "inside", "on",    "over"};
-    static const std::set<std::string> here = {"here", "there", "view", "sight",  "around",
-                                               "me",   "area",  "now",  "nearby", "right"};
+    // "in the corridor", "in front of you": everywhere, not one place.
+    static const std::set<std::string> here = {"here", "there", "view",    "sight",  "around",
+                                               "me",   "area",  "now",     "nearby", "right",
+                                               "you",  "us",    "corridor"};
     bool was_past = false;
     std::size_t loc = c.size();
     for (std::size_t i = from; i < c.size(); ++i) {
@@ -963,6 +1025,11 @@ std::string normalizeRequest(std::string_view text) {
   t = replaceAll(t, std::regex(R"((\d)(m|cm|mm|ft|s|deg|m/s|min|in|yd)\b)"), "$1 $2");
   std::vector<std::string> words = normalizeUnits(numbersToDigits(split(t)));
   t = join(words);
+  // "x=3, y=1": one point, not two clauses.
+  t = replaceAll(t, std::regex(R"(\b([xy]) (-?\d+(?:\.\d+)?) , ([yz]) (-?\d+(?:\.\d+)?)\b)"),
+                 "$1 $2 $3 $4");
+  t = replaceAll(t, std::regex(R"(\b([xy]) (-?\d+(?:\.\d+)?) , ([yz]) (-?\d+(?:\.\d+)?)\b)"),
+                 "$1 $2 $3 $4");
   // Coordinates "3 , 1 , 1.5" (commas became separators above) and "( 3 , 1 )".
   t = replaceAll(t, std::regex(R"((-?\d+(?:\.\d+)?) , (-?\d+(?:\.\d+)?) , (-?\d+(?:\.\d+)?)\b)"),
                  "xyz $1 $2 $3");

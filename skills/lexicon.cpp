@@ -61,6 +61,7 @@ Lexicon::Lexicon(std::string_view json_text) {
     add("%", "directions", name, list);
   for (const auto& [name, list] : need(doc, "questions").items()) add("?", "questions", name, list);
   for (const auto& [name, list] : need(doc, "shapes").items()) add("#", "shapes", name, list);
+  add("=", "altitude", "altitude", need(doc, "altitude_words"));
   for (const auto& [name, s] : need(doc, "speeds").items()) {
     add("$", "speeds", name, need(s, "words"));
     speeds_[name] = need(s, "mps").get<double>();

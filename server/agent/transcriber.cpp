@@ -54,7 +54,9 @@ std::string alternatives(const std::vector<std::string>& options,
       if (w[0] != '<' && !known(w)) ok = false;
     if (!ok) continue;
     const std::string w = weighted ? "/" + std::to_string(std::max(1, 4 - rank++)) + "/ " : "";
-    out += (out.empty() ? "" : " | ") + w + o;
+    if (!out.empty()) out += " | ";
+    out += w;
+    out += o;
   }
   return out.empty() ? "<NULL>" : out;
 }
