@@ -53,9 +53,12 @@ std::string alternatives(const std::vector<std::string>& options,
     for (std::string w; in >> w;)
       if (w[0] != '<' && !known(w)) ok = false;
     if (!ok) continue;
-    const std::string w = weighted ? "/" + std::to_string(std::max(1, 4 - rank++)) + "/ " : "";
     if (!out.empty()) out += " | ";
-    out += w;
+    if (weighted) {
+      out += '/';
+      out += std::to_string(std::max(1, 4 - rank++));
+      out += "/ ";
+    }
     out += o;
   }
   return out.empty() ? "<NULL>" : out;
