@@ -598,8 +598,6 @@ bool Builder::shapeClause(const Tokens& c, const std::string& kind, int repeat) 
 }
 
 bool Builder::answerQuestion(const Tokens& c) {
-  const Lexicon& lx = lexicon();
-  (void)lx;
   const std::string kind = c.front().name;
   const VehicleSnapshot& s = start;
   auto nearest = [&]() -> std::string {
@@ -691,10 +689,8 @@ bool Builder::clause(Tokens c, int& repeat) {
     return true;
   }
   // Altitude: "climb to 2 m" (a take-off when landed).
-  if (is("@ascend|@descend|@go to [an] [altitude] [of] N m [altitude|high|up]") ||
-      is("change altitude to N m") || is("@go|@hover at [an] [altitude] [of] N m") ||
-      is("@go|@ascend|@descend @ascend|@descend to N m") ||
-      is("hold|keep|maintain [an] altitude [of] N m") || is("@hover at N m")) {
+  if (is("@ascend|@descend|@go to N m [up]") || is("@go|@hover at N m") ||
+      is("@go|@ascend|@descend @ascend|@descend to N m")) {
     climbTo(num(0));
     return true;
   }
@@ -715,7 +711,7 @@ bool Builder::clause(Tokens c, int& repeat) {
       only = false;
     }
     if (const auto z = amount(c, "m"); z && only) {
-      if (takeoff && !v.flying)
+      if (takeoff)
         add({{"skill", "takeoff"}, {"altitude_m", *z}});
       else
         climbTo(*z);
