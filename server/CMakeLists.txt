@@ -30,6 +30,7 @@ set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/openapi.cpp
 
 add_library(sf_server
   agent/config.cpp
+  agent/confirmation.cpp
   agent/log.cpp
   agent/event_hub.cpp
   agent/http_client.cpp

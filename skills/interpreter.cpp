@@ -964,9 +964,12 @@ std::vector<std::pair<Tokens, std::string>> ordered(const Tokens& all) {
       parts.push_back({{}, "", t.kind == "^" ? t.name : "", false});
       continue;
     }
+    // A stop word is a request of its own wherever it is ("... corridor abort").
+    if (t.is("@", "stop") && !parts.back().tokens.empty()) parts.push_back({{}, "", "", false});
     parts.back().said += (parts.back().said.empty() ? "" : " ") + t.said;
     if (t.kind == "~") continue;
     parts.back().tokens.push_back(t);
+    if (t.is("@", "stop")) parts.push_back({{}, "", "", false});
   }
   if (parts.back().tokens.empty()) parts.pop_back();
   for (Part& p : parts) p.said = std::regex_replace(p.said, std::regex(" & "), " and ");
@@ -1049,6 +1052,18 @@ Interpretation interpret(std::string_view text, const WorldInfo& world,
           all[k] = {"", "&", "&"};
           break;
         }
+  // "yes", "no thanks": an answer, for the caller that asked.
+  {
+    Tokens words;
+    for (const auto& t : all)
+      if (t.kind != "~" && !t.is("", ",")) words.push_back(t);
+    if (words.size() == 1 && words[0].kind == "!") {
+      out.understood = true;
+      out.answer = words[0].name;
+      out.reply = out.answer == "yes" ? "Yes." : "No.";
+      return out;
+    }
+  }
   auto clauses = ordered(all);
   // "go a bit higher, 50 cm": a distance alone completes the motion before it.
   static const Pattern distance("N m");
@@ -1062,6 +1077,18 @@ Interpretation interpret(std::string_view text, const WorldInfo& world,
     }
   if (clauses.empty()) {
     out.reply = "Say what the drone should do. " + helpText(b);
+    return out;
+  }
+  // A stop anywhere is a stop, whatever the rest says or whether it can be read.
+  const bool stop_said = std::any_of(clauses.begin(), clauses.end(), [](const auto& c) {
+    return c.first.size() == 1 && c.first[0].is("@", "stop");
+  });
+  if (stop_said) {
+    out.understood = true;
+    out.stop = true;
+    out.reply = clauses.size() == 1 ? "Stopping: braking and hovering."
+                                    : "Stopping: braking and hovering. I did not do the rest of "
+                                      "what you said; say it again when you want it.";
     return out;
   }
   for (const auto& [c, said] : clauses) {
@@ -1087,7 +1114,7 @@ Interpretation interpret(std::string_view text, const WorldInfo& world,
       b.steps.push_back({{"repeat", repeat}, {"steps", body}});
     }
   }
-  if (b.stop && b.steps.empty()) {
+  if (b.stop) {  // (a stop clause was caught above; this is "stop" read inside a rule)
     out.understood = true;
     out.stop = true;
     out.reply = "Stopping: braking and hovering.";

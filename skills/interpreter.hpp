@@ -21,6 +21,7 @@ struct Interpretation {
   std::optional<nlohmann::json> script;  ///< a validated script, when there is one
   bool stop = false;                     ///< the user asked to stop / cancel
   bool question = false;  ///< a question about the vehicle, answered in `reply` from its state
+  std::string answer;     ///< "yes" or "no" when the whole request is one (to a question asked)
 };
 
 Interpretation interpret(std::string_view text, const WorldInfo& world,

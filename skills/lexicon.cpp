@@ -57,6 +57,7 @@ Lexicon::Lexicon(std::string_view json_text) {
   for (const auto& [name, list] : need(doc, "connectives").items())
     add("^", "connectives", name, list);
   for (const auto& [name, list] : need(doc, "concepts").items()) add("@", "concepts", name, list);
+  for (const auto& [name, list] : need(doc, "answers").items()) add("!", "answers", name, list);
   for (const auto& [name, list] : need(doc, "directions").items())
     add("%", "directions", name, list);
   for (const auto& [name, list] : need(doc, "questions").items()) add("?", "questions", name, list);

@@ -13,10 +13,10 @@ namespace sf::skills {
 
 /// A run of words read as one token: "@takeoff", "%left", "~" (a filler),
 /// "^after" (a connective), "?where" (a question), "#circle" (a shape),
-/// "$slow" (a speed), "=altitude" (a word for height). Words no phrase covers
-/// stay as they are.
+/// "$slow" (a speed), "=altitude" (a word for height), "!yes" / "!no" (an
+/// answer to a question). Words no phrase covers stay as they are.
 struct Token {
-  std::string kind;  ///< "@", "%", "~", "^", "?", "#", "$", "=", or "" for a plain word
+  std::string kind;  ///< "@", "%", "~", "^", "?", "#", "$", "=", "!", or "" for a plain word
   std::string name;  ///< the concept ("takeoff"), or the word itself
   std::string said;  ///< the words it stood for
   bool is(std::string_view k, std::string_view n) const { return kind == k && name == n; }

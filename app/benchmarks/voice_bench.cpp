@@ -12,10 +12,122 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <limits>
+#include <map>
 
 namespace sf::app {
+
+namespace {
+
+int variedVoiceBench(const std::string& scenario_file, bool as_json) {
+  const sim::Scenario scenario = sim::loadScenario(paths::resolve(scenario_file));
+  const skills::WorldInfo world = skills::worldInfo(vehicle::siteOf(scenario));
+  server::VoiceConfig vc;
+  auto transcriber = server::makePocketsphinx(vc, world);
+  skills::VehicleSnapshot landed, flying;
+  landed.position_m = scenario.start.position_m;
+  landed.position_m.z() = 0.0;
+  landed.home_m = landed.position_m;
+  flying = landed;
+  flying.flying = true;
+  flying.position_m = Eigen::Vector3d(5.0, 0.0, 1.2);
+  const char* voices[] = {"en-us+klatt", "en-us", "en-gb", "en-gb-x-rp", "en+m3", "en+f3"};
+  const int rates[] = {130, 175};
+  const double snrs[] = {std::numeric_limits<double>::infinity(), 20.0, 10.0};
+  const auto& commands = server::variedSpokenCommands();
+  nlohmann::json rows = nlohmann::json::array();
+  struct Sum {
+    int n = 0, intended_unasked = 0, asked = 0, intended = 0, asked_intended = 0, wrong = 0;
+    server::WordErrors errors;
+  };
+  std::map<std::string, Sum> by_noise;
+  double audio_s = 0.0, ms = 0.0;
+  if (!as_json)
+    std::printf("%-12s %4s %6s %6s %9s %7s %9s %6s\n", "voice", "wpm", "SNR", "WER", "intended",
+                "asked", "asked/ok", "wrong");
+  std::uint64_t seed = 1;
+  for (const char* voice : voices)
+    for (int rate : rates)
+      for (double snr : snrs) {
+        server::SpeechCondition c{voice, rate, snr, seed++};
+        const auto res =
+            server::evaluateSpoken(*transcriber, world, landed, flying, commands, c, vc);
+        Sum s;
+        for (const auto& r : res) {
+          ++s.n;
+          s.errors += r.errors;
+          s.intended += r.intended;
+          s.asked += !r.doubt.empty();
+          s.asked_intended += r.intended && !r.doubt.empty();
+          s.intended_unasked += r.intended && r.doubt.empty();
+          s.wrong += r.wrong_motion;
+          audio_s += r.audio_s;
+          ms += r.transcription_ms;
+          if (r.wrong_motion && !as_json)
+            std::printf("    wrong motion: said \"%s\", heard \"%s\"\n", r.reference.c_str(),
+                        r.transcript.c_str());
+        }
+        const std::string noise = std::isfinite(snr) ? std::to_string(int(snr)) + " dB" : "clean";
+        Sum& t = by_noise[noise];
+        t.n += s.n;
+        t.errors += s.errors;
+        t.intended += s.intended;
+        t.asked += s.asked;
+        t.asked_intended += s.asked_intended;
+        t.intended_unasked += s.intended_unasked;
+        t.wrong += s.wrong;
+        rows.push_back({{"voice", voice},
+                        {"wpm", rate},
+                        {"noise", noise},
+                        {"commands", s.n},
+                        {"word_error_rate", s.errors.rate()},
+                        {"intended_without_asking", s.intended_unasked},
+                        {"asked", s.asked},
+                        {"asked_of_intended", s.asked_intended},
+                        {"intended", s.intended},
+                        {"wrong_motions", s.wrong}});
+        if (!as_json) {
+          std::printf("%-12s %4d %6s %6.3f %8.0f%% %6.0f%% %8.0f%% %6d\n", voice, rate,
+                      noise.c_str(), s.errors.rate(), 100.0 * s.intended_unasked / s.n,
+                      100.0 * s.asked / s.n, 100.0 * s.asked_intended / std::max(1, s.intended),
+                      s.wrong);
+          std::fflush(stdout);
+        }
+      }
+  nlohmann::json totals = nlohmann::json::object();
+  for (const auto& [noise, t] : by_noise)
+    totals[noise] = {
+        {"commands", t.n},
+        {"word_error_rate", t.errors.rate()},
+        {"intended_without_asking", static_cast<double>(t.intended_unasked) / t.n},
+        {"asked_of_intended", static_cast<double>(t.asked_intended) / std::max(1, t.intended)},
+        {"wrong_motions", t.wrong}};
+  if (as_json) {
+    std::cout << nlohmann::json{{"benchmark", "voice_varied"},
+                                {"conditions", rows},
+                                {"by_noise", totals},
+                                {"ms_per_audio_second", ms / audio_s}}
+                     .dump(2)
+              << "\n";
+    return 0;
+  }
+  std::printf("\n%-6s %8s %6s %24s %18s %6s\n", "noise", "commands", "WER",
+              "intended without asking", "asked of intended", "wrong");
+  for (const char* noise : {"clean", "20 dB", "10 dB"}) {
+    const Sum& t = by_noise[noise];
+    std::printf("%-6s %8d %6.3f %23.1f%% %17.1f%% %6d\n", noise, t.n, t.errors.rate(),
+                100.0 * t.intended_unasked / std::max(1, t.n),
+                100.0 * t.asked_intended / std::max(1, t.intended), t.wrong);
+  }
+  std::printf("transcription: %.1f ms per second of audio, %.0f s of audio in all\n", ms / audio_s,
+              audio_s);
+  return 0;
+}
+
+}  // namespace
 
 int voiceBench(const Args& args) {
   cli::ArgParser p("safeflight bench voice [--scenario FILE] [--json]",
@@ -25,8 +137,14 @@ int voiceBench(const Args& args) {
                    "transcribe a second of audio. Deterministic.");
   p.option("scenario", "FILE", "scenario JSON file (its landmarks shape the grammar)",
            "scenarios/corridor.json")
+      .option("voice", "NAME", "espeak-ng voice", "en-us+klatt")
+      .option("rate", "WPM", "speaking rate, words per minute", "150")
+      .option("snr", "DB", "white noise at this signal-to-noise ratio (default none)", "")
+      .flag("varied",
+            "60 commands x 6 voices x 2 rates x clean, 20 dB and 10 dB: a table per condition")
       .flag("json", "print the result as one JSON object on stdout");
   if (!p.parse(args, std::cout)) return 0;
+  if (p.has("varied")) return variedVoiceBench(p.get("scenario"), p.has("json"));
   const sim::Scenario scenario = sim::loadScenario(paths::resolve(p.get("scenario")));
   const skills::WorldInfo world = skills::worldInfo(vehicle::siteOf(scenario));
   server::VoiceConfig vc;
@@ -38,7 +156,12 @@ int voiceBench(const Args& args) {
   flying = landed;
   flying.flying = true;
   flying.position_m = Eigen::Vector3d(5.0, 0.0, 1.2);  // mid-corridor, room for every move
-  const auto results = server::evaluateSpoken(*transcriber, world, landed, flying);
+  server::SpeechCondition cond;
+  cond.voice = p.get("voice");
+  cond.words_per_minute = std::stoi(p.get("rate"));
+  if (!p.get("snr").empty()) cond.snr_db = std::stod(p.get("snr"));
+  const auto results = server::evaluateSpoken(*transcriber, world, landed, flying,
+                                              server::spokenCommands(), cond, vc);
 
   server::WordErrors total;
   int intended = 0, exact = 0;
@@ -79,8 +202,11 @@ int voiceBench(const Args& args) {
   }
   std::printf("%-58s %-58s %5s %s\n", "said", "heard", "WER", "script");
   for (const auto& r : results)
-    std::printf("%-58s %-58s %5.2f %s\n", r.reference.c_str(), r.transcript.c_str(),
-                r.errors.rate(), r.intended ? "intended" : "DIFFERENT");
+    std::printf("%-58s %-58s %5.2f %s%s\n", r.reference.c_str(), r.transcript.c_str(),
+                r.errors.rate(), r.intended ? "intended" : "DIFFERENT",
+                !r.doubt.empty() ? " (asks)"
+                : r.wrong_motion ? " WRONG MOTION"
+                                 : "");
   std::printf(
       "\n%zu commands, %d words: word error rate %.3f (%d substitutions, %d deletions, %d "
       "insertions)\n",

@@ -1,5 +1,6 @@
 #include "server/agent/agent.hpp"
 
+#include "server/agent/confirmation.hpp"
 #include "server/agent/log.hpp"
 #include "skills/feedback.hpp"
 #include "skills/interpreter.hpp"
@@ -7,6 +8,7 @@
 #include <cctype>
 #include <chrono>
 #include <cmath>
+#include <functional>
 
 namespace sf::server {
 
@@ -335,9 +337,11 @@ ApiReply Agent::voice(std::string_view wav) {
     return errorReply(ErrorCode::kInvalidAudio, e.what());
   }
   std::string transcript;
+  Transcript heard;
   const auto t0 = std::chrono::steady_clock::now();
   try {
-    transcript = transcriber_->transcribe(audio);
+    heard = transcriber_->hear(audio);
+    transcript = heard.text;
   } catch (const TranscriberError& e) {
     log(std::string("voice: ") + e.what());
     return errorReply(ErrorCode::kTranscriberUnavailable,
@@ -354,12 +358,14 @@ ApiReply Agent::voice(std::string_view wav) {
   if (transcript.empty()) {
     r.body = {{"reply", "I didn't catch that; please say it again."}};
   } else {
-    r = chat(transcript.substr(0, config_.limits.max_text_chars), "voice");
+    heard.text = transcript;
+    r = chat(transcript.substr(0, config_.limits.max_text_chars), "voice", &heard);
   }
   r.body["transcript"] = transcript;
   r.body["transcriber"] = transcriber_->name();
   r.body["audio_s"] = audio.seconds();
   r.body["transcription_ms"] = ms;
+  if (heard.confidence >= 0.0) r.body["confidence"] = heard.confidence;
   return r;
 }
 
@@ -388,13 +394,64 @@ ApiReply Agent::stopRequested(const std::string& reply, const std::string& provi
       /*urgent=*/true);
 }
 
-ApiReply Agent::chat(const std::string& text, const std::string& source) {
+ApiReply Agent::answerConfirmation(const std::string& answer) {
+  std::optional<Pending> p;
+  bool expired = false;
+  {
+    std::lock_guard lock(pending_m_);
+    p = std::exchange(pending_, std::nullopt);
+    expired = p && std::chrono::steady_clock::now() > p->expires;
+  }
+  const double t = loop_.snapshot()->t_s;
+  ApiReply r;
+  if (!p) {
+    const std::string said = "There is nothing waiting for a yes or no.";
+    publishReply(said, {{"provider", "builtin"}});
+    r.body = {{"reply", said}, {"repairs", 0}};
+    return r;
+  }
+  if (expired) {
+    const std::string said =
+        "I asked about \"" + p->heard + "\" too long ago, so I dropped it; please say it again.";
+    publish(json{{"type", "confirmation_expired"}, {"t_s", t}, {"id", p->id}, {"message", said}});
+    publishReply(said, {{"provider", "builtin"}});
+    r.body = {
+        {"reply", said}, {"repairs", 0}, {"confirmation", {{"id", p->id}, {"answer", "expired"}}}};
+    return r;
+  }
+  publish(json{{"type", "confirmation_answered"},
+               {"t_s", t},
+               {"id", p->id},
+               {"answer", answer},
+               {"message",
+                answer == "yes" ? "Confirmed: " + p->heard + "." : "Dropped: " + p->heard + "."}});
+  if (answer != "yes") {
+    const std::string said = "OK, I won't do that.";
+    publishReply(said, {{"provider", "builtin"}});
+    r.body = {{"reply", said}, {"repairs", 0}, {"confirmation", {{"id", p->id}, {"answer", "no"}}}};
+    return r;
+  }
+  r = loop_.call(
+      [&](Flight& f) { return startMission(f, p->script, "voice", p->heard, p->reply); });
+  r.body["reply"] = p->reply;
+  r.body["script"] = p->script;
+  r.body["confirmation"] = {{"id", p->id}, {"answer", "yes"}};
+  r.created = false;
+  return r;
+}
+
+ApiReply Agent::chat(const std::string& text, const std::string& source, const Transcript* heard) {
   const auto snap = loop_.snapshot();
   publish(json{{"type", "user_message"}, {"t_s", snap->t_s}, {"text", text}, {"source", source}});
   const ChatContext ctx = context(*snap);
   // A stop request never waits for (or depends on) a language model.
   const skills::Interpretation in = skills::interpret(text, loop_.world(), ctx.vehicle, ctx.limits);
+  if (in.stop) {
+    std::lock_guard lock(pending_m_);
+    pending_.reset();  // a stop never waits, and drops what was waiting
+  }
   if (in.stop) return stopRequested("", "builtin", /*say_mission=*/true);
+  if (!in.answer.empty()) return answerConfirmation(in.answer);
   // "where are you", "what is your battery": answered from the vehicle's
   // state, also while a mission runs, without a model.
   if (in.question) {
@@ -440,6 +497,42 @@ ApiReply Agent::chat(const std::string& text, const std::string& source) {
     ApiReply r;
     r.body = {{"reply", out.reply}, {"repairs", out.repairs}};
     return r;
+  }
+  {
+    std::lock_guard lock(pending_m_);
+    pending_.reset();  // a new request replaces one waiting for a yes
+  }
+  if (heard) {
+    if (const std::string why = doubtOf(*heard, *out.script, config_.voice); !why.empty()) {
+      Pending p;
+      {
+        std::lock_guard lock(pending_m_);
+        p.id = "c-" + std::to_string(++pending_count_);
+      }
+      p.heard = text;
+      p.reply = out.reply;
+      p.script = *out.script;
+      const double timeout = config_.voice.confirm_timeout_s;
+      p.expires = std::chrono::steady_clock::now() +
+                  std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                      std::chrono::duration<double>(timeout));
+      const std::string said = "I heard \"" + text + "\", but " + why +
+                               ". Shall I? Say yes or no (within " +
+                               std::to_string(static_cast<int>(std::lround(timeout))) + " s).";
+      const json c = {{"id", p.id}, {"heard", text}, {"reason", why}, {"expires_in_s", timeout}};
+      {
+        std::lock_guard lock(pending_m_);
+        pending_ = std::move(p);
+      }
+      json e = {{"type", "confirmation_requested"}, {"t_s", snap->t_s}, {"message", said}};
+      e.update(c);
+      publish(std::move(e));
+      publishReply(said, {{"provider", provider_->name()}, {"confirmation", c["id"]}});
+      ApiReply r;
+      r.body = {
+          {"reply", said}, {"repairs", out.repairs}, {"script", *out.script}, {"confirmation", c}};
+      return r;
+    }
   }
   ApiReply r =
       loop_.call([&](Flight& f) { return startMission(f, *out.script, source, text, out.reply); });

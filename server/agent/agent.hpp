@@ -24,7 +24,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include <chrono>
 #include <memory>
+#include <mutex>
+#include <optional>
 #include <string>
 
 namespace sf::server {
@@ -41,8 +44,12 @@ class Agent {
   void start();
   void stop();
 
-  /// `source` is "chat" or "voice" (said in the user_message event).
-  ApiReply chat(const std::string& text, const std::string& source = "chat");
+  /// `source` is "chat" or "voice" (said in the user_message event). With
+  /// `heard` (a voice request), a motion heard unsurely is asked about first
+  /// (docs/voice.md): the reply carries a `confirmation` that a later "yes" or
+  /// "no" answers.
+  ApiReply chat(const std::string& text, const std::string& source = "chat",
+                const Transcript* heard = nullptr);
   /// WAV bytes: transcribed, then handled as chat() with the transcript.
   ApiReply voice(std::string_view wav);
   ApiReply submitMission(const nlohmann::json& script);
@@ -101,6 +108,8 @@ class Agent {
   /// On the loop's thread: validates against the vehicle now and starts.
   ApiReply startMission(Flight& f, const nlohmann::json& script, const std::string& source,
                         const std::string& request, const std::string& reply);
+  /// "yes" or "no" to the pending confirmation.
+  ApiReply answerConfirmation(const std::string& answer);
   /// A stop said in words: the running mission is cancelled (an urgent command).
   ApiReply stopRequested(const std::string& reply, const std::string& provider, bool say_mission);
   ChatContext context(const FlightSnapshot& snap) const;
@@ -119,6 +128,17 @@ class Agent {
   mutable FlightLoop loop_;      ///< const requests send it commands too (map)
   nlohmann::json world_static_;  ///< the scenario's part of /world, built at the start
   nlohmann::json skills_;        ///< /skills: the library and the script schema
+
+  /// A voice request's script waiting for a "yes" (one at a time; a newer
+  /// request, a stop or its expiry drops it).
+  struct Pending {
+    std::string id, heard, reply;
+    nlohmann::json script;
+    std::chrono::steady_clock::time_point expires;
+  };
+  std::mutex pending_m_;
+  std::optional<Pending> pending_;
+  int pending_count_ = 0;
 
   // Touched only in the loop's commands (serialized there).
   double vehicle_saved_t_ = -1e9;

@@ -124,6 +124,8 @@ void applyConfigJson(ServerConfig& c, const json& j, const std::string& source) 
     q.str("pocketsphinx_options", m.pocketsphinx_options);
     q.num("max_audio_s", m.max_audio_s, 1.0, 600.0);
     q.num("max_audio_bytes", m.max_audio_bytes, 1024, 256.0 * 1024 * 1024);
+    q.num("confirm_below", m.confirm_below, 0.0, 1.0);
+    q.num("confirm_timeout_s", m.confirm_timeout_s, 0.01, 3600.0);
     q.finish();
   }
   if (const json* l = r.object("limits")) {
@@ -258,7 +260,9 @@ json redacted(const ServerConfig& c) {
             {"whisper_api", c.voice.whisper_api},
             {"whisper_key", secret(c.voice.whisper_key)},
             {"max_audio_s", c.voice.max_audio_s},
-            {"max_audio_bytes", c.voice.max_audio_bytes}}},
+            {"max_audio_bytes", c.voice.max_audio_bytes},
+            {"confirm_below", c.voice.confirm_below},
+            {"confirm_timeout_s", c.voice.confirm_timeout_s}}},
           {"limits",
            {{"max_body_bytes", c.limits.max_body_bytes},
             {"max_sse_clients", c.limits.max_sse_clients},

@@ -50,6 +50,10 @@ struct VoiceConfig {
       "-beam 1e-80 -wbeam 1e-60 -pbeam 1e-80 -remove_noise no -wip 0.1";
   double max_audio_s = 30.0;
   std::size_t max_audio_bytes = 8u << 20;
+  /// A motion heard with less confidence than this (when the transcriber
+  /// gives one) is asked about before it flies.
+  double confirm_below = 0.5;
+  double confirm_timeout_s = 20.0;  ///< a pending confirmation expires after this
 };
 
 struct LimitsConfig {

@@ -6,6 +6,8 @@
 #include "server/agent/transcriber.hpp"
 #include "skills/script.hpp"
 
+#include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -18,6 +20,21 @@ struct SpokenCommand {
 
 /// 24 commands of the builtin interpreter's range (docs/interpreter.md).
 const std::vector<SpokenCommand>& spokenCommands();
+/// 60: the 24, and 36 more of the interpreter's range, for the varied bench.
+const std::vector<SpokenCommand>& variedSpokenCommands();
+
+/// How the commands are spoken: an espeak-ng voice, a rate, and white noise
+/// added at a signal-to-noise ratio (none when snr_db is +inf).
+struct SpeechCondition {
+  std::string voice = "en-us+klatt";
+  int words_per_minute = 150;
+  double snr_db = std::numeric_limits<double>::infinity();
+  std::uint64_t seed = 1;  ///< of the noise
+};
+
+/// White Gaussian noise at `snr_db` relative to the signal's power (its
+/// voiced part: samples above 1 % of full scale), deterministic for a seed.
+void addNoise(Audio& audio, double snr_db, std::uint64_t seed);
 
 /// WAV bytes of `text` spoken by espeak-ng (voice en-us+klatt, 150 words per
 /// minute, its 22.05 kHz output). Throws std::runtime_error when espeak-ng is
@@ -31,6 +48,9 @@ struct SpokenResult {
   std::string reference, transcript;
   WordErrors errors;
   bool intended = false;  ///< the transcript's script equals the reference's
+  std::string doubt;      ///< why the server would ask before flying it ("" = it would not)
+  /// Flown without asking, and it moves the vehicle otherwise than what was said.
+  bool wrong_motion = false;
   double audio_s = 0.0, transcription_ms = 0.0;
 };
 
@@ -39,6 +59,7 @@ struct SpokenResult {
 std::vector<SpokenResult> evaluateSpoken(
     Transcriber& transcriber, const skills::WorldInfo& world, const skills::VehicleSnapshot& landed,
     const skills::VehicleSnapshot& flying,
-    const std::vector<SpokenCommand>& commands = spokenCommands());
+    const std::vector<SpokenCommand>& commands = spokenCommands(),
+    const SpeechCondition& condition = {}, const VoiceConfig& voice = {});
 
 }  // namespace sf::server

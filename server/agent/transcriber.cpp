@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <fstream>
 #include <functional>
 #include <set>
@@ -106,14 +107,22 @@ class Pocketsphinx final : public Transcriber {
     if (ps_) ps_free(ps_);
   }
   std::string name() const override { return "pocketsphinx"; }
-  std::string transcribe(const Audio& audio) override {
+  Transcript hear(const Audio& audio) override {
     std::lock_guard lock(m_);  // one decoder, one utterance at a time
     if (ps_start_utt(ps_) < 0) throw TranscriberError("pocketsphinx could not start decoding");
     ps_process_raw(ps_, audio.samples.data(), audio.samples.size(), FALSE, TRUE);
     ps_end_utt(ps_);
+    Transcript t;
     int32 score = 0;
     const char* hyp = ps_get_hyp(ps_, &score);
-    return hyp ? std::string(hyp) : std::string();
+    if (!hyp) return t;
+    t.text = hyp;
+    // No confidence: decoding with a grammar, this pocketsphinx's lattice
+    // posterior (ps_get_prob) was 0 (a posterior of 1) for every utterance
+    // measured, right or wrong, and computing it took a third of the time;
+    // its n-best list took 40 to 90 times the decoding and scored partial
+    // sentences as high as the best (docs/voice.md).
+    return t;
   }
   const std::string& grammar() const { return grammar_; }
 
@@ -125,6 +134,27 @@ class Pocketsphinx final : public Transcriber {
 };
 
 // ------------------------------------------------------------------ whisper
+
+/// A verbose_json answer's confidence: the geometric mean of the segments'
+/// token probabilities (exp of their mean avg_logprob, weighted by length),
+/// times the chance that it was speech (1 - the largest no_speech_prob);
+/// -1 when the answer has no segments with those fields.
+double whisperConfidence(const nlohmann::json& j) {
+  if (!j.contains("segments") || !j["segments"].is_array()) return -1.0;
+  double sum = 0.0, weight = 0.0, no_speech = 0.0;
+  for (const auto& s : j["segments"]) {
+    if (!s.is_object() || !s.contains("avg_logprob") || !s["avg_logprob"].is_number()) continue;
+    const double len = s.contains("text") && s["text"].is_string()
+                           ? std::max<double>(1.0, s["text"].get<std::string>().size())
+                           : 1.0;
+    sum += len * s["avg_logprob"].get<double>();
+    weight += len;
+    if (s.contains("no_speech_prob") && s["no_speech_prob"].is_number())
+      no_speech = std::max(no_speech, s["no_speech_prob"].get<double>());
+  }
+  if (weight <= 0.0) return -1.0;
+  return std::clamp(std::exp(sum / weight) * (1.0 - no_speech), 0.0, 1.0);
+}
 
 extern "C" std::size_t collect(char* data, std::size_t size, std::size_t n, void* user) {
   auto* out = static_cast<std::string*>(user);
@@ -142,7 +172,7 @@ class Whisper final : public Transcriber {
     curlGlobalInit();
   }
   std::string name() const override { return "whisper"; }
-  std::string transcribe(const Audio& audio) override {
+  Transcript hear(const Audio& audio) override {
     const std::string wav = encodeWav(audio.samples, audio.rate_hz);
     std::unique_ptr<CURL, decltype(&curl_easy_cleanup)> curl(curl_easy_init(), curl_easy_cleanup);
     if (!curl) throw TranscriberError("cannot create an HTTP client");
@@ -160,7 +190,9 @@ class Whisper final : public Transcriber {
       curl_mime_data(p, value.c_str(), CURL_ZERO_TERMINATED);
     };
     if (c_.whisper_api != "whisper.cpp") field("model", c_.whisper_model);
-    field("response_format", "json");
+    // verbose_json: the text, and per segment its mean log probability and
+    // the probability that it was no speech at all, when the service gives them.
+    field("response_format", "verbose_json");
     field("language", "en");
     curl_slist* headers = nullptr;
     if (!c_.whisper_key.empty())
@@ -193,7 +225,10 @@ class Whisper final : public Transcriber {
     const auto j = nlohmann::json::parse(body, nullptr, false);
     if (!j.is_object() || !j.contains("text") || !j["text"].is_string())
       throw TranscriberError("the transcription service's answer has no \"text\"");
-    return j["text"].get<std::string>();
+    Transcript t;
+    t.text = j["text"].get<std::string>();
+    t.confidence = whisperConfidence(j);
+    return t;
   }
 
  private:

@@ -24,12 +24,20 @@ class TranscriberError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// What was heard, and how sure the transcriber is of it.
+struct Transcript {
+  std::string text;          ///< the words heard (lower case); empty when nothing was
+  double confidence = -1.0;  ///< 0..1 (the transcriber's posterior); -1 when it gives none
+};
+
 class Transcriber {
  public:
   virtual ~Transcriber() = default;
   virtual std::string name() const = 0;
   /// The words heard (lower case); empty when nothing was understood.
-  virtual std::string transcribe(const Audio& audio) = 0;
+  virtual std::string transcribe(const Audio& audio) { return hear(audio).text; }
+  /// The words heard with the transcriber's confidence.
+  virtual Transcript hear(const Audio& audio) = 0;
 };
 
 /// Throws TranscriberError when the model or dictionary cannot be loaded.

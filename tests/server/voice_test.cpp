@@ -270,8 +270,7 @@ class MockWhisper {
       for (const auto& [k, v] : req.files)
         if (k != "file") fields[k] = v.content;
       auth = req.get_header_value("Authorization");
-      res.set_content(json{{"text", " Take off and fly to the end of the corridor."}}.dump(),
-                      "application/json");
+      res.set_content(answer.dump(), "application/json");
     };
     server_.Post("/v1/audio/transcriptions", handler);
     server_.Post("/inference", handler);
@@ -288,6 +287,7 @@ class MockWhisper {
   int calls = 0, status = 200;
   double delay_s = 0, heard_seconds = 0;
   std::string path, auth;
+  json answer = {{"text", " Take off and fly to the end of the corridor."}};
   std::vector<std::string> problems;
   std::map<std::string, std::string> fields;
 
@@ -320,7 +320,7 @@ TEST(Whisper, SendsAMultipartRequestAndFliesTheTranscript) {
   EXPECT_EQ(mock.path, "/v1/audio/transcriptions");
   EXPECT_TRUE(mock.problems.empty()) << mock.problems[0];
   EXPECT_EQ(mock.fields["model"], "whisper-1");
-  EXPECT_EQ(mock.fields["response_format"], "json");
+  EXPECT_EQ(mock.fields["response_format"], "verbose_json");
   EXPECT_NEAR(mock.heard_seconds, 1.5, 0.01);  // resampled to 16 kHz, same length
   EXPECT_EQ(mock.auth, "Bearer sk-whisper-test-key");
 }
@@ -380,6 +380,115 @@ TEST(Whisper, DownSlowOrFailingServiceIsA503AndNoMotion) {
   EXPECT_NE(json::parse(failing->body)["error"]["message"].get<std::string>().find("HTTP 500"),
             std::string::npos);
   EXPECT_TRUE(s.agent().truth().landed);
+}
+
+/// A whisper answer in verbose_json: the text, one segment with its mean log
+/// probability (exp(-1.5) = 0.22, exp(-0.05) = 0.95) and no-speech probability.
+json verbose(const std::string& text, double avg_logprob) {
+  return {{"text", text},
+          {"segments", {{{"text", text}, {"avg_logprob", avg_logprob}, {"no_speech_prob", 0.01}}}}};
+}
+
+struct UnsureVoice {
+  MockWhisper mock;
+  ServerConfig config = testConfig();
+  UnsureVoice(const std::string& text, double avg_logprob, double timeout_s = 20.0) {
+    config.voice.transcriber = "whisper";
+    config.voice.whisper_url = mock.url() + "/v1";
+    config.voice.confirm_timeout_s = timeout_s;
+    std::lock_guard lock(mock.m_);
+    mock.answer = verbose(text, avg_logprob);
+  }
+};
+
+json say(TestServer& s) {
+  auto c = s.client();
+  auto r = c.Post("/api/v1/voice", encodeWav(sine(300, 16000, 1.0), 16000), "audio/wav");
+  EXPECT_TRUE(r);
+  EXPECT_EQ(r->status, 200) << r->body;
+  return json::parse(r->body);
+}
+
+// A motion heard unsurely is asked about; nothing moves until a yes.
+TEST(Confirmation, AnUnsureMotionIsAskedAboutAndAYesFliesIt) {
+  UnsureVoice v("take off and fly to the end of the corridor", -1.5);
+  TestServer s(v.config, makeBuiltinProvider());
+  EventStream events(s.port());
+  ASSERT_TRUE(events.waitConnected());
+  const json asked = say(s);
+  EXPECT_NEAR(asked["confidence"].get<double>(), std::exp(-1.5) * 0.99, 1e-6);
+  ASSERT_TRUE(asked.contains("confirmation")) << asked.dump();
+  EXPECT_FALSE(asked.contains("mission"));
+  EXPECT_EQ(asked["confirmation"]["heard"], "take off and fly to the end of the corridor");
+  EXPECT_NE(asked["reply"].get<std::string>().find("Shall I?"), std::string::npos);
+  EXPECT_EQ(asked["script"]["steps"][1]["landmark"], "end_of_corridor");  // what a yes would fly
+  ASSERT_TRUE(events.waitEvent("confirmation_requested", 10.0));
+  EXPECT_EQ(s.get("/api/v1/missions").second["missions"].size(), 0u);
+  EXPECT_TRUE(s.agent().truth().landed);
+  // "yes" (typed here; spoken works the same) flies what was heard.
+  const auto [st, yes] = s.post("/api/v1/chat", {{"text", "yes"}});
+  ASSERT_EQ(st, 200) << yes.dump();
+  EXPECT_EQ(yes["confirmation"]["answer"], "yes");
+  ASSERT_TRUE(yes.contains("mission")) << yes.dump();
+  EXPECT_EQ(yes["script"], asked["script"]);
+  ASSERT_TRUE(s.waitSim([&] { return s.agent().truth().position_m.z() > 0.8; }, 30.0));
+  // Answered once: a second yes has nothing to confirm.
+  const auto [st2, again] = s.post("/api/v1/chat", {{"text", "yes"}});
+  EXPECT_EQ(st2, 200);
+  EXPECT_FALSE(again.contains("mission"));
+  EXPECT_NE(again["reply"].get<std::string>().find("nothing waiting"), std::string::npos);
+}
+
+TEST(Confirmation, ANoDropsItAndALateYesIsRefused) {
+  {
+    UnsureVoice v("take off", -1.5);
+    TestServer s(v.config, makeBuiltinProvider());
+    ASSERT_TRUE(say(s).contains("confirmation"));
+    const auto [st, no] = s.post("/api/v1/chat", {{"text", "no thanks"}});
+    EXPECT_EQ(no["confirmation"]["answer"], "no");
+    const auto [st2, yes] = s.post("/api/v1/chat", {{"text", "yes"}});
+    EXPECT_FALSE(yes.contains("mission"));
+    EXPECT_EQ(s.get("/api/v1/missions").second["missions"].size(), 0u);
+    EXPECT_TRUE(s.agent().truth().landed);
+  }
+  {
+    UnsureVoice v("take off", -1.5, /*timeout_s=*/0.05);
+    TestServer s(v.config, makeBuiltinProvider());
+    ASSERT_TRUE(say(s).contains("confirmation"));
+    // Past its expiry for sure (this waits longer than the timeout, whatever the load).
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    const auto [st, yes] = s.post("/api/v1/chat", {{"text", "yes"}});
+    EXPECT_EQ(yes["confirmation"]["answer"], "expired");
+    EXPECT_FALSE(yes.contains("mission"));
+    EXPECT_TRUE(s.agent().truth().landed);
+  }
+}
+
+// A stop needs no confirmation, however unsure: it only makes things safer.
+TEST(Confirmation, AStopIsNeverAskedAbout) {
+  UnsureVoice v("stop", -3.0);
+  TestServer s(v.config, makeBuiltinProvider());
+  const json r = say(s);
+  EXPECT_TRUE(r["stopped"].get<bool>()) << r.dump();
+  EXPECT_FALSE(r.contains("confirmation"));
+}
+
+// Heard surely, it flies at once; a question heard unsurely is just answered.
+TEST(Confirmation, ASureMotionFliesAndAQuestionIsAnswered) {
+  {
+    UnsureVoice v("take off", -0.05);
+    TestServer s(v.config, makeBuiltinProvider());
+    const json r = say(s);
+    EXPECT_FALSE(r.contains("confirmation"));
+    EXPECT_TRUE(r.contains("mission")) << r.dump();
+  }
+  {
+    UnsureVoice v("where are you", -2.0);
+    TestServer s(v.config, makeBuiltinProvider());
+    const json r = say(s);
+    EXPECT_FALSE(r.contains("confirmation"));
+    EXPECT_NE(r["reply"].get<std::string>().find("on the ground"), std::string::npos);
+  }
 }
 
 }  // namespace

@@ -65,6 +65,7 @@ const Phrasing kTable[] = {
     {true, "climb 0.5 m", "move direction=up distance_m=0.5"},
     {true, "go up half a meter", "move direction=up distance_m=0.5"},
     {true, "descend 50 cm", "move direction=down distance_m=0.5"},
+    {true, "go ahead 2 meters", "move direction=forward distance_m=2.0 heading_deg=0.0"},
     {true, "go forward 3 feet", "move direction=forward distance_m=0.914 heading_deg=0.0"},
     {true, "climb to 2 m", "goto x_m=5.0 y_m=0.0 z_m=2.0"},
     {true, "turn left", "turn yaw_deg=90.0"},
@@ -269,6 +270,42 @@ TEST(Interpreter, NormalizesNumbersAndUnits) {
   EXPECT_EQ(normalizeRequest("hover for two point five seconds"), "hover for 2.5 s");
   EXPECT_EQ(normalizeRequest("move a meter left"), "move 1 m left");
   EXPECT_EQ(normalizeRequest("fly to 3, 1"), "fly to xyz 3 1");
+}
+
+// A stop said anywhere in a request stops, and nothing else of it flies:
+// a misheard "... corridor abort", or "take off and stop", or a stop next to
+// words that cannot be read.
+TEST(Interpreter, AStopAnywhereIsAStopAndNothingElse) {
+  WorldInfo w;
+  w.geofence = {{0, -2, 0}, {15, 2, 3}};
+  w.landmarks = {{"end_of_corridor", {14, 0, 1.2}, "the far end of the corridor"}};
+  VehicleSnapshot v;
+  v.flying = true;
+  v.position_m = {5, 0, 1.2};
+  for (const char* t : {"fly to the end of the corridor abort", "stop and land",
+                        "go forward 2 meters then stop", "stop, fly to the moon", "cancel land"}) {
+    const auto r = interpret(t, w, v);
+    EXPECT_TRUE(r.stop) << t;
+    EXPECT_FALSE(r.script) << t;
+  }
+}
+
+TEST(Interpreter, AYesOrANoIsAnAnswerNotAMission) {
+  WorldInfo w;
+  w.geofence = {{0, -2, 0}, {15, 2, 3}};
+  VehicleSnapshot v;
+  for (const char* yes : {"yes", "Yes please.", "yeah", "do it", "confirm"}) {
+    const auto r = interpret(yes, w, v);
+    EXPECT_EQ(r.answer, "yes") << yes;
+    EXPECT_FALSE(r.script) << yes;
+  }
+  for (const char* no : {"no", "nope", "no thanks", "never mind", "don't"}) {
+    const auto r = interpret(no, w, v);
+    EXPECT_EQ(r.answer, "no") << no;
+    EXPECT_FALSE(r.script) << no;
+  }
+  // A yes inside a request is not an answer.
+  EXPECT_EQ(interpret("yes take off", w, v).answer, "");
 }
 
 TEST(Interpreter, TextThatLooksLikeAnAttackIsJustNotUnderstood) {
