@@ -70,10 +70,44 @@ function say(kind, text, t) {
   if (atBottom) log.scrollTop = log.scrollHeight;
 }
 
+// A voice request heard unsurely waits for a yes or no: two buttons that say it.
+function askButtons(e) {
+  const li = $("log").lastElementChild;
+  if (!li) return;
+  const box = document.createElement("span");
+  box.className = "confirm";
+  box.dataset.id = e.id;
+  for (const answer of ["yes", "no"]) {
+    const b = document.createElement("button");
+    b.type = "button";
+    b.textContent = answer === "yes" ? "Yes" : "No";
+    b.addEventListener("click", async () => {
+      box.querySelectorAll("button").forEach((x) => { x.disabled = true; });
+      try {
+        await api("/api/v1/chat", { method: "POST", body: JSON.stringify({ text: answer }) });
+      } catch {
+        say("error", "The server cannot be reached.");
+      }
+    });
+    box.append(b);
+  }
+  li.append(box);
+}
+
+function closeButtons(id) {
+  document.querySelectorAll(`.confirm[data-id="${CSS.escape(id ?? "")}"] button`)
+    .forEach((b) => { b.disabled = true; });
+}
+
 function onEvent(e) {
   switch (e.type) {
     case "user_message": say(e.source === "voice" ? "user voice" : "user", e.text, e.t_s); break;
-    case "reply": say(e.error ? "reply error" : "reply", e.message, e.t_s); break;
+    case "reply":
+      if (!e.confirmation) say(e.error ? "reply error" : "reply", e.message, e.t_s);
+      break;
+    case "confirmation_requested": say("confirm", e.message, e.t_s); askButtons(e); break;
+    case "confirmation_answered":
+    case "confirmation_expired": closeButtons(e.id); say(e.type, e.message, e.t_s); break;
     case "mission_created": break;
     default: say(e.type, e.message, e.t_s);
   }

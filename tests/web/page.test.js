@@ -256,3 +256,60 @@ test("microphone: speech recorded in the browser is transcribed, shown, then flo
     await micBrowser.close();
   }
 });
+
+test("confirmation: a motion heard unsurely shows Yes and No; Yes flies it", async () => {
+  // A whisper service that hears "take off" but is unsure (verbose_json: a
+  // segment with a low mean log probability), and a server that uses it.
+  const { createServer } = await import("node:http");
+  const mock = createServer((req, res) => {
+    req.resume();
+    req.on("end", () => {
+      res.setHeader("Content-Type", "application/json");
+      res.end(JSON.stringify({ text: "take off",
+                               segments: [{ text: "take off", avg_logprob: -1.5, no_speech_prob: 0.01 }] }));
+    });
+  });
+  await new Promise((ok) => mock.listen(0, "127.0.0.1", ok));
+  const log = [];
+  const unsure = spawn(bin, ["serve", "--port", "0", "--sim-speed", "2",
+                             "--scenario", join(root, "scenarios/corridor.json")],
+                       { stdio: ["ignore", "ignore", "pipe"],
+                         env: { ...process.env, SAFEFLIGHT_TRANSCRIBER: "whisper",
+                                SAFEFLIGHT_WHISPER_URL: `http://127.0.0.1:${mock.address().port}/v1` } });
+  try {
+    const url = await new Promise((ok, fail) => {
+      const timer = setTimeout(() => fail(new Error("no server:\n" + log.join(""))), 15000);
+      unsure.stderr.on("data", (d) => {
+        log.push(String(d));
+        const m = String(d).match(/on (http:\/\/127\.0\.0\.1:\d+)/);
+        if (m) { clearTimeout(timer); ok(m[1]); }
+      });
+    });
+    const context = await browser.newContext({ viewport: { width: 1280, height: 800 } });
+    const page = await context.newPage();
+    const errors = [];
+    page.on("pageerror", (e) => errors.push(String(e)));
+    await page.goto(url + "/");
+    await page.waitForSelector("#conn.on");
+    // Any WAV will do: the mock hears "take off" in it.
+    const wav = readFileSync(join(artifacts, "speech-takeoff.wav"));
+    const said = await (await fetch(url + "/api/v1/voice", { method: "POST", body: wav,
+                                                             headers: { "Content-Type": "audio/wav" } })).json();
+    assert.ok(said.confirmation, JSON.stringify(said));
+    assert.equal(said.mission, undefined);
+    const ask = await page.waitForSelector("#log li.ev-confirm", { timeout: 10000 });
+    assert.match(await ask.textContent(), /I heard "take off".*Shall I\?/);
+    await page.screenshot({ path: join(artifacts, "desktop-confirm.png") });
+    const state = async () => (await fetch(url + "/api/v1/state")).json();
+    assert.equal((await state()).mode, "landed");
+    await page.click("#log li.ev-confirm button >> text=Yes");
+    await page.waitForSelector("#log li.ev-confirmation_answered", { timeout: 10000 });
+    await page.waitForSelector("#log li >> text=Taking off", { timeout: 10000 });
+    assert.ok(await page.$eval("#log li.ev-confirm button", (b) => b.disabled));
+    assert.deepEqual(errors, []);
+    await context.close();
+  } finally {
+    unsure.kill("SIGTERM");
+    mock.close();
+  }
+});
