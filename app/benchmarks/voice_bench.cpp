@@ -140,6 +140,7 @@ int voiceBench(const Args& args) {
       .option("voice", "NAME", "espeak-ng voice", "en-us+klatt")
       .option("rate", "WPM", "speaking rate, words per minute", "150")
       .option("snr", "DB", "white noise at this signal-to-noise ratio (default none)", "")
+      .flag("raw", "give the recognizer the audio as it is (no trimming, no level)")
       .flag("varied",
             "60 commands x 6 voices x 2 rates x clean, 20 dB and 10 dB: a table per condition")
       .flag("json", "print the result as one JSON object on stdout");
@@ -160,6 +161,7 @@ int voiceBench(const Args& args) {
   cond.voice = p.get("voice");
   cond.words_per_minute = std::stoi(p.get("rate"));
   if (!p.get("snr").empty()) cond.snr_db = std::stod(p.get("snr"));
+  cond.prepare = !p.has("raw");
   const auto results = server::evaluateSpoken(*transcriber, world, landed, flying,
                                               server::spokenCommands(), cond, vc);
 

@@ -336,6 +336,7 @@ ApiReply Agent::voice(std::string_view wav) {
   } catch (const AudioError& e) {
     return errorReply(ErrorCode::kInvalidAudio, e.what());
   }
+  trimAndNormalize(audio);
   std::string transcript;
   Transcript heard;
   const auto t0 = std::chrono::steady_clock::now();

@@ -142,6 +142,46 @@ std::vector<std::int16_t> resample(const std::vector<std::int16_t>& in, int from
   return out;
 }
 
+void trimAndNormalize(Audio& audio) {
+  auto& x = audio.samples;
+  const std::size_t frame = static_cast<std::size_t>(audio.rate_hz / 50);  // 20 ms
+  if (frame == 0 || x.size() < 10 * frame) return;
+  std::vector<double> energy;
+  for (std::size_t at = 0; at + frame <= x.size(); at += frame) {
+    double e = 0.0;
+    for (std::size_t k = at; k < at + frame; ++k) e += static_cast<double>(x[k]) * x[k];
+    energy.push_back(e / static_cast<double>(frame));
+  }
+  std::vector<double> sorted = energy;
+  std::sort(sorted.begin(), sorted.end());
+  const double floor = sorted[sorted.size() / 10];
+  const double peak = sorted.back();
+  // Speech: frames 5 dB above the floor, and not lost in the loudest's tail.
+  const double threshold = std::max(floor * 3.0, peak * 1e-4);
+  std::size_t first = energy.size(), last = 0;
+  for (std::size_t f = 0; f < energy.size(); ++f)
+    if (energy[f] > threshold) {
+      first = std::min(first, f);
+      last = f;
+    }
+  if (first <= last) {
+    const std::size_t margin = 12;  // frames: 0.24 s
+    const std::size_t from = (first > margin ? first - margin : 0) * frame;
+    const std::size_t to = std::min(x.size(), (last + 1 + margin) * frame);
+    x = std::vector<std::int16_t>(x.begin() + static_cast<long>(from),
+                                  x.begin() + static_cast<long>(to));
+  }
+  std::vector<int> mags;
+  mags.reserve(x.size());
+  for (const std::int16_t s : x) mags.push_back(std::abs(static_cast<int>(s)));
+  if (mags.empty()) return;
+  const std::size_t q = mags.size() - 1 - mags.size() / 1000;
+  std::nth_element(mags.begin(), mags.begin() + static_cast<long>(q), mags.end());
+  const double loud = std::max(1, mags[q]);
+  const double gain = std::clamp(16384.0 / loud, 0.1, 30.0);
+  for (std::int16_t& s : x) s = toPcm(s * gain / 32768.0);
+}
+
 std::string encodeWav(const std::vector<std::int16_t>& s, int rate_hz) {
   auto put32 = [](std::string& o, std::uint32_t v) {
     for (int i = 0; i < 4; ++i) o.push_back(static_cast<char>(v >> (8 * i) & 0xFF));

@@ -32,6 +32,12 @@ Audio decodeWav(std::string_view bytes, double max_seconds = 30.0);
 /// Band-limited resampling (windowed sinc) of mono samples.
 std::vector<std::int16_t> resample(const std::vector<std::int16_t>& in, int from_hz, int to_hz);
 
+/// Speech made ready for a recognizer: the silence (or steady noise) before
+/// and after the words cut to 0.25 s, found from 20 ms frames' energy against
+/// the quietest tenth of the recording; then the level scaled so that the
+/// loudest 0.1 % of samples reach half of full scale (gain 0.1 to 30).
+void trimAndNormalize(Audio& audio);
+
 /// 16-bit PCM mono WAV bytes.
 std::string encodeWav(const std::vector<std::int16_t>& samples, int rate_hz);
 

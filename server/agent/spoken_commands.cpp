@@ -156,6 +156,7 @@ std::vector<SpokenResult> evaluateSpoken(Transcriber& transcriber, const skills:
         decodeWav(synthesizeSpeech(cmd.text, condition.voice, condition.words_per_minute));
     addNoise(audio, condition.snr_db, condition.seed * 1000003u + k++);
     r.audio_s = audio.seconds();
+    if (condition.prepare) trimAndNormalize(audio);
     const auto t0 = std::chrono::steady_clock::now();
     const Transcript heard = transcriber.hear(audio);
     r.transcription_ms =

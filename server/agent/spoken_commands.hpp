@@ -30,6 +30,7 @@ struct SpeechCondition {
   int words_per_minute = 150;
   double snr_db = std::numeric_limits<double>::infinity();
   std::uint64_t seed = 1;  ///< of the noise
+  bool prepare = true;     ///< trimAndNormalize() before the recognizer, as the server does
 };
 
 /// White Gaussian noise at `snr_db` relative to the signal's power (its
