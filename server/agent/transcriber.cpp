@@ -275,10 +275,11 @@ std::string commandGrammar(const skills::WorldInfo& world,
   }
   std::ostringstream g;
   g << "#JSGF V1.0;\ngrammar safeflight;\n"
-    << "public <request> = <clause> ( [<joiner>] <clause> )*;\n"
+    << "public <request> = <answer> | <clause> ( [<joiner>] <clause> )*;\n"
     << "<joiner> = " << alt(words("connectives", "sequence")) << ";\n"
     << "<clause> = <takeoff> | <land> | <goto> | <move> | <turn> | <hover> | <scan> | <count> | "
        "<home> | <stop> | <shape> | <check> | <see> | <question>;\n"
+    << "<answer> = " << alt(all("answers", {"yes", "no"})) << ";\n"
     << "<takeoff> = (" << alt(words("concepts", "takeoff")) << ") [to <number> <meters>];\n"
     << "<land> = (" << alt(all("concepts", {"land", "descend"})) << ") [now] [here];\n"
     << "<goto> = (" << alt(words("concepts", "go")) << ") to [the] <place> [<speed>];\n"

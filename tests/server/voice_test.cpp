@@ -216,6 +216,16 @@ TEST(SpokenCommands, MostSynthesizedCommandsGiveTheIntendedScript) {
   EXPECT_EQ(again[0].transcript, results[4].transcript);
 }
 
+// A confirmation can be answered aloud: "yes" and "no" are in the grammar.
+TEST(SpokenCommands, YesAndNoAreHeard) {
+  auto ps = makePocketsphinx(VoiceConfig{}, corridorWorld());
+  for (const char* word : {"yes", "no"}) {
+    Audio a = decodeWav(synthesizeSpeech(word));
+    trimAndNormalize(a);
+    EXPECT_EQ(ps->transcribe(a), word);
+  }
+}
+
 ServerConfig withPocketsphinx() {
   ServerConfig c = testConfig();
   c.voice.transcriber = "pocketsphinx";
