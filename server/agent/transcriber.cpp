@@ -119,9 +119,8 @@ class Pocketsphinx final : public Transcriber {
     t.text = hyp;
     // No confidence: decoding with a grammar, this pocketsphinx's lattice
     // posterior (ps_get_prob) was 0 (a posterior of 1) for every utterance
-    // measured, right or wrong, and computing it took a third of the time;
-    // its n-best list took 40 to 90 times the decoding and scored partial
-    // sentences as high as the best (docs/voice.md).
+    // measured, right or wrong; its n-best list took 5.8-6.2 s per second of
+    // audio and scored partial sentences as high as the best (docs/voice.md).
     return t;
   }
   const std::string& grammar() const { return grammar_; }
