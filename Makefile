@@ -67,6 +67,7 @@ bench: build
 	@$(BUILD_DIR)/safeflight bench cycle
 	@$(BUILD_DIR)/safeflight bench chat-latency
 	@$(BUILD_DIR)/safeflight bench voice
+	@$(BUILD_DIR)/safeflight bench voice --varied
 	@$(BUILD_DIR)/safeflight bench load
 
 format:
