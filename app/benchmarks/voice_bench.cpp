@@ -22,18 +22,30 @@ namespace sf::app {
 
 namespace {
 
-int variedVoiceBench(const std::string& scenario_file, bool as_json) {
-  const sim::Scenario scenario = sim::loadScenario(paths::resolve(scenario_file));
-  const skills::WorldInfo world = skills::worldInfo(vehicle::siteOf(scenario));
-  server::VoiceConfig vc;
-  auto transcriber = server::makePocketsphinx(vc, world);
+/// The world the commands are said in, the recognizer with its grammar, and
+/// the vehicle they are said to: landed at the start, or hovering mid-corridor
+/// (room for every move).
+struct Listener {
+  skills::WorldInfo world;
+  server::VoiceConfig config;
+  std::unique_ptr<server::Transcriber> transcriber;
   skills::VehicleSnapshot landed, flying;
-  landed.position_m = scenario.start.position_m;
-  landed.position_m.z() = 0.0;
-  landed.home_m = landed.position_m;
-  flying = landed;
-  flying.flying = true;
-  flying.position_m = Eigen::Vector3d(5.0, 0.0, 1.2);
+  explicit Listener(const std::string& scenario_file) {
+    const sim::Scenario scenario = sim::loadScenario(paths::resolve(scenario_file));
+    world = skills::worldInfo(vehicle::siteOf(scenario));
+    transcriber = server::makePocketsphinx(config, world);
+    landed.position_m = scenario.start.position_m;
+    landed.position_m.z() = 0.0;
+    landed.home_m = landed.position_m;
+    flying = landed;
+    flying.flying = true;
+    flying.position_m = Eigen::Vector3d(5.0, 0.0, 1.2);
+  }
+};
+
+int variedVoiceBench(const std::string& scenario_file, bool as_json) {
+  const Listener l(scenario_file);
+  const auto& [world, vc, transcriber, landed, flying] = l;
   const char* voices[] = {"en-us+klatt", "en-us", "en-gb", "en-gb-x-rp", "en+m3", "en+f3"};
   const int rates[] = {130, 175};
   const double snrs[] = {std::numeric_limits<double>::infinity(), 20.0, 10.0};
@@ -146,17 +158,8 @@ int voiceBench(const Args& args) {
       .flag("json", "print the result as one JSON object on stdout");
   if (!p.parse(args, std::cout)) return 0;
   if (p.has("varied")) return variedVoiceBench(p.get("scenario"), p.has("json"));
-  const sim::Scenario scenario = sim::loadScenario(paths::resolve(p.get("scenario")));
-  const skills::WorldInfo world = skills::worldInfo(vehicle::siteOf(scenario));
-  server::VoiceConfig vc;
-  auto transcriber = server::makePocketsphinx(vc, world);
-  skills::VehicleSnapshot landed, flying;
-  landed.position_m = scenario.start.position_m;
-  landed.position_m.z() = 0.0;
-  landed.home_m = landed.position_m;
-  flying = landed;
-  flying.flying = true;
-  flying.position_m = Eigen::Vector3d(5.0, 0.0, 1.2);  // mid-corridor, room for every move
+  const Listener l(p.get("scenario"));
+  const auto& [world, vc, transcriber, landed, flying] = l;
   server::SpeechCondition cond;
   cond.voice = p.get("voice");
   cond.words_per_minute = std::stoi(p.get("rate"));
