@@ -337,7 +337,8 @@ struct Builder {
     for (const auto& l : world.landmarks) {
       const auto n_v = lx.placeWords(wordsOf(l.name));
       const std::set<std::string> name(n_v.begin(), n_v.end());
-      auto d_v = lx.placeWords(wordsOf(l.description));
+      // Read as a request is ("the two walkers" is "the 2 walkers").
+      auto d_v = lx.placeWords(wordsOf(normalizeRequest(l.description)));
       std::set<std::string> all(d_v.begin(), d_v.end());
       all.insert(name.begin(), name.end());
       Score s;
