@@ -84,14 +84,16 @@ FlightResult fly(const sim::Scenario& scenario, const FlightOptions& options,
     if (q.velocity_mps.norm() < 0.05) {
       if (slow_since < 0) slow_since = world.time();
       if (world.time() - slow_since >= 3.0) {
-        r.freeze = true;
+        (pilot.mode() == autopilot::Mode::kArrived ? r.off_goal : r.freeze) = true;
         break;
       }
     } else {
       slow_since = -1.0;
     }
   }
-  if (!r.reached && !r.collision && world.time() >= time_limit) r.freeze = true;
+  if (!r.reached && !r.collision && !r.off_goal && world.time() >= time_limit)
+    (pilot.mode() == autopilot::Mode::kArrived ? r.off_goal : r.freeze) = true;
+  r.goal_error_m = (world.uav().position_m - goal).norm();
   r.sim_s = world.time();
   r.mean_person_distance_m = r.frames ? dist_sum / r.frames : 0.0;
   if (scenario.people.empty()) r.min_person_clearance_m = r.mean_person_distance_m = 0.0;

@@ -24,6 +24,11 @@ struct FlightOptions {
 
 struct FlightResult {
   bool collision = false, freeze = false, reached = false;
+  /// The autopilot said it arrived (by its own estimate) and held there, but
+  /// the truth stayed more than 0.3 m from the goal: the odometry's drift, not
+  /// a freeze. Not a success either.
+  bool off_goal = false;
+  double goal_error_m = 0.0;  ///< true distance to the goal at the end
   bool success() const { return reached && !collision && !freeze; }
   double min_person_clearance_m = 1e9;  ///< surface to surface, over the flight
   double mean_person_distance_m =

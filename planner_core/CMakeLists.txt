@@ -48,7 +48,8 @@ add_library(sf_planning
   planning/trajectory_optimizer.cpp
   planning/planner.cpp
   planning/global_route.cpp
-  planning/phantom_field.cpp)
+  planning/phantom_field.cpp
+  planning/dodge.cpp)
 target_link_libraries(sf_planning
   PUBLIC sf_perception sf_geometry
   PRIVATE NLopt::nlopt safeflight_warnings)

@@ -45,7 +45,8 @@ safeflight_test(planning_tests
   planning/planner_test.cpp
   planning/autopilot_test.cpp
   planning/global_route_test.cpp
-  planning/phantom_field_test.cpp)
+  planning/phantom_field_test.cpp
+  planning/dodge_test.cpp)
 target_link_libraries(planning_tests PRIVATE sf_planning sf_bench)
 
 safeflight_test(skills_tests

@@ -256,7 +256,8 @@ int scenesBench(const Args& args) {
   cli::ArgParser p(
       "safeflight bench scenes [options]",
       "Paper Table 3: trials per scene and method (seeds vary the pedestrians' start\n"
-      "phase and the UAV's start by up to 0.3 m): collision / freezing / success, and\n"
+      "phase and the UAV's start by up to 0.3 m): collision / freezing / success, the\n"
+      "arrivals off the goal in truth (the odometry's drift), and\n"
       "minimum and mean distance to pedestrians, time to goal (and its ratio to the\n"
       "straight line at full speed: the cost of safety), path length, planning time.\n"
       "Full planner and static baseline. --suite flies every shipped scene with a goal.");
@@ -306,7 +307,7 @@ int scenesBench(const Args& args) {
   std::vector<std::string> lines;
   for (const auto& scene : scenes) {
     for (bool baseline : planners) {
-      int collisions = 0, freezes = 0, successes = 0, wall_hits = 0;
+      int collisions = 0, freezes = 0, successes = 0, wall_hits = 0, off_goal = 0;
       double min_d = 1e9, mean_d = 0, ttg = 0, len = 0, ttg_ratio = 0;
       std::vector<double> planning;
       for (int i = 0; i < trials; ++i) {
@@ -320,6 +321,7 @@ int scenesBench(const Args& args) {
         collisions += r.collision;
         wall_hits += r.collision && r.min_static_clearance_m <= 0.0;
         freezes += r.freeze;
+        off_goal += r.off_goal;
         successes += r.success();
         min_d = std::min(min_d, r.min_person_clearance_m);
         mean_d += r.mean_person_distance_m / trials;
@@ -345,6 +347,7 @@ int scenesBench(const Args& args) {
                       {"collision", collisions},
                       {"collision_static", wall_hits},
                       {"freezing", freezes},
+                      {"off_goal", off_goal},
                       {"success", successes},
                       {"min_distance_m", min_d},
                       {"mean_distance_m", mean_d},
@@ -356,25 +359,27 @@ int scenesBench(const Args& args) {
       char buf[256];
       std::snprintf(
           buf, sizeof buf,
-          "%-15s %-7s %3d / %3d / %3d %6d %8.2f m %7.2f m %6.1f s %5.2fx %7.1f m %7.2f / %6.2f ms",
+          "%-15s %-7s %3d / %3d / %3d %6d %4d %8.2f m %7.2f m %6.1f s %5.2fx %7.1f m %7.2f / %6.2f "
+          "ms",
           scene.name.c_str(), methodName(baseline), collisions, freezes, successes, wall_hits,
-          min_d, mean_d, ttg / n_ok, ttg_ratio / n_ok, len / n_ok, quantile(planning, 0.5),
-          quantile(planning, 0.99));
+          off_goal, min_d, mean_d, ttg / n_ok, ttg_ratio / n_ok, len / n_ok,
+          quantile(planning, 0.5), quantile(planning, 0.99));
       lines.push_back(buf);
     }
   }
   bar.finish();
   const double wall_s = secondsSince(wall0);
-  std::fprintf(stderr, "\n%-15s %-7s %-17s %6s %10s %9s %15s %9s %18s\n", "scene", "method",
-               "coll / frz / succ", "walls", "min dist", "mean dist", "to goal (/line)", "path",
-               "planning med/p99");
+  std::fprintf(stderr, "\n%-15s %-7s %-17s %6s %4s %10s %9s %15s %9s %18s\n", "scene", "method",
+               "coll / frz / succ", "walls", "off", "min dist", "mean dist", "to goal (/line)",
+               "path", "planning med/p99");
   for (const auto& l : lines) std::fprintf(stderr, "%s\n", l.c_str());
   std::fprintf(
       stderr,
       "paper (EGO-Planner | ours): Scene I 13/0/2 | 0/0/15, Scene II 15/0/0 | 3/0/12; goal 0/0/15 "
       "both\n"
       "(distances are surface to surface, min over trials; time and path over successful trials;\n"
-      " /line: time to goal over the straight line at full speed)\n"
+      " /line: time to goal over the straight line at full speed; off: arrived by the vehicle's\n"
+      " estimate but more than 0.3 m from the goal in truth, the odometry's drift)\n"
       "detector: %s; sim_time / wall_time = %.1f\n",
       vehicle::to_string(detector), sim_s / wall_s);
   if (!p.get("plot").empty()) {

@@ -182,11 +182,17 @@ int fly(const Args& args) {
             frame["events"] = ev;
             *log_out << frame.dump() << "\n";
           });
-  std::printf(
-      "%s: %s after %.1f s, path %.1f m, min clearance to people %.2f m%s\n", scenario.name.c_str(),
-      r.success() ? "goal reached" : (r.collision ? "COLLISION" : "froze (did not reach the goal)"),
-      r.sim_s, r.path_length_m, r.min_person_clearance_m,
-      record ? (", log in " + p.get("record")).c_str() : "");
+  char off[96];
+  std::snprintf(off, sizeof off, "arrived by its estimate, %.2f m off in truth (odometry drift)",
+                r.goal_error_m);
+  std::printf("%s: %s after %.1f s, path %.1f m, min clearance to people %.2f m%s\n",
+              scenario.name.c_str(),
+              r.success()   ? "goal reached"
+              : r.collision ? "COLLISION"
+              : r.off_goal  ? off
+                            : "froze (did not reach the goal)",
+              r.sim_s, r.path_length_m, r.min_person_clearance_m,
+              record ? (", log in " + p.get("record")).c_str() : "");
   if (record) record->commit();
   return r.success() ? 0 : 1;
 }

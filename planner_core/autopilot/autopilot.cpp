@@ -156,6 +156,69 @@ bool Autopilot::evade(double t, const VehicleState& state) {
   return dodged;
 }
 
+bool Autopilot::reflex(double t, const VehicleState& state, bool over_escape) {
+  if (!params_.use_reflex || params_.static_baseline) return false;
+  const auto moving = perception_.dynamicTracks();
+  if (moving.empty()) return false;
+  const auto& lim = params_.planner.limits;
+  planning::DodgeProblem pr;
+  pr.start_time_s = t;
+  pr.p = state.position_m;
+  pr.v = state.velocity_mps;
+  if (!trajectory_.empty() && (trajectory_.position(t) - state.position_m).norm() < 0.3) {
+    pr.p = trajectory_.position(t);
+    pr.v = trajectory_.velocity(t);
+    pr.a = trajectory_.acceleration(t);
+  }
+  pr.map = &perception_.localMap();
+  pr.bounds = geofence_;
+  const perception::Predictor& predictor = perception_.predictor();
+  const auto& rp = params_.reflex_params;
+  const int n = static_cast<int>(std::floor(rp.horizon_s / pr.step_s)) + 1;
+  for (const perception::Track* tr : moving) {
+    // A track lost for long says little of where anyone is: dodging a stale
+    // one can take the vehicle into someone it does not see.
+    if (tr->status == perception::TrackStatus::kLost &&
+        t - tr->last_update_s > params_.watch_lost_s)
+      continue;
+    planning::DodgePerson person;
+    person.top_m = tr->height_m;
+    for (int k = 0; k < n; ++k) {
+      const auto pred = predictor.at(*tr, t + k * pr.step_s);
+      person.at.push_back(pred.position_m);
+      person.keep_m.push_back(
+          0.5 * tr->width_m + lim.radius_m +
+          std::min(predictor.params().sigma_scale * pred.sigma_m, params_.reflex_sigma_cap_m));
+    }
+    pr.people.push_back(std::move(person));
+  }
+  if (pr.people.empty()) return false;
+  // The walls where the primitives go (the last plan's field may not reach).
+  const Eigen::Vector3d reach = Eigen::Vector3d::Constant(2.5);
+  if (over_escape) {
+    // An escape just planned: its first segment may run into a person (it is
+    // not held back by their prism); kept unless it would touch them.
+    const double c = planning::dodgeClearance(trajectory_, pr, lim, rp);
+    if (c >= 0.0) return false;
+    perception_.localMap().updateDistanceField({pr.p - reach, pr.p + reach});
+    const planning::Dodge d = planning::bestDodge(pr, lim, rp);
+    if (d.trajectory.empty() || d.braking || d.clearance_m < c + 0.1) return false;
+    trajectory_ = d.trajectory;
+    return true;
+  }
+  perception_.localMap().updateDistanceField({pr.p - reach, pr.p + reach});
+  const planning::Dodge d = planning::bestDodge(pr, lim, rp);
+  if (d.trajectory.empty() || d.brake_clearance_m >= params_.reflex_engage_m) return false;
+  // Going on with the primitive chosen before, until it ends, while it keeps
+  // about as much.
+  if (reflexing_ && !trajectory_.empty() && t < trajectory_.endTime() &&
+      planning::dodgeClearance(trajectory_, pr, lim, rp) >= d.clearance_m - 0.05)
+    return true;
+  if (d.braking) return false;
+  trajectory_ = d.trajectory;
+  return true;
+}
+
 void Autopilot::updateRoute(const VehicleState& state) {
   if (route_grid_.empty()) return;
   const bool feed = frames_ % params_.route_every_n_frames == 0;
@@ -297,7 +360,26 @@ Eigen::Vector3d Autopilot::localGoal(const Eigen::Vector3d& from) const {
   return from + to * (params_.horizon_m / dist);
 }
 
-std::vector<planning::MovingObstacle> Autopilot::forecast(double t0, int segments) const {
+std::optional<perception::Track> Autopilot::turnedRound(const perception::Track& t,
+                                                        const Eigen::Vector2d& from,
+                                                        double at_s) const {
+  const Eigen::Vector2d rel = t.positionAt(at_s) - from;
+  const Eigen::Vector2d v = t.kf.velocity();
+  if (!params_.reversal_hypothesis || params_.static_baseline ||
+      (t.status != perception::TrackStatus::kConfirmed &&
+       t.status != perception::TrackStatus::kLost) ||
+      !t.isMoving() || rel.norm() > params_.reversal_range_m || v.norm() < 0.4 ||
+      v.dot(rel) < 0.5 * v.norm() * rel.norm())
+    return std::nullopt;
+  perception::Track back = t;
+  perception::ConstantVelocityKF::Vec4 x = t.kf.state();
+  x.tail<2>() = -x.tail<2>();
+  back.kf = perception::ConstantVelocityKF::withState(t.kf, x);
+  return back;
+}
+
+std::vector<planning::MovingObstacle> Autopilot::forecast(double t0, int segments,
+                                                          const Eigen::Vector2d& from) const {
   std::vector<planning::MovingObstacle> out;
   if (params_.static_baseline) return out;
   perception::PredictionParams pp = perception_.predictor().params();
@@ -312,6 +394,16 @@ std::vector<planning::MovingObstacle> Autopilot::forecast(double t0, int segment
     for (int j = 0; j < segments; ++j)
       o.segment_hulls.push_back(predictor.hull(*t, t0 + j * dt, t0 + (j + 1) * dt));
     out.push_back(std::move(o));
+    // The same person turned round now, when near ahead and walking away.
+    const auto back = turnedRound(*t, from, t0);
+    if (!back) continue;
+    planning::MovingObstacle r;
+    r.track_id = t->id;
+    const int turned =
+        std::min(segments, static_cast<int>(std::ceil(params_.reversal_horizon_s / dt - 1e-9)));
+    for (int j = 0; j < turned; ++j)
+      r.segment_hulls.push_back(predictor.hull(*back, t0 + j * dt, t0 + (j + 1) * dt));
+    out.push_back(std::move(r));
   }
   return out;
 }
@@ -493,7 +585,8 @@ bool Autopilot::replan(double t_now, const VehicleState& state,
   geometry::Aabb region{p.cwiseMin(pr.goal_m) - Eigen::Vector3d::Constant(m),
                         p.cwiseMax(pr.goal_m) + Eigen::Vector3d::Constant(m)};
   perception_.localMap().updateDistanceField(region);
-  obstacles_ = forecast(t_now, static_cast<int>(std::ceil(params_.prediction_horizon_s / dt)));
+  obstacles_ =
+      forecast(t_now, static_cast<int>(std::ceil(params_.prediction_horizon_s / dt)), p.head<2>());
   pr.obstacles = obstacles_;
   if (escape)  // escaping: the first segment is committed anyway; do not let it block every way out
     for (auto& o : pr.obstacles)
@@ -554,7 +647,13 @@ std::vector<Event> Autopilot::step(const sensor::RgbdFrame& frame, const Vehicle
     if (params_.evade_when_holding && evasion_enabled_ && !params_.static_baseline &&
         !pointIsSafe(t, here, &hit) &&
         (trajectory_.empty() || t > trajectory_.endTime() - 0.5 || !trajectoryIsSafe(t, nullptr))) {
-      if (evade(t, state))
+      const bool was = reflexing_;
+      bool moved = evade(t, state);
+      if (moved)
+        reflexing_ = reflex(t, state, /*over_escape=*/true);
+      else
+        moved = reflexing_ = reflex(t, state);
+      if (moved && !(was && reflexing_))
         events.push_back(
             {EventType::kEvading, t, hit, trajectory_.position(trajectory_.endTime())});
     }
@@ -583,7 +682,18 @@ std::vector<Event> Autopilot::step(const sensor::RgbdFrame& frame, const Vehicle
   if (safe && !due && mode_ == Mode::kFlying) return events;
 
   bool planned = replan(t, state, std::nullopt);
-  if (!planned) planned = evade(t, state);
+  if (!planned) {
+    planned = evade(t, state);
+    if (planned && reflex(t, state, /*over_escape=*/true)) {
+      if (!reflexing_)
+        events.push_back(
+            {EventType::kEvading, t, hit, trajectory_.position(trajectory_.endTime())});
+      reflexing_ = true;
+      mode_ = Mode::kFlying;
+      return events;
+    }
+  }
+  if (planned) reflexing_ = false;
   if (planned) {
     if (mode_ == Mode::kBraking)
       events.push_back({EventType::kResumed, t});
@@ -592,8 +702,16 @@ std::vector<Event> Autopilot::step(const sensor::RgbdFrame& frame, const Vehicle
     mode_ = Mode::kFlying;
   } else if (!safe || trajectory_.empty() ||
              (verifying() && !wayOutIsSafe(trajectory_, t, nullptr))) {
-    // The current trajectory goes on only while its way out still checks.
-    if (mode_ != Mode::kBraking) {
+    // The current trajectory goes on only while its way out still checks;
+    // else the reflex when braking would stay in a person's way, else braking.
+    const bool was = reflexing_;
+    reflexing_ = reflex(t, state);
+    if (reflexing_) {
+      if (!was)
+        events.push_back(
+            {EventType::kEvading, t, hit, trajectory_.position(trajectory_.endTime())});
+      mode_ = Mode::kFlying;
+    } else if (mode_ != Mode::kBraking) {
       brake(state, t);
       events.push_back({EventType::kNoSafeTrajectory, t, hit, hold_.position_m});
     }

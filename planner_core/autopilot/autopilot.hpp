@@ -8,6 +8,7 @@
 
 #include "planner_core/geometry/bspline.hpp"
 #include "planner_core/perception/pipeline.hpp"
+#include "planner_core/planning/dodge.hpp"
 #include "planner_core/planning/global_route.hpp"
 #include "planner_core/planning/phantom_field.hpp"
 #include "planner_core/planning/planner.hpp"
@@ -87,15 +88,34 @@ struct AutopilotParams {
   double look_latency_s = 0.2;
   double look_margin_m = 0.5;
   double look_edge_rad = 0.17;
-  int look_recent_frames = 30;      ///< "seen free" means within this many frames (1 s at 30 Hz)
-  bool evade_when_holding = true;   ///< hovering, move out of the way of a person coming
-  bool reversal_hypothesis = true;  ///< a person out of view may have turned back: plan around both
+  int look_recent_frames = 30;     ///< "seen free" means within this many frames (1 s at 30 Hz)
+  bool evade_when_holding = true;  ///< hovering, move out of the way of a person coming
+  /// A person near ahead walking away may turn round at any moment (the ends
+  /// of a corridor, a group that changes its mind): within reversal_range_m,
+  /// the plan also keeps clear of them walking back toward the vehicle from
+  /// where they were last measured, their uncertainty as it is. Not in the
+  /// way out's check: refusing plans for it froze and, going on with older
+  /// ones, collided more (docs/benchmarks.md).
+  bool reversal_hypothesis = true;
+  double reversal_range_m = 4.0;
+  /// ... over the plan's segments within this long (the time to stop or step
+  /// aside); over the whole prediction horizon flights were slower for no gain.
+  double reversal_horizon_s = 1.5;
   double evade_radius_m =
       1.5;  ///< when no way to the goal is safe, try escape points this far away
   /// When no escape is safe with people's full uncertainty, try them again
   /// with it capped at dodge_max_sigma_m rather than hover in a person's way.
   bool last_resort_dodge = true;
   double dodge_max_sigma_m = 0.1;
+  /// And when that finds nothing either and braking straight would keep less
+  /// than reflex_engage_m to a person's expected position (their body, the
+  /// vehicle's radius and up to reflex_sigma_cap_m of their uncertainty kept
+  /// besides), the reflex (planning/dodge.hpp): the motion primitive that
+  /// keeps the most, re-chosen every frame until a plan is found again.
+  bool use_reflex = true;
+  planning::DodgeParams reflex_params;
+  double reflex_engage_m = 0.3;
+  double reflex_sigma_cap_m = 0.15;
   /// A route around what the local planner cannot see past: a grid search over
   /// what has been seen (planning/global_route.hpp) gives the local goal. Off
   /// for the static baseline (EGO-Planner has none).
@@ -189,12 +209,23 @@ class Autopilot {
   bool replan(double t_now, const VehicleState& state,
               const std::optional<Eigen::Vector3d>& escape);
   bool evade(double t_now, const VehicleState& state);
+  /// The reflex of the last resort; true when it flies a primitive (or goes on
+  /// with the one it chose before). `over_escape`: an escape was just planned,
+  /// and a primitive replaces it only when the escape would touch a person
+  /// and the primitive keeps clearly more.
+  bool reflex(double t_now, const VehicleState& state, bool over_escape = false);
   void brake(const VehicleState& state, double t_now);
   Eigen::Vector3d localGoal(const Eigen::Vector3d& from) const;
   void updateRoute(const VehicleState& state);
   void updatePhantoms(double t, const VehicleState& state);
   bool verifying() const { return params_.verify_way_out && !params_.static_baseline; }
-  std::vector<planning::MovingObstacle> forecast(double t0, int segments) const;
+  /// The reversal hypothesis for `t` seen from `from` (params.reversal_*): the
+  /// track walking back from where it was last measured (`at_s`: when it is
+  /// judged near ahead), or nothing.
+  std::optional<perception::Track> turnedRound(const perception::Track& t,
+                                               const Eigen::Vector2d& from, double at_s) const;
+  std::vector<planning::MovingObstacle> forecast(double t0, int segments,
+                                                 const Eigen::Vector2d& from) const;
   void updateHeading(double t, const VehicleState& state);
   /// Path length ahead (along the trajectory) the camera has seen free.
   double seenFreeAhead(double t, const VehicleState& state) const;
@@ -227,7 +258,8 @@ class Autopilot {
   double frame_rate_hz_ = 30.0;
   double last_frame_t_ = -1.0;
   std::string refusal_;
-  bool tight_ = false;  ///< planning a last-resort dodge (evade)
+  bool tight_ = false;      ///< planning a last-resort dodge (evade)
+  bool reflexing_ = false;  ///< flying a reflex primitive
 };
 
 }  // namespace sf::autopilot

@@ -221,6 +221,12 @@ int sideCorridorContacts(double walker_mps, double assumed_mps, int seeds) {
     o.seed = static_cast<std::uint64_t>(seed);
     o.autopilot.phantom.enabled = true;
     o.autopilot.phantom.person_speed_mps = assumed_mps;
+    // The way out alone: with the reversal hypothesis the walker, tracked in
+    // the side corridor before, is waited for, and on seed 2 the vehicle then
+    // meets them at the opening from beside, outside the cone the guarantee
+    // covers (docs/safety.md); the reflex would hide what the way out misses.
+    o.autopilot.reversal_hypothesis = false;
+    o.autopilot.use_reflex = false;
     const FlightResult r = fly(varied(s, o.seed), o);
     contacts += r.collision;
   }
@@ -241,16 +247,57 @@ namespace {
 // A 2.5 m/s runner head-on in the corridor, seen 5 m away: with people's full
 // uncertainty no escape is safe and the vehicle would hover in the runner's
 // path; the last-resort dodge plans around where they are expected and gets
-// out of the way. Both directions asserted: the rule is what saves these flights.
+// out of the way. Both directions asserted: the rule is what saves this flight
+// (seed 13; seeds 9 and 10, the cases before, are now kept clear earlier by the
+// reversal hypothesis), with the reflex below it off.
 TEST(Autopilot, DodgesARunnerItSawTooLateToEscapeWithFullUncertainty) {
-  for (std::uint64_t seed : {9, 10}) {
+  for (std::uint64_t seed : {13}) {
     for (bool dodge : {true, false}) {
       FlightOptions o;
       o.seed = seed;
       o.autopilot.last_resort_dodge = dodge;
+      o.autopilot.use_reflex = false;  // the layer below, which would save these too
       const FlightResult r = fly(varied(load("runner.json"), seed), o);
       EXPECT_EQ(r.collision, !dodge) << "seed " << seed << (dodge ? " with" : " without")
                                      << " the dodge, min clearance " << r.min_person_clearance_m;
+    }
+  }
+}
+
+// Following a walker (or a group) who walks away and then turns round at the
+// end of the room: planned as if they might turn at any moment, the vehicle
+// keeps a distance it can stop in or passes beside; without that hypothesis
+// it follows close behind and is walked into. Both directions asserted.
+TEST(Autopilot, AWalkerAheadWhoTurnsRoundIsNotRunInto) {
+  for (const auto& [scene, seed] : {std::pair<const char*, std::uint64_t>{"turns_around.json", 1},
+                                    {"group_of_three.json", 4}}) {
+    for (bool hypothesis : {true, false}) {
+      FlightOptions o;
+      o.seed = seed;
+      o.autopilot.reversal_hypothesis = hypothesis;
+      const FlightResult r = fly(varied(load(scene), seed), o);
+      EXPECT_EQ(r.collision, !hypothesis)
+          << scene << " seed " << seed << (hypothesis ? " with" : " without")
+          << " the hypothesis, min clearance " << r.min_person_clearance_m;
+    }
+  }
+}
+
+// The reflex: in Scene II (seed 4 of the suite) walkers close in where no plan
+// and no escape is found; the motion primitive that keeps the most clearance
+// gets the vehicle out of the way, where braking would leave it in their path.
+// Both directions asserted.
+TEST(Autopilot, TheReflexStepsAsideWhenNothingElseIsFound) {
+  for (bool reflex : {true, false}) {
+    FlightOptions o;
+    o.seed = 4;
+    o.autopilot.use_reflex = reflex;
+    const FlightResult r = fly(varied(load("scene2.json"), 4), o);
+    EXPECT_EQ(r.collision, !reflex) << (reflex ? "with" : "without")
+                                    << " the reflex, min clearance " << r.min_person_clearance_m;
+    if (reflex) {
+      EXPECT_TRUE(r.success());
+      EXPECT_TRUE(has(r, autopilot::EventType::kEvading));
     }
   }
 }

@@ -40,4 +40,19 @@ class PillarMap final : public geometry::DistanceMap {
   double sat_;
 };
 
+/// A wall filling y >= y0 (everything on that side occupied); distance saturates.
+class WallMap final : public geometry::DistanceMap {
+ public:
+  explicit WallMap(double y0, double saturation = 1.0) : y0_(y0), sat_(saturation) {}
+  double distance(const Eigen::Vector3d& p, Eigen::Vector3d* g) const override {
+    const double d = std::clamp(y0_ - p.y(), 0.0, sat_);
+    if (g) *g = d < sat_ ? Eigen::Vector3d(0, -1, 0) : Eigen::Vector3d::Zero();
+    return d;
+  }
+  bool isOccupied(const Eigen::Vector3d& p) const override { return p.y() >= y0_; }
+
+ private:
+  double y0_, sat_;
+};
+
 }  // namespace sf::planning::testing
