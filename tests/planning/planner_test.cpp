@@ -91,6 +91,48 @@ TEST(ControlPointSearch, AvoidsAPersonCrossingItsPath) {
   expectSafeAndFeasible(r.trajectory, map, lim, pr.goal_m);
 }
 
+// Two people walking abreast toward the UAV, 0.7 m apart (a 0.2 m gap between
+// their bodies, the UAV 0.4 m wide), straddling its straight line: the plan
+// goes around the pair, never between them.
+TEST(ControlPointSearch, APairAbreastTooCloseToPassBetweenIsGoneAroundAsOne) {
+  const PillarMap map({});
+  const VehicleLimits lim;
+  auto pr = problem(map, {0, 0, 1.2}, {10, 0, 1.2});
+  perception::PredictionParams pp;
+  pp.extra_margin_m += lim.radius_m + 0.1;
+  const perception::Predictor predictor(pp);
+  std::vector<perception::Track> pair(2);
+  for (int k = 0; k < 2; ++k) {
+    const double y = k == 0 ? 0.35 : -0.35;
+    pair[k].kf = perception::ConstantVelocityKF::withState(
+        perception::ConstantVelocityKF(perception::KalmanParams{}, {6, y}),
+        Eigen::Vector4d(6, y, -1.0, 0));
+    pair[k].width_m = 0.5;
+    pair[k].height_m = 1.75;
+    MovingObstacle o;
+    for (int j = 0; j < 40; ++j)
+      o.segment_hulls.push_back(predictor.hull(pair[k], j * 0.25, (j + 1) * 0.25));
+    pr.obstacles.push_back(o);
+  }
+  const PlanResult r = plan(pr, PlannerParams{});
+  ASSERT_TRUE(r) << to_string(r.info.search_status);
+  bool met = false;
+  for (double t = 0; t <= r.trajectory.endTime(); t += 0.02) {
+    const Eigen::Vector3d uav = r.trajectory.position(t);
+    for (const auto& person : pair) {
+      const Eigen::Vector2d at = predictor.at(person, t).position_m;
+      EXPECT_GT((uav.head<2>() - at).norm(), 0.25 + lim.radius_m) << "t=" << t;
+    }
+    // Where the UAV is level with the pair, it is outside both, on one side.
+    if (std::abs(uav.x() - predictor.at(pair[0], t).position_m.x()) < 0.3) {
+      met = true;
+      EXPECT_GT(std::abs(uav.y()), 0.35 + 0.25 + lim.radius_m) << "t=" << t;
+    }
+  }
+  EXPECT_TRUE(met);
+  expectSafeAndFeasible(r.trajectory, map, lim, pr.goal_m);
+}
+
 TEST(ControlPointSearch, ReportsNoPathWhenWalledIn) {
   std::vector<PillarMap::Pillar> ring;
   for (int k = 0; k < 24; ++k)

@@ -72,7 +72,12 @@ TEST(Executor, CorridorMissionWithAPersonWalkingTowardTheDrone) {
   EXPECT_EQ(exec.status(), MissionStatus::kSucceeded) << exec.report().reason;
   EXPECT_TRUE(exec.landed());
   const Eigen::Vector3d p = flight.world().uav().position_m;
-  EXPECT_LT((p.head<2>() - Eigen::Vector2d(14.5, 0.0)).norm(), 0.5) << p.transpose();
+  // At the end of the corridor, or moved out of the walker's way, said so.
+  const double off = (p.head<2>() - Eigen::Vector2d(14.5, 0.0)).norm();
+  if (r.has("landing_moved"))
+    EXPECT_LT(off, GroundParams{}.land_search_radius_m + 0.4) << p.transpose();
+  else
+    EXPECT_LT(off, 0.5) << p.transpose();
   EXPECT_LT(p.z(), 0.1);
   EXPECT_EQ(exec.report().results["people"]["count"], 1);
   EXPECT_FALSE(flight.collided());
