@@ -160,6 +160,15 @@ bool Autopilot::reflex(double t, const VehicleState& state, bool over_escape) {
   if (!params_.use_reflex || params_.static_baseline) return false;
   const auto moving = perception_.dynamicTracks();
   if (moving.empty()) return false;
+  const auto t0 = Clock::now();
+  struct Timed {  // the reflex is planning time too
+    CycleTimings& timings;
+    Clock::time_point t0;
+    ~Timed() {
+      timings.planning_ms += msSince(t0);
+      timings.planned = true;
+    }
+  } timed{timings_, t0};
   const auto& lim = params_.planner.limits;
   planning::DodgeProblem pr;
   pr.start_time_s = t;
@@ -394,7 +403,7 @@ std::vector<planning::MovingObstacle> Autopilot::forecast(double t0, int segment
     for (int j = 0; j < segments; ++j)
       o.segment_hulls.push_back(predictor.hull(*t, t0 + j * dt, t0 + (j + 1) * dt));
     out.push_back(std::move(o));
-    // The same person turned round now, when near ahead and walking away.
+    // The same person turned round, when near ahead and walking away.
     const auto back = turnedRound(*t, from, t0);
     if (!back) continue;
     planning::MovingObstacle r;
