@@ -202,21 +202,20 @@ bool Autopilot::reflex(double t, const VehicleState& state, bool over_escape) {
     pr.people.push_back(std::move(person));
   }
   if (pr.people.empty()) return false;
+  // An escape just planned: its first segment may run into a person (it is not
+  // held back by their prism); kept unless it would touch them.
+  const double escape_clearance =
+      over_escape ? planning::dodgeClearance(trajectory_, pr, lim, rp) : 0.0;
+  if (over_escape && escape_clearance >= 0.0) return false;
   // The walls where the primitives go (the last plan's field may not reach).
   const Eigen::Vector3d reach = Eigen::Vector3d::Constant(2.5);
+  perception_.localMap().updateDistanceField({pr.p - reach, pr.p + reach});
+  const planning::Dodge d = planning::bestDodge(pr, lim, rp);
   if (over_escape) {
-    // An escape just planned: its first segment may run into a person (it is
-    // not held back by their prism); kept unless it would touch them.
-    const double c = planning::dodgeClearance(trajectory_, pr, lim, rp);
-    if (c >= 0.0) return false;
-    perception_.localMap().updateDistanceField({pr.p - reach, pr.p + reach});
-    const planning::Dodge d = planning::bestDodge(pr, lim, rp);
-    if (d.trajectory.empty() || d.braking || d.clearance_m < c + 0.1) return false;
+    if (d.trajectory.empty() || d.braking || d.clearance_m < escape_clearance + 0.1) return false;
     trajectory_ = d.trajectory;
     return true;
   }
-  perception_.localMap().updateDistanceField({pr.p - reach, pr.p + reach});
-  const planning::Dodge d = planning::bestDodge(pr, lim, rp);
   if (d.trajectory.empty() || d.brake_clearance_m >= params_.reflex_engage_m) return false;
   // Going on with the primitive chosen before, until it ends, while it keeps
   // about as much.
