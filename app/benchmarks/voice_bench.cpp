@@ -14,6 +14,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <iostream>
 #include <limits>
 #include <map>
@@ -30,9 +31,10 @@ struct Listener {
   server::VoiceConfig config;
   std::unique_ptr<server::Transcriber> transcriber;
   skills::VehicleSnapshot landed, flying;
-  explicit Listener(const std::string& scenario_file) {
+  Listener(const std::string& scenario_file, const std::string& decoder_options) {
     const sim::Scenario scenario = sim::loadScenario(paths::resolve(scenario_file));
     world = skills::worldInfo(vehicle::siteOf(scenario));
+    if (!decoder_options.empty()) config.pocketsphinx_options = decoder_options;
     transcriber = server::makePocketsphinx(config, world);
     landed.position_m = scenario.start.position_m;
     landed.position_m.z() = 0.0;
@@ -43,8 +45,18 @@ struct Listener {
   }
 };
 
-int variedVoiceBench(const std::string& scenario_file, bool as_json) {
-  const Listener l(scenario_file);
+nlohmann::json alternativesJson(const server::SpokenResult& r) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& a : r.alternatives) out.push_back({{"text", a.text}, {"margin", a.margin}});
+  return out;
+}
+
+int variedVoiceBench(const Listener& l, bool as_json, const std::string& utterances_file) {
+  std::ofstream utterances;
+  if (!utterances_file.empty()) {
+    utterances.open(utterances_file);
+    if (!utterances) throw std::runtime_error("cannot write " + utterances_file);
+  }
   const auto& [world, vc, transcriber, landed, flying] = l;
   const char* voices[] = {"en-us+klatt", "en-us", "en-gb", "en-gb-x-rp", "en+m3", "en+f3"};
   const int rates[] = {130, 175};
@@ -78,6 +90,20 @@ int variedVoiceBench(const std::string& scenario_file, bool as_json) {
           s.wrong += r.wrong_motion;
           audio_s += r.audio_s;
           ms += r.transcription_ms;
+          if (utterances)
+            utterances << nlohmann::json{{"voice", voice},
+                                         {"wpm", rate},
+                                         {"snr_db", std::isfinite(snr) ? nlohmann::json(snr)
+                                                                       : nlohmann::json()},
+                                         {"said", r.reference},
+                                         {"heard", r.transcript},
+                                         {"intended_script", r.intended},
+                                         {"asks", r.doubt},
+                                         {"wrong_motion", r.wrong_motion},
+                                         {"heard_moves", r.heard_moves},
+                                         {"alternatives", alternativesJson(r)}}
+                              .dump()
+                       << "\n";
           if (r.wrong_motion && !as_json)
             std::printf("    wrong motion: said \"%s\", heard \"%s\"\n", r.reference.c_str(),
                         r.transcript.c_str());
@@ -152,13 +178,17 @@ int voiceBench(const Args& args) {
       .option("voice", "NAME", "espeak-ng voice", "en-us+klatt")
       .option("rate", "WPM", "speaking rate, words per minute", "150")
       .option("snr", "DB", "white noise at this signal-to-noise ratio (default none)", "")
+      .option("decoder-options", "OPTIONS",
+              "pocketsphinx options in place of voice.pocketsphinx_options (for tuning)", "")
       .flag("raw", "give the recognizer the audio as it is (no trimming, no level)")
       .flag("varied",
             "60 commands x 6 voices x 2 rates x clean, 20 dB and 10 dB: a table per condition")
+      .option("utterances", "FILE",
+              "with --varied: every utterance (said, heard, asked, alternatives) as JSON lines", "")
       .flag("json", "print the result as one JSON object on stdout");
   if (!p.parse(args, std::cout)) return 0;
-  if (p.has("varied")) return variedVoiceBench(p.get("scenario"), p.has("json"));
-  const Listener l(p.get("scenario"));
+  const Listener l(p.get("scenario"), p.get("decoder-options"));
+  if (p.has("varied")) return variedVoiceBench(l, p.has("json"), p.get("utterances"));
   const auto& [world, vc, transcriber, landed, flying] = l;
   server::SpeechCondition cond;
   cond.voice = p.get("voice");
@@ -184,6 +214,9 @@ int voiceBench(const Args& args) {
                     {"heard", r.transcript},
                     {"wer", r.errors.rate()},
                     {"intended_script", r.intended},
+                    {"wrong_motion", r.wrong_motion},
+                    {"asks", r.doubt},
+                    {"alternatives", alternativesJson(r)},
                     {"audio_s", r.audio_s},
                     {"transcription_ms", r.transcription_ms}});
   }

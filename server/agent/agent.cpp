@@ -341,7 +341,10 @@ ApiReply Agent::voice(std::string_view wav) {
   Transcript heard;
   const auto t0 = std::chrono::steady_clock::now();
   try {
-    heard = transcriber_->hear(audio);
+    // The close alternatives worth comparing are those that would fly otherwise
+    // from where the vehicle is now.
+    const auto snap = loop_.snapshot();
+    heard = transcriber_->hear(audio, meaningChanges(loop_.world(), context(*snap).vehicle));
     transcript = heard.text;
   } catch (const TranscriberError& e) {
     log(std::string("voice: ") + e.what());
@@ -520,7 +523,12 @@ ApiReply Agent::chat(const std::string& text, const std::string& source, const T
       const std::string said = "I heard \"" + text + "\", but " + why +
                                ". Shall I? Say yes or no (within " +
                                std::to_string(static_cast<int>(std::lround(timeout))) + " s).";
-      const json c = {{"id", p.id}, {"heard", text}, {"reason", why}, {"expires_in_s", timeout}};
+      json c = {{"id", p.id}, {"heard", text}, {"reason", why}, {"expires_in_s", timeout}};
+      for (const auto& a : heard->alternatives)
+        if (a.margin < config_.voice.alternative_margin) {
+          c["alternative"] = a.text;  // the closest that would fly otherwise
+          break;
+        }
       {
         std::lock_guard lock(pending_m_);
         pending_ = std::move(p);

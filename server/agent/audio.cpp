@@ -2,11 +2,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 
 namespace sf::server {
 
 namespace {
+
+/// The noise floor's standard deviation, in samples of full scale 32768
+/// (about 55 dB below normalized speech; docs/voice.md).
+constexpr double kNoiseFloor = 30.0;
 
 std::uint32_t u32(std::string_view b, std::size_t at) {
   return static_cast<std::uint32_t>(static_cast<unsigned char>(b[at])) |
@@ -179,7 +184,21 @@ void trimAndNormalize(Audio& audio) {
   std::nth_element(mags.begin(), mags.begin() + static_cast<long>(q), mags.end());
   const double loud = std::max(1, mags[q]);
   const double gain = std::clamp(16384.0 / loud, 0.1, 30.0);
-  for (std::int16_t& s : x) s = toPcm(s * gain / 32768.0);
+  // A floor of faint noise, as every microphone has: digital silence (exact
+  // zeros, as a synthesizer or a muted input gives) made pocketsphinx drop
+  // words (docs/voice.md). Deterministic: the same audio, the same floor.
+  std::uint64_t state = 0x9E3779B97F4A7C15ull ^ x.size();
+  auto uniform = [&state] {  // splitmix64, in [0, 1)
+    std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return static_cast<double>((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
+  };
+  for (std::int16_t& s : x) {
+    // Two uniforms minus one: a triangular dither of standard deviation kNoiseFloor.
+    const double d = (uniform() - uniform()) * kNoiseFloor * std::sqrt(6.0);
+    s = toPcm((s * gain + d) / 32768.0);
+  }
 }
 
 std::string encodeWav(const std::vector<std::int16_t>& s, int rate_hz) {

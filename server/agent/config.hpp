@@ -46,8 +46,15 @@ struct VoiceConfig {
   /// Wider beams than pocketsphinx's defaults (a small grammar is cheap to
   /// search, and narrow beams lose whole commands), no noise removal (it eats
   /// quiet words), a lower word insertion probability (fewer made-up words).
+  /// The close alternatives' decoder takes the same and scores every senone.
   std::string pocketsphinx_options =
-      "-beam 1e-80 -wbeam 1e-60 -pbeam 1e-80 -remove_noise no -wip 0.1";
+      "-beam 1e-60 -wbeam 1e-50 -pbeam 1e-60 -remove_noise no -wip 0.1";
+  /// Words of the grammar within this many phone edits per phone of each
+  /// other are close alternatives, decoded again in each other's place.
+  double sound_alike_edits = 0.5;
+  /// A motion whose close alternative (another motion) fits the audio within
+  /// this margin is asked about (docs/voice.md).
+  double alternative_margin = 15.0;
   double max_audio_s = 30.0;
   std::size_t max_audio_bytes = 8u << 20;
   /// A motion heard with less confidence than this (when the transcriber

@@ -1,7 +1,11 @@
 #include "server/agent/confirmation.hpp"
 
+#include "skills/interpreter.hpp"
+
 #include <cstdio>
 #include <functional>
+#include <memory>
+#include <optional>
 
 namespace sf::server {
 
@@ -27,7 +31,29 @@ std::string doubtOf(const Transcript& heard, const json& script, const VoiceConf
                   heard.confidence);
     return buf;
   }
+  for (const auto& a : heard.alternatives)
+    if (a.margin < config.alternative_margin) return "it may have been \"" + a.text + "\"";
   return "";
+}
+
+AlternativeFilter meaningChanges(const skills::WorldInfo& world,
+                                 const skills::VehicleSnapshot& vehicle) {
+  // The heard text is the same for every alternative of one utterance.
+  auto cache = std::make_shared<std::pair<std::string, std::optional<json>>>();
+  return [world, vehicle, cache](const std::string& heard, const std::string& alternative) {
+    if (cache->first != heard || !cache->second) {
+      const auto in = skills::interpret(heard, world, vehicle);
+      cache->first = heard;
+      cache->second = in.script ? *in.script : json();
+    }
+    const json& mine = *cache->second;
+    const auto other = skills::interpret(alternative, world, vehicle);
+    // A stop is said on purpose and heard anywhere in a request; one that only
+    // sounds near ("fly to the start" / "... stop") is not asked about.
+    if (other.stop) return false;
+    if (!other.script || *other.script == mine) return false;
+    return movesTheVehicle(*other.script) || (!mine.is_null() && movesTheVehicle(mine));
+  };
 }
 
 }  // namespace sf::server

@@ -157,19 +157,21 @@ std::vector<SpokenResult> evaluateSpoken(Transcriber& transcriber, const skills:
     addNoise(audio, condition.snr_db, condition.seed * 1000003u + k++);
     r.audio_s = audio.seconds();
     if (condition.prepare) trimAndNormalize(audio);
+    const auto& v = cmd.flying ? flying : landed;
     const auto t0 = std::chrono::steady_clock::now();
-    const Transcript heard = transcriber.hear(audio);
+    const Transcript heard = transcriber.hear(audio, meaningChanges(world, v));
     r.transcription_ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     r.transcript = heard.text;
     r.errors = wordErrors(cmd.text, r.transcript);
-    const auto& v = cmd.flying ? flying : landed;
+    r.alternatives = heard.alternatives;
     const auto want = skills::interpret(cmd.text, world, v);
     const auto got = skills::interpret(r.transcript, world, v);
     r.intended = want.script && got.script && *want.script == *got.script;
     if (got.script) r.doubt = doubtOf(heard, *got.script, voice);
     // What would fly without a question, and is not what was said: a stop
     // heard for a motion only stops (safe), a refusal moves nothing.
+    r.heard_moves = got.script && movesTheVehicle(*got.script);
     r.wrong_motion = got.script && r.doubt.empty() && !r.intended && movesTheVehicle(*got.script);
     out.push_back(std::move(r));
   }

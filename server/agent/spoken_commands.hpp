@@ -50,8 +50,10 @@ struct SpokenResult {
   WordErrors errors;
   bool intended = false;  ///< the transcript's script equals the reference's
   std::string doubt;      ///< why the server would ask before flying it ("" = it would not)
+  std::vector<Alternative> alternatives;  ///< the close ones the transcriber compared
   /// Flown without asking, and it moves the vehicle otherwise than what was said.
   bool wrong_motion = false;
+  bool heard_moves = false;  ///< what was heard makes a script that moves the vehicle
   double audio_s = 0.0, transcription_ms = 0.0;
 };
 

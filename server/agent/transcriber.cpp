@@ -13,7 +13,10 @@
 #include <cmath>
 #include <fstream>
 #include <functional>
+#include <map>
+#include <optional>
 #include <set>
+#include <span>
 #include <sstream>
 
 namespace sf::server {
@@ -67,6 +70,101 @@ std::string alternatives(const std::vector<std::string>& options,
 
 // ------------------------------------------------------------------ pocketsphinx
 
+/// Phone edits (substitutions, insertions, deletions) from one pronunciation to another.
+int phoneEdits(const std::vector<std::string>& a, const std::vector<std::string>& b) {
+  std::vector<int> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = static_cast<int>(j);
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    int diag = row[0];
+    row[0] = static_cast<int>(i);
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const int up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+
+/// The plain words of a JSGF grammar (its rule names, weights and syntax left out).
+std::set<std::string> grammarWords(const std::string& grammar) {
+  std::set<std::string> out;
+  std::string body = grammar.substr(std::min(grammar.size(), grammar.find("public")));
+  bool in_rule = false, in_weight = false;
+  std::string w;
+  auto flush = [&] {
+    if (!w.empty() && w != "public" && w != "NULL") out.insert(w);
+    w.clear();
+  };
+  for (char c : body) {
+    if (c == '<') in_rule = true;
+    if (c == '/') in_weight = !in_weight;
+    const auto u = static_cast<unsigned char>(c);
+    if (!in_rule && !in_weight && (std::islower(u) || c == '\'' || c == '-'))
+      w.push_back(c);
+    else
+      flush();
+    if (c == '>') in_rule = false;
+  }
+  flush();
+  return out;
+}
+
+/// The grammar's classes of words said in one another's place: the
+/// single-word alternatives of each rule ("<direction> = forward | back |
+/// ..."), a rule made of other rules taking theirs ("<number> = <digit> |
+/// <teen> | ..."). For each word, the others of its classes.
+std::map<std::string, std::set<std::string>> wordClasses(const std::string& grammar) {
+  std::map<std::string, std::vector<std::string>> alternatives;  // rule -> its top-level options
+  std::istringstream in(grammar);
+  for (std::string line; std::getline(in, line);) {
+    const std::size_t eq = line.find(" = "), open = line.find('<');
+    if (eq == std::string::npos || open == std::string::npos || open > eq) continue;
+    const std::string rule = line.substr(open, line.find('>', open) - open + 1);
+    std::string body = line.substr(eq + 3);
+    if (!body.empty() && body.back() == ';') body.pop_back();
+    int depth = 0;
+    std::string option;
+    auto flush = [&] {
+      std::string plain;  // the option without its weight
+      std::istringstream words(option);
+      for (std::string w; words >> w;)
+        if (w.front() != '/') plain += (plain.empty() ? "" : " ") + w;
+      alternatives[rule].push_back(plain);
+      option.clear();
+    };
+    for (char ch : body) {
+      depth += ch == '(' || ch == '[';
+      depth -= ch == ')' || ch == ']';
+      if (ch == '|' && depth == 0)
+        flush();
+      else
+        option.push_back(ch);
+    }
+    flush();
+  }
+  auto single = [](const std::string& o) {
+    return !o.empty() && o.find(' ') == std::string::npos &&
+           o.find_first_of("<>()[]") == std::string::npos;
+  };
+  std::map<std::string, std::set<std::string>> out;
+  for (const auto& [rule, options] : alternatives) {
+    std::set<std::string> members;
+    for (const auto& o : options) {
+      if (single(o)) members.insert(o);
+      const auto sub = alternatives.find(o);  // an option that is one rule
+      if (o.front() == '<' && sub != alternatives.end())
+        for (const auto& so : sub->second)
+          if (single(so)) members.insert(so);
+    }
+    if (members.size() < 2 || members.size() > 40) continue;
+    for (const auto& m : members)
+      for (const auto& other : members)
+        if (other != m) out[m].insert(other);
+  }
+  return out;
+}
+
 class Pocketsphinx final : public Transcriber {
  public:
   Pocketsphinx(const VoiceConfig& c, const skills::WorldInfo& world) {
@@ -74,61 +172,208 @@ class Pocketsphinx final : public Transcriber {
     if (!dict)
       throw TranscriberError("the pocketsphinx dictionary " + c.dictionary +
                              " is missing (Debian package pocketsphinx-en-us)");
+    std::map<std::string, std::vector<std::vector<std::string>>> pronunciations;
     for (std::string line; std::getline(dict, line);) {
-      const std::size_t sp = line.find(' ');
-      std::string w = line.substr(0, sp);
+      std::istringstream in(line);
+      std::string w;
+      in >> w;
       if (const std::size_t paren = w.find('('); paren != std::string::npos) w.resize(paren);
-      known_.insert(w);
+      if (w.empty()) continue;
+      std::vector<std::string> phones;
+      for (std::string ph; in >> ph;) phones.push_back(ph);
+      pronunciations[w].push_back(std::move(phones));
     }
     std::ifstream mdef(c.model_dir + "/mdef");
     if (!mdef)
       throw TranscriberError("the pocketsphinx model " + c.model_dir +
                              " is missing (Debian package pocketsphinx-en-us)");
-    grammar_ = commandGrammar(world, [&](const std::string& w) { return known_.count(w) > 0; });
+    grammar_ =
+        commandGrammar(world, [&](const std::string& w) { return pronunciations.count(w) > 0; });
+    neighbours_ = soundAlikes(grammarWords(grammar_), pronunciations, c.sound_alike_edits);
+    for (const auto& [word, mates] : wordClasses(grammar_))
+      for (const auto& m : mates)
+        if (std::find(neighbours_[word].begin(), neighbours_[word].end(), m) ==
+            neighbours_[word].end())
+          neighbours_[word].push_back(m);
     // The decoder's options: the model, the dictionary, then voice.pocketsphinx_options
     // (docs/voice.md says why the defaults are what they are).
+    ps_ = decoder(c, c.pocketsphinx_options);
+    if (ps_set_jsgf_string(ps_, "commands", grammar_.c_str()) < 0 ||
+        ps_set_search(ps_, "commands") < 0)
+      throw TranscriberError("pocketsphinx refused the command grammar");
+    // Every senone scored: a decoder normalizes each frame's scores by the best
+    // it computed, so two decodes compare only when both compute all.
+    check_ = decoder(c, c.pocketsphinx_options + " -compallsen yes");
+  }
+  ~Pocketsphinx() override {
+    if (ps_) ps_free(ps_);
+    if (check_) ps_free(check_);
+  }
+  std::string name() const override { return "pocketsphinx"; }
+  Transcript hear(const Audio& audio) override { return hear(audio, {}); }
+  Transcript hear(const Audio& audio, const AlternativeFilter& matters) override {
+    std::lock_guard lock(m_);  // one decoder, one utterance at a time
+    Transcript t;
+    const auto heard = decode(ps_, audio.samples);
+    if (!heard) return t;
+    t.text = heard->text;
+    // No posterior: decoding with a grammar, this pocketsphinx's lattice
+    // posterior (ps_get_prob) was 0 (a posterior of 1) for every utterance
+    // measured, right or wrong, and its n-best list took 5.8-6.2 s per second
+    // of audio (docs/voice.md). Instead, the close alternatives: each heard
+    // word that sounds like other words of the grammar, or is one of a class
+    // (directions, numbers), or may not have been said at all, is decoded
+    // again with those in its place, and the acoustic scores are compared.
+    std::vector<std::string> said;
+    for (const auto& w : heard->words) said.push_back(w.word);
+    // Words [from, to) of what was heard, the one at `at` replaced by `word`
+    // (left out when empty).
+    auto sentence = [&](std::size_t from, std::size_t to, std::size_t at, const std::string& word) {
+      std::string out;
+      for (std::size_t k = from; k < to; ++k) {
+        const std::string& w = k == at ? word : said[k];
+        if (w.empty()) continue;
+        if (!out.empty()) out += ' ';
+        out += w;
+      }
+      return out;
+    };
+    for (std::size_t at = 0; at < said.size(); ++at) {
+      std::vector<std::string> options;
+      if (const auto near = neighbours_.find(said[at]); near != neighbours_.end())
+        for (const auto& other : near->second)
+          if (!matters || matters(t.text, sentence(0, said.size(), at, other)))
+            options.push_back(other);
+      // The word not said at all (a word made of noise: "... slow").
+      if (said.size() > 1 && matters && matters(t.text, sentence(0, said.size(), at, "")))
+        options.push_back("<NULL>");
+      if (options.empty()) continue;
+      // The word with its neighbours on either side, in the audio they took:
+      // the heard words aligned there alone, then the alternatives in the
+      // word's place; every senone scored, so that the two compare.
+      const std::size_t from = at > 0 ? at - 1 : 0, to = std::min(said.size(), at + 2);
+      const int kPad = 10;  // frames of what was around
+      const int f0 = std::max(0, heard->words[from].first_frame - kPad);
+      const int f1 = heard->words[to - 1].last_frame + kPad;
+      const std::size_t s0 = static_cast<std::size_t>(f0) * kSamplesPerFrame;
+      const std::size_t s1 =
+          std::min(audio.samples.size(), static_cast<std::size_t>(f1 + 1) * kSamplesPerFrame);
+      if (s0 >= s1) continue;
+      const std::span<const std::int16_t> window(audio.samples.data() + s0, s1 - s0);
+      const auto alone = decodeWith(window, "public <s> = " + sentence(from, to, to, "") + ";");
+      if (!alone) continue;
+      std::string choice;
+      for (const auto& o : options) choice += (choice.empty() ? "" : " | ") + o;
+      const auto other =
+          decodeWith(window, "public <s> = " + sentence(from, to, at, "(" + choice + ")") + ";");
+      if (!other) continue;  // no alternative reaches the end: far from the audio
+      const auto& w = heard->words[at];
+      const int frames = std::max(1, w.last_frame - w.first_frame + 1);
+      // The alternative: the heard words outside the window around what the
+      // window's decode chose.
+      std::string text = sentence(0, from, said.size(), "");
+      text += (text.empty() ? "" : " ") + other->text;
+      if (to < said.size()) text += " " + sentence(to, said.size(), said.size(), "");
+      t.alternatives.push_back(
+          {text, static_cast<double>(alone->acoustic - other->acoustic) / frames});
+    }
+    std::sort(t.alternatives.begin(), t.alternatives.end(),
+              [](const auto& a, const auto& b) { return a.margin < b.margin; });
+    return t;
+  }
+  const std::string& grammar() const { return grammar_; }
+
+ private:
+  static constexpr std::size_t kSamplesPerFrame = 160;  // 100 frames a second at 16 kHz
+  struct Word {
+    std::string word;
+    int first_frame = 0, last_frame = 0;
+  };
+  struct Decoded {
+    std::string text;
+    std::vector<Word> words;    ///< the words heard, fillers and silences left out
+    std::int64_t acoustic = 0;  ///< the path's acoustic score, silences included
+  };
+
+  static ps_decoder_t* decoder(const VoiceConfig& c, const std::string& options) {
     std::vector<std::string> args = {"-hmm",       c.model_dir, "-dict",
                                      c.dictionary, "-logfn",    "/dev/null"};
-    std::istringstream extra(c.pocketsphinx_options);
+    std::istringstream extra(options);
     for (std::string a; extra >> a;) args.push_back(a);
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
     cmd_ln_t* config =
         cmd_ln_parse_r(nullptr, ps_args(), static_cast<int32>(argv.size()), argv.data(), FALSE);
     if (!config) throw TranscriberError("pocketsphinx refused its configuration");
-    ps_ = ps_init(config);
+    ps_decoder_t* ps = ps_init(config);
     cmd_ln_free_r(config);
-    if (!ps_) throw TranscriberError("pocketsphinx could not load " + c.model_dir);
-    if (ps_set_jsgf_string(ps_, "commands", grammar_.c_str()) < 0 ||
-        ps_set_search(ps_, "commands") < 0)
-      throw TranscriberError("pocketsphinx refused the command grammar");
+    if (!ps) throw TranscriberError("pocketsphinx could not load " + c.model_dir);
+    return ps;
   }
-  ~Pocketsphinx() override {
-    if (ps_) ps_free(ps_);
-  }
-  std::string name() const override { return "pocketsphinx"; }
-  Transcript hear(const Audio& audio) override {
-    std::lock_guard lock(m_);  // one decoder, one utterance at a time
-    if (ps_start_utt(ps_) < 0) throw TranscriberError("pocketsphinx could not start decoding");
-    ps_process_raw(ps_, audio.samples.data(), audio.samples.size(), FALSE, TRUE);
-    ps_end_utt(ps_);
-    Transcript t;
-    int32 score = 0;
-    const char* hyp = ps_get_hyp(ps_, &score);
-    if (!hyp) return t;
-    t.text = hyp;
-    // No confidence: decoding with a grammar, this pocketsphinx's lattice
-    // posterior (ps_get_prob) was 0 (a posterior of 1) for every utterance
-    // measured, right or wrong; its n-best list took 5.8-6.2 s per second of
-    // audio and scored partial sentences as high as the best (docs/voice.md).
-    return t;
-  }
-  const std::string& grammar() const { return grammar_; }
 
- private:
-  std::set<std::string> known_;
+  static std::optional<Decoded> decode(ps_decoder_t* ps, std::span<const std::int16_t> samples) {
+    if (ps_start_utt(ps) < 0) throw TranscriberError("pocketsphinx could not start decoding");
+    ps_process_raw(ps, samples.data(), samples.size(), FALSE, TRUE);
+    ps_end_utt(ps);
+    int32 score = 0;
+    const char* hyp = ps_get_hyp(ps, &score);
+    if (!hyp || !*hyp) return std::nullopt;
+    Decoded d;
+    d.text = hyp;
+    for (ps_seg_t* seg = ps_seg_iter(ps); seg; seg = ps_seg_next(seg)) {
+      int32 ascr = 0, lscr = 0, lback = 0;
+      ps_seg_prob(seg, &ascr, &lscr, &lback);
+      d.acoustic += ascr;
+      std::string w = ps_seg_word(seg);
+      if (w.empty() || w[0] == '<' || w[0] == '[' || w[0] == '(') continue;  // silence, filler
+      if (const std::size_t paren = w.find('('); paren != std::string::npos) w.resize(paren);
+      Word word{w, 0, 0};
+      ps_seg_frames(seg, &word.first_frame, &word.last_frame);
+      d.words.push_back(std::move(word));
+    }
+    return d;
+  }
+
+  std::optional<Decoded> decodeWith(std::span<const std::int16_t> samples,
+                                    const std::string& rule) {
+    const std::string g = "#JSGF V1.0;\ngrammar check;\n" + rule + "\n";
+    const std::string name = "check" + std::to_string(++checks_);
+    if (ps_set_jsgf_string(check_, name.c_str(), g.c_str()) < 0 ||
+        ps_set_search(check_, name.c_str()) < 0)
+      throw TranscriberError("pocketsphinx refused a check grammar");
+    auto d = decode(check_, samples);
+    ps_unset_search(check_, name.c_str());
+    return d;
+  }
+
+  /// For each word of the grammar, the others of the grammar within `edits`
+  /// phone edits of it (per phone of the longer), any pronunciation of each.
+  static std::map<std::string, std::vector<std::string>> soundAlikes(
+      const std::set<std::string>& vocabulary,
+      const std::map<std::string, std::vector<std::vector<std::string>>>& pronunciations,
+      double edits) {
+    std::map<std::string, std::vector<std::string>> out;
+    for (const auto& a : vocabulary)
+      for (const auto& b : vocabulary) {
+        if (a == b) continue;
+        const auto pa = pronunciations.find(a), pb = pronunciations.find(b);
+        if (pa == pronunciations.end() || pb == pronunciations.end()) continue;
+        double closest = 1e9;  // edits per phone, the closest pronunciations
+        for (const auto& x : pa->second)
+          for (const auto& y : pb->second)
+            closest = std::min(
+                closest, phoneEdits(x, y) / static_cast<double>(std::max(x.size(), y.size())));
+        // Homophones (no edit) only the grammar tells apart, not the audio.
+        if (closest > 0.0 && closest <= edits) out[a].push_back(b);
+      }
+    return out;
+  }
+
   std::string grammar_;
+  std::map<std::string, std::vector<std::string>> neighbours_;
   ps_decoder_t* ps_ = nullptr;
+  ps_decoder_t* check_ = nullptr;  ///< the close alternatives' decoder
+  std::uint64_t checks_ = 0;
   std::mutex m_;
 };
 
@@ -164,6 +409,7 @@ extern "C" std::size_t collect(char* data, std::size_t size, std::size_t n, void
 
 class Whisper final : public Transcriber {
  public:
+  using Transcriber::hear;
   explicit Whisper(const VoiceConfig& c) : c_(c) {
     url_ = c.whisper_url;
     while (!url_.empty() && url_.back() == '/') url_.pop_back();

@@ -24,11 +24,27 @@ class TranscriberError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// A sentence the audio could also have been: one word of what was heard
+/// replaced by one that sounds like it.
+struct Alternative {
+  std::string text;
+  /// How much better the heard sentence fits the audio than this one: the
+  /// difference of their acoustic log-likelihoods (pocketsphinx's score units)
+  /// per frame of the replaced word. Near 0 or below: as likely as the heard one.
+  double margin = 0.0;
+};
+
 /// What was heard, and how sure the transcriber is of it.
 struct Transcript {
   std::string text;          ///< the words heard (lower case); empty when nothing was
   double confidence = -1.0;  ///< 0..1 (the transcriber's posterior); -1 when it gives none
+  std::vector<Alternative> alternatives;  ///< the close ones, least margin first
 };
+
+/// Whether an alternative to the heard text would mean something else (a
+/// different motion): only those are worth the transcriber's time.
+using AlternativeFilter =
+    std::function<bool(const std::string& heard, const std::string& alternative)>;
 
 class Transcriber {
  public:
@@ -38,6 +54,12 @@ class Transcriber {
   virtual std::string transcribe(const Audio& audio) { return hear(audio).text; }
   /// The words heard with the transcriber's confidence.
   virtual Transcript hear(const Audio& audio) = 0;
+  /// The same, with the close alternatives `matters` keeps (pocketsphinx;
+  /// others give none).
+  virtual Transcript hear(const Audio& audio, const AlternativeFilter& matters) {
+    (void)matters;
+    return hear(audio);
+  }
 };
 
 /// Throws TranscriberError when the model or dictionary cannot be loaded.
