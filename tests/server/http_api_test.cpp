@@ -3,6 +3,7 @@
 // resume by Last-Event-ID, and the OpenAPI file against the routes served.
 
 #include "server_fixture.hpp"
+#include "skills/ground_guard.hpp"
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
@@ -466,7 +467,19 @@ TEST(HttpApi, ALowBatteryIsStreamedTheVehicleGoesHomeAndTakeOffIsRefused) {
   EXPECT_EQ(state["failsafes"][0]["failsafe"], "battery_low");
   const auto truth = s.agent().truth();
   EXPECT_TRUE(truth.landed);
-  EXPECT_LT(std::hypot(truth.position_m.x() - 0.5, truth.position_m.y()), 0.4);
+  // Home by the vehicle's own estimate (what it flies), or a landing moved out
+  // of the walker's way when it says so (the server's world runs in real time,
+  // so where the walker is then depends on the machine); the truth is off by
+  // the odometry's drift, which grows with the flight and with frames the
+  // camera drops (more of them under the sanitizers): docs/simulator.md.
+  const double estimate = std::hypot(state["position_m"]["x"].get<double>() - 0.5,
+                                     state["position_m"]["y"].get<double>());
+  const double off = std::hypot(truth.position_m.x() - 0.5, truth.position_m.y());
+  bool moved = false;
+  for (const auto& e : events.events()) moved = moved || e.value("type", "") == "landing_moved";
+  const double allowed = moved ? skills::GroundParams{}.land_search_radius_m + 0.4 : 0.4;
+  EXPECT_LT(estimate, allowed);
+  EXPECT_LT(off, allowed + 0.4) << "estimate " << estimate;
   const auto [st2, refused] = s.post(
       "/api/v1/missions",
       nlohmann::json::parse(R"({"script": {"version": 1, "steps": [{"skill": "takeoff"}]}})"));
