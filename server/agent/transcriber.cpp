@@ -6,6 +6,8 @@
 
 #include <curl/curl.h>
 #include <pocketsphinx.h>
+#include <sphinxbase/fsg_model.h>
+#include <sphinxbase/jsgf.h>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -69,6 +71,51 @@ std::string alternatives(const std::vector<std::string>& options,
 }
 
 // ------------------------------------------------------------------ pocketsphinx
+
+/// Whether `words` take the decoder's own reading of a grammar (its finite
+/// state graph) from its start to its end: a sentence it could have heard.
+bool fsgAccepts(fsg_model_t* fsg, const std::vector<std::string>& words) {
+  const int n = fsg_model_n_state(fsg);
+  std::vector<char> at(static_cast<std::size_t>(n), 0);
+  // The states reached from `at` without a word (the graph's null arcs).
+  auto close = [&] {
+    std::vector<int> todo;
+    for (int s = 0; s < n; ++s)
+      if (at[static_cast<std::size_t>(s)]) todo.push_back(s);
+    while (!todo.empty()) {
+      const int s = todo.back();
+      todo.pop_back();
+      for (fsg_arciter_t* it = fsg_model_arcs(fsg, s); it; it = fsg_arciter_next(it)) {
+        const fsg_link_t* l = fsg_arciter_get(it);
+        if (fsg_link_wid(l) < 0 && !at[static_cast<std::size_t>(fsg_link_to_state(l))]) {
+          at[static_cast<std::size_t>(fsg_link_to_state(l))] = 1;
+          todo.push_back(fsg_link_to_state(l));
+        }
+      }
+    }
+  };
+  at[static_cast<std::size_t>(fsg_model_start_state(fsg))] = 1;
+  close();
+  for (const auto& w : words) {
+    const int id = fsg_model_word_id(fsg, w.c_str());
+    if (id < 0) return false;
+    std::vector<char> next(static_cast<std::size_t>(n), 0);
+    bool any = false;
+    for (int s = 0; s < n; ++s) {
+      if (!at[static_cast<std::size_t>(s)]) continue;
+      for (fsg_arciter_t* it = fsg_model_arcs(fsg, s); it; it = fsg_arciter_next(it)) {
+        const fsg_link_t* l = fsg_arciter_get(it);
+        if (fsg_link_wid(l) != id) continue;
+        next[static_cast<std::size_t>(fsg_link_to_state(l))] = 1;
+        any = true;
+      }
+    }
+    if (!any) return false;
+    at = std::move(next);
+    close();
+  }
+  return at[static_cast<std::size_t>(fsg_model_final_state(fsg))] != 0;
+}
 
 /// Phone edits (substitutions, insertions, deletions) from one pronunciation to another.
 int phoneEdits(const std::vector<std::string>& a, const std::vector<std::string>& b) {
@@ -189,21 +236,22 @@ class Pocketsphinx final : public Transcriber {
                              " is missing (Debian package pocketsphinx-en-us)");
     grammar_ =
         commandGrammar(world, [&](const std::string& w) { return pronunciations.count(w) > 0; });
-    neighbours_ = soundAlikes(grammarWords(grammar_), pronunciations, c.sound_alike_edits);
-    for (const auto& [word, mates] : wordClasses(grammar_))
-      for (const auto& m : mates)
-        if (std::find(neighbours_[word].begin(), neighbours_[word].end(), m) ==
-            neighbours_[word].end())
-          neighbours_[word].push_back(m);
+    sound_alikes_ = soundAlikes(grammarWords(grammar_), pronunciations, c.sound_alike_edits);
+    classes_ = wordClasses(grammar_);
     // The decoder's options: the model, the dictionary, then voice.pocketsphinx_options
     // (docs/voice.md says why the defaults are what they are).
     ps_ = decoder(c, c.pocketsphinx_options);
-    if (ps_set_jsgf_string(ps_, "commands", grammar_.c_str()) < 0 ||
-        ps_set_search(ps_, "commands") < 0)
-      throw TranscriberError("pocketsphinx refused the command grammar");
     // Every senone scored: a decoder normalizes each frame's scores by the best
     // it computed, so two decodes compare only when both compute all.
     check_ = decoder(c, c.pocketsphinx_options + " -compallsen yes");
+    for (const auto& [word, phones] : fullEndings(grammarWords(grammar_), pronunciations))
+      for (ps_decoder_t* ps : {ps_, check_})
+        if (ps_add_word(ps, word.c_str(), phones.c_str(), FALSE) < 0)
+          throw TranscriberError("pocketsphinx refused the pronunciation " + word);
+    if (ps_set_jsgf_string(ps_, "commands", grammar_.c_str()) < 0 ||
+        ps_set_search(ps_, "commands") < 0)
+      throw TranscriberError("pocketsphinx refused the command grammar");
+    sentences_ = ps_get_fsg(ps_, "commands");
   }
   ~Pocketsphinx() override {
     if (ps_) ps_free(ps_);
@@ -240,13 +288,27 @@ class Pocketsphinx final : public Transcriber {
     };
     for (std::size_t at = 0; at < said.size(); ++at) {
       std::vector<std::string> options;
-      if (const auto near = neighbours_.find(said[at]); near != neighbours_.end())
-        for (const auto& other : near->second)
-          if (!matters || matters(t.text, sentence(0, said.size(), at, other)))
+      // A word that sounds like another, or may not have been said, is in
+      // doubt even where the other would not make a sentence ("take off and
+      // and" for "... and land"). Another of its class is an alternative only
+      // where it makes one ("turn right fourteen five degrees" is none).
+      auto counts = [&](const std::string& other, bool sentence_only) {
+        const std::string text = sentence(0, said.size(), at, other);
+        return (!sentence_only || fsgAccepts(sentences_, words(text))) &&
+               (!matters || matters(t.text, text));
+      };
+      const auto sounds = sound_alikes_.find(said[at]);
+      const auto mates = classes_.find(said[at]);
+      if (sounds != sound_alikes_.end())
+        for (const auto& other : sounds->second)
+          if (counts(other, false)) options.push_back(other);
+      if (mates != classes_.end())
+        for (const auto& other : mates->second)
+          if ((sounds == sound_alikes_.end() || !sounds->second.count(other)) &&
+              counts(other, true))
             options.push_back(other);
       // The word not said at all (a word made of noise: "... slow").
-      if (said.size() > 1 && matters && matters(t.text, sentence(0, said.size(), at, "")))
-        options.push_back("<NULL>");
+      if (said.size() > 1 && matters && counts("", false)) options.push_back("<NULL>");
       if (options.empty()) continue;
       // The word with its neighbours on either side, in the audio they took:
       // the heard words aligned there alone, then the alternatives in the
@@ -346,13 +408,41 @@ class Pocketsphinx final : public Transcriber {
     return d;
   }
 
+  /// Pronunciations the dictionary lacks and speakers use: a word's final
+  /// "-or", reduced in the dictionary (ER), said in full (AO R), as in
+  /// "corri-dor"; dictionaries of American English list both. Without it the
+  /// decoder heard "corridor" as "corridor abort". As ("word(n)", "phones").
+  static std::vector<std::pair<std::string, std::string>> fullEndings(
+      const std::set<std::string>& vocabulary,
+      const std::map<std::string, std::vector<std::vector<std::string>>>& pronunciations) {
+    std::vector<std::pair<std::string, std::string>> out;
+    for (const auto& w : vocabulary) {
+      const auto p = pronunciations.find(w);
+      if (w.size() < 4 || w.compare(w.size() - 2, 2, "or") != 0 || p == pronunciations.end())
+        continue;
+      bool reduced = true;  // every pronunciation ends in ER after another vowel
+      for (const auto& phones : p->second) {
+        const auto vowels = std::count_if(phones.begin(), phones.end(), [](const std::string& ph) {
+          return std::string("AEIOU").find(ph.front()) != std::string::npos;
+        });
+        reduced = reduced && phones.size() > 2 && phones.back() == "ER" && vowels >= 2;
+      }
+      if (!reduced) continue;
+      std::string phones;
+      for (std::size_t k = 0; k + 1 < p->second.front().size(); ++k)
+        phones += p->second.front()[k] + " ";
+      out.emplace_back(w + "(" + std::to_string(p->second.size() + 1) + ")", phones + "AO R");
+    }
+    return out;
+  }
+
   /// For each word of the grammar, the others of the grammar within `edits`
   /// phone edits of it (per phone of the longer), any pronunciation of each.
-  static std::map<std::string, std::vector<std::string>> soundAlikes(
+  static std::map<std::string, std::set<std::string>> soundAlikes(
       const std::set<std::string>& vocabulary,
       const std::map<std::string, std::vector<std::vector<std::string>>>& pronunciations,
       double edits) {
-    std::map<std::string, std::vector<std::string>> out;
+    std::map<std::string, std::set<std::string>> out;
     for (const auto& a : vocabulary)
       for (const auto& b : vocabulary) {
         if (a == b) continue;
@@ -364,15 +454,16 @@ class Pocketsphinx final : public Transcriber {
             closest = std::min(
                 closest, phoneEdits(x, y) / static_cast<double>(std::max(x.size(), y.size())));
         // Homophones (no edit) only the grammar tells apart, not the audio.
-        if (closest > 0.0 && closest <= edits) out[a].push_back(b);
+        if (closest > 0.0 && closest <= edits) out[a].insert(b);
       }
     return out;
   }
 
   std::string grammar_;
-  std::map<std::string, std::vector<std::string>> neighbours_;
+  std::map<std::string, std::set<std::string>> sound_alikes_, classes_;
   ps_decoder_t* ps_ = nullptr;
-  ps_decoder_t* check_ = nullptr;  ///< the close alternatives' decoder
+  fsg_model_t* sentences_ = nullptr;  ///< the grammar as the decoder reads it (ps_ owns it)
+  ps_decoder_t* check_ = nullptr;     ///< the close alternatives' decoder
   std::uint64_t checks_ = 0;
   std::mutex m_;
 };
@@ -560,6 +651,20 @@ std::string commandGrammar(const skills::WorldInfo& world,
        "half | half a | a | zero point <digit> | one hundred [and] (twenty | eighty) | three "
        "hundred [and] sixty;\n";
   return g.str();
+}
+
+bool grammarAccepts(const std::string& grammar, const std::string& text) {
+  jsgf_t* jsgf = jsgf_parse_string(grammar.c_str(), nullptr);
+  if (!jsgf) throw TranscriberError("pocketsphinx could not read the grammar");
+  jsgf_rule_t* rule = jsgf_get_public_rule(jsgf);
+  logmath_t* lmath = logmath_init(1.0001, 0, 0);
+  fsg_model_t* fsg = rule ? jsgf_build_fsg(jsgf, rule, lmath, 1.0) : nullptr;
+  const bool ok = fsg && fsgAccepts(fsg, words(text));
+  if (fsg) fsg_model_free(fsg);
+  logmath_free(lmath);
+  jsgf_grammar_free(jsgf);
+  if (!rule) throw TranscriberError("the grammar has no public rule");
+  return ok;
 }
 
 WordErrors wordErrors(const std::string& reference, const std::string& hypothesis) {

@@ -75,6 +75,10 @@ std::unique_ptr<Transcriber> makeTranscriber(const VoiceConfig& config,
 std::string commandGrammar(const skills::WorldInfo& world,
                            const std::function<bool(const std::string&)>& known);
 
+/// Whether `text` (lower case words) is a sentence of a JSGF grammar as
+/// pocketsphinx reads it. Throws TranscriberError on a grammar it refuses.
+bool grammarAccepts(const std::string& grammar, const std::string& text);
+
 /// Word error rate of a hypothesis against a reference (words split on
 /// spaces, lower case): (substitutions + deletions + insertions) / reference words.
 struct WordErrors {

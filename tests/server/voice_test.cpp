@@ -13,6 +13,7 @@
 #include <cmath>
 #include <fstream>
 #include <random>
+#include <regex>
 #include <set>
 
 namespace sf::server::testing {
@@ -210,6 +211,54 @@ TEST(CommandGrammar, UsesOnlyDictionaryWordsAndTheWorldsPlaces) {
   EXPECT_EQ(partial.find("corridor"), std::string::npos);
 }
 
+// The grammar as the decoder reads it, checked on every word sequence of up
+// to four words over a small grammar's vocabulary against a regular
+// expression written from the same grammar by hand.
+TEST(CommandGrammar, TellsItsSentencesFromEveryOtherWordSequence) {
+  const std::string g =
+      "#JSGF V1.0;\ngrammar t;\npublic <s> = <a> ( [and] <a> )*;\n"
+      "<a> = /3/ land [now] | /1/ go (left | right) [<n>];\n<n> = one | two | <NULL>;\n";
+  const std::vector<std::pair<std::string, char>> vocabulary = {
+      {"land", 'L'},  {"now", 'n'}, {"go", 'G'},  {"left", 'l'},
+      {"right", 'r'}, {"one", '1'}, {"two", '2'}, {"and", '&'}};
+  const std::regex sentence("(Ln?|G[lr][12]?)(&?(Ln?|G[lr][12]?))*");
+  int accepted = 0, total = 0;
+  std::vector<std::size_t> pick;
+  for (std::size_t length = 0; length <= 4; ++length) {
+    pick.assign(length, 0);
+    for (;;) {
+      std::string text, letters;
+      for (const std::size_t k : pick) {
+        text += (text.empty() ? "" : " ") + vocabulary[k].first;
+        letters += vocabulary[k].second;
+      }
+      const bool expected = std::regex_match(letters, sentence);
+      EXPECT_EQ(grammarAccepts(g, text), expected) << '"' << text << '"';
+      accepted += expected;
+      ++total;
+      std::size_t i = 0;  // the next sequence, as an odometer
+      while (i < length && ++pick[i] == vocabulary.size()) pick[i++] = 0;
+      if (i == length) break;
+    }
+  }
+  EXPECT_EQ(total, 1 + 8 + 64 + 512 + 4096);
+  EXPECT_GT(accepted, 50);  // the check is not all "no"
+  // The command grammar: what is said, and near misses that are not sentences.
+  const std::string commands =
+      commandGrammar(corridorWorld(), [](const std::string&) { return true; });
+  for (const char* yes :
+       {"take off and land", "turn right forty five degrees", "hover for ten seconds",
+        "take off to two meters then fly to the end of "
+        "the corridor",
+        "go left half a meter"})
+    EXPECT_TRUE(grammarAccepts(commands, yes)) << yes;
+  for (const char* no : {"take off and and", "turn right fourteen five degrees",
+                         "hover for ten seven", "fly a half a meter", "take off and", ""})
+    EXPECT_FALSE(grammarAccepts(commands, no)) << no;
+  EXPECT_THROW(grammarAccepts("#JSGF V1.0;\ngrammar t;\npublic <s> = (land;\n", "land"),
+               TranscriberError);
+}
+
 // Measured figures are `safeflight bench voice`'s; this holds the recognizer
 // to a floor so that a regression (grammar, options, resampling) shows.
 TEST(SpokenCommands, MostSynthesizedCommandsGiveTheIntendedScript) {
@@ -232,13 +281,35 @@ TEST(SpokenCommands, MostSynthesizedCommandsGiveTheIntendedScript) {
     total += r.errors;
     intended += r.intended;
   }
-  // Measured (deterministic): WER 0.073, 20 of 24 intended (docs/voice.md); the
-  // margins are two more word errors and one more wrong script.
-  EXPECT_LE(total.rate(), 0.092);
-  EXPECT_GE(intended, 19) << "of " << results.size();
+  // Measured (deterministic): WER 0.037, 24 of 24 intended (docs/voice.md); the
+  // margins are two more word errors and two more wrong scripts.
+  EXPECT_LE(total.rate(), 0.056);
+  EXPECT_GE(intended, 22) << "of " << results.size();
   // Deterministic: the same audio gives the same words.
   const auto again = evaluateSpoken(*ps, world, landed, flying, {spokenCommands()[4]});
   EXPECT_EQ(again[0].transcript, results[4].transcript);
+}
+
+// espeak-ng, like many speakers, says "corridor" with a full "-dor"; the
+// dictionary has only the reduced "-der", and the decoder used to hear the
+// rest as "abort" ("fly to the end of the corridor abort": a stop).
+TEST(SpokenCommands, APlaceSaidWithAFullEndingIsHeardWithoutAStop) {
+  const auto world = corridorWorld();
+  auto ps = makePocketsphinx(VoiceConfig{}, world);
+  skills::VehicleSnapshot flying;
+  flying.flying = true;
+  flying.position_m = Eigen::Vector3d(5, 0, 1.2);
+  flying.home_m = Eigen::Vector3d(0.5, 0, 0);
+  const std::vector<SpokenCommand> commands = {{"fly to the end of the corridor", true},
+                                               {"go to the middle of the corridor", true}};
+  for (const char* voice : {"en-us", "en-us+klatt", "en-gb"}) {
+    SpeechCondition condition;
+    condition.voice = voice;
+    for (const auto& r : evaluateSpoken(*ps, world, flying, flying, commands, condition)) {
+      EXPECT_EQ(r.transcript.find("abort"), std::string::npos) << voice << ": " << r.transcript;
+      EXPECT_TRUE(r.intended) << voice << ": " << r.reference << " heard " << r.transcript;
+    }
+  }
 }
 
 // A confirmation can be answered aloud: "yes" and "no" are in the grammar.
