@@ -973,7 +973,8 @@ std::vector<std::pair<Tokens, std::string>> ordered(const Tokens& all) {
     if (t.is("@", "stop")) parts.push_back({{}, "", "", false});
   }
   if (parts.back().tokens.empty()) parts.pop_back();
-  for (Part& p : parts) p.said = std::regex_replace(p.said, std::regex(" & "), " and ");
+  static const std::regex ampersand(" & ");
+  for (Part& p : parts) p.said = std::regex_replace(p.said, ampersand, " and ");
   // "when you get there", "once you arrive": nothing to do.
   static const Pattern arrive("[@go|arrive|reach|are|at] [there|it|that|arrive]");
   std::vector<std::string> caps;
@@ -1020,23 +1021,25 @@ std::string normalizeRequest(std::string_view text) {
       t += ' ';
     }
   }
+  // Compiled once: a regex is dear to build, and the voice path interprets
+  // every close alternative of what it heard.
+  static const std::regex sentence_end(R"(\.(?!\d))");
+  static const std::regex unit_suffix(R"((\d)(m|cm|mm|ft|s|deg|m/s|min|in|yd)\b)");
+  static const std::regex point_pair(R"(\b([xy]) (-?\d+(?:\.\d+)?) , ([yz]) (-?\d+(?:\.\d+)?)\b)");
+  static const std::regex triple(R"((-?\d+(?:\.\d+)?) , (-?\d+(?:\.\d+)?) , (-?\d+(?:\.\d+)?)\b)");
+  static const std::regex pair_after(
+      R"((to|at|point|coordinates?|position) (-?\d+(?:\.\d+)?) , (-?\d+(?:\.\d+)?)\b)");
   // Sentence ends: a dot not between digits.
-  t = replaceAll(t, std::regex(R"(\.(?!\d))"), " , ");
-  t = replaceAll(t, std::regex(R"((\d)(m|cm|mm|ft|s|deg|m/s|min|in|yd)\b)"), "$1 $2");
+  t = replaceAll(t, sentence_end, " , ");
+  t = replaceAll(t, unit_suffix, "$1 $2");
   std::vector<std::string> words = normalizeUnits(numbersToDigits(split(t)));
   t = join(words);
   // "x=3, y=1": one point, not two clauses.
-  t = replaceAll(t, std::regex(R"(\b([xy]) (-?\d+(?:\.\d+)?) , ([yz]) (-?\d+(?:\.\d+)?)\b)"),
-                 "$1 $2 $3 $4");
-  t = replaceAll(t, std::regex(R"(\b([xy]) (-?\d+(?:\.\d+)?) , ([yz]) (-?\d+(?:\.\d+)?)\b)"),
-                 "$1 $2 $3 $4");
+  t = replaceAll(t, point_pair, "$1 $2 $3 $4");
+  t = replaceAll(t, point_pair, "$1 $2 $3 $4");
   // Coordinates "3 , 1 , 1.5" (commas became separators above) and "( 3 , 1 )".
-  t = replaceAll(t, std::regex(R"((-?\d+(?:\.\d+)?) , (-?\d+(?:\.\d+)?) , (-?\d+(?:\.\d+)?)\b)"),
-                 "xyz $1 $2 $3");
-  t = replaceAll(
-      t,
-      std::regex(R"((to|at|point|coordinates?|position) (-?\d+(?:\.\d+)?) , (-?\d+(?:\.\d+)?)\b)"),
-      "$1 xyz $2 $3");
+  t = replaceAll(t, triple, "xyz $1 $2 $3");
+  t = replaceAll(t, pair_after, "$1 xyz $2 $3");
   return join(split(t));
 }
 
