@@ -47,7 +47,11 @@ struct Listener {
 
 nlohmann::json alternativesJson(const server::SpokenResult& r) {
   nlohmann::json out = nlohmann::json::array();
-  for (const auto& a : r.alternatives) out.push_back({{"text", a.text}, {"margin", a.margin}});
+  for (const auto& a : r.alternatives)
+    out.push_back({{"text", a.text},
+                   {"margin", a.margin},
+                   {"in_doubt", a.in_doubt},
+                   {"sentence", a.sentence}});
   return out;
 }
 

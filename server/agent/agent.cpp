@@ -524,11 +524,12 @@ ApiReply Agent::chat(const std::string& text, const std::string& source, const T
                                ". Shall I? Say yes or no (within " +
                                std::to_string(static_cast<int>(std::lround(timeout))) + " s).";
       json c = {{"id", p.id}, {"heard", text}, {"reason", why}, {"expires_in_s", timeout}};
-      for (const auto& a : heard->alternatives)
-        if (a.margin < config_.voice.alternative_margin) {
-          c["alternative"] = a.text;  // the closest that would fly otherwise
-          break;
-        }
+      if (const Alternative* a = closeAlternative(*heard, config_.voice)) {
+        // The closest that would fly otherwise, when it is a sentence of the
+        // grammar; the word in doubt either way.
+        if (a->sentence) c["alternative"] = a->text;
+        if (!a->in_doubt.empty()) c["in_doubt"] = a->in_doubt;
+      }
       {
         std::lock_guard lock(pending_m_);
         pending_ = std::move(p);

@@ -31,9 +31,20 @@ std::string doubtOf(const Transcript& heard, const json& script, const VoiceConf
                   heard.confidence);
     return buf;
   }
+  const Alternative* a = closeAlternative(heard, config);
+  if (!a) return "";
+  // An alternative that is no sentence of the grammar ("go to the four") is
+  // no question to put to a user: the word in doubt is.
+  if (!a->sentence && !a->in_doubt.empty())
+    return "I am not sure I heard \"" + a->in_doubt + "\" right";
+  return "it may have been \"" + a->text + "\"";
+}
+
+const Alternative* closeAlternative(const Transcript& heard, const VoiceConfig& config) {
+  const Alternative* best = nullptr;
   for (const auto& a : heard.alternatives)
-    if (a.margin < config.alternative_margin) return "it may have been \"" + a.text + "\"";
-  return "";
+    if (a.margin < config.alternative_margin && (!best || a.margin < best->margin)) best = &a;
+  return best;
 }
 
 AlternativeFilter meaningChanges(const skills::WorldInfo& world,

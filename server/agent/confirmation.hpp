@@ -23,6 +23,9 @@ bool movesTheVehicle(const nlohmann::json& script);
 std::string doubtOf(const Transcript& heard, const nlohmann::json& script,
                     const VoiceConfig& config);
 
+/// The closest alternative within voice.alternative_margin, or nullptr.
+const Alternative* closeAlternative(const Transcript& heard, const VoiceConfig& config);
+
 /// The alternatives worth decoding: those the builtin interpreter reads as a
 /// different script that moves the vehicle (or a stop), for this vehicle.
 AlternativeFilter meaningChanges(const skills::WorldInfo& world,

@@ -336,8 +336,9 @@ class Pocketsphinx final : public Transcriber {
       std::string text = sentence(0, from, said.size(), "");
       text += (text.empty() ? "" : " ") + other->text;
       if (to < said.size()) text += " " + sentence(to, said.size(), said.size(), "");
-      t.alternatives.push_back(
-          {text, static_cast<double>(alone->acoustic - other->acoustic) / frames});
+      t.alternatives.push_back({text,
+                                static_cast<double>(alone->acoustic - other->acoustic) / frames,
+                                said[at], fsgAccepts(sentences_, words(text))});
     }
     std::sort(t.alternatives.begin(), t.alternatives.end(),
               [](const auto& a, const auto& b) { return a.margin < b.margin; });

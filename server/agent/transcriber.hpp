@@ -32,6 +32,8 @@ struct Alternative {
   /// difference of their acoustic log-likelihoods (pocketsphinx's score units)
   /// per frame of the replaced word. Near 0 or below: as likely as the heard one.
   double margin = 0.0;
+  std::string in_doubt;  ///< the heard word it replaces or leaves out
+  bool sentence = true;  ///< whether it is a sentence of the grammar ("go to the four" is not)
 };
 
 /// What was heard, and how sure the transcriber is of it.

@@ -556,7 +556,12 @@ TEST(SpokenCommands, AMotionWithACloseAlternativeIsAskedAbout) {
     EXPECT_EQ(body["transcript"], "take off to two meters");
     if (margin > 0) {
       ASSERT_TRUE(body.contains("confirmation")) << body.dump();
-      const std::string alt = body["confirmation"].value("alternative", "");
+      // The word in doubt is one of those heard; the alternative, when it is
+      // a sentence of the grammar, is named in the question, else the word.
+      const std::string doubt = body["confirmation"].value("in_doubt", "");
+      EXPECT_NE(std::string(" take off to two meters ").find(" " + doubt + " "), std::string::npos)
+          << body.dump();
+      const std::string alt = body["confirmation"].value("alternative", doubt);
       EXPECT_FALSE(alt.empty()) << body.dump();
       EXPECT_NE(alt, "take off to two meters");
       EXPECT_NE(body["reply"].get<std::string>().find(alt), std::string::npos);
@@ -667,15 +672,22 @@ TEST(Confirmation, ACloseAlternativeThatFliesOtherwiseIsAskedAbout) {
   EXPECT_FALSE(matters("how many people did you see", "what did you see"));     // no script
   EXPECT_FALSE(matters("fly to the start", "fly to the stop"));  // a stop is said on purpose
   VoiceConfig config;
-  Transcript heard{"turn left twenty degrees", -1.0, {{"turn left ninety degrees", 3.0}}};
+  Transcript heard{
+      "turn left twenty degrees", -1.0, {{"turn left ninety degrees", 3.0, "twenty", true}}};
   const auto script = skills::interpret(heard.text, world, flying).script;
   ASSERT_TRUE(script);
   const std::string why = doubtOf(heard, *script, config);
   EXPECT_NE(why.find("turn left ninety degrees"), std::string::npos) << why;
+  // No sentence of the grammar is no question to put to a user: the word in doubt is.
+  heard.alternatives.push_back({"turn left twenty five degrees", 2.0, "degrees", false});
+  EXPECT_NE(doubtOf(heard, *script, config).find("not sure I heard \"degrees\" right"),
+            std::string::npos)
+      << doubtOf(heard, *script, config);
+  heard.alternatives.pop_back();
   heard.alternatives[0].margin = config.alternative_margin + 1.0;
   EXPECT_EQ(doubtOf(heard, *script, config), "");
   // What does not move is done however close its alternatives.
-  Transcript count{"how many people did you see", -1.0, {{"turn left", -5.0}}};
+  Transcript count{"how many people did you see", -1.0, {{"turn left", -5.0, "how", false}}};
   const auto counting = skills::interpret(count.text, world, flying).script;
   ASSERT_TRUE(counting);
   EXPECT_EQ(doubtOf(count, *counting, config), "");
