@@ -204,10 +204,30 @@ std::map<std::string, std::set<std::string>> wordClasses(const std::string& gram
         for (const auto& so : sub->second)
           if (single(so)) members.insert(so);
     }
-    if (members.size() < 2 || members.size() > 40) continue;
-    for (const auto& m : members)
-      for (const auto& other : members)
-        if (other != m) out[m].insert(other);
+    if (members.size() >= 2 && members.size() <= 40)
+      for (const auto& m : members)
+        for (const auto& other : members)
+          if (other != m) out[m].insert(other);
+    // Options alike but for one word ("middle of [the] corridor", "end of
+    // [the] corridor"): the two words are said in each other's place.
+    auto tokens = [](const std::string& o) {
+      std::vector<std::string> t;
+      std::istringstream split(o);
+      for (std::string w; split >> w;) t.push_back(w);
+      return t;
+    };
+    for (std::size_t i = 0; i < options.size(); ++i)
+      for (std::size_t j = i + 1; j < options.size(); ++j) {
+        const auto a = tokens(options[i]), b = tokens(options[j]);
+        if (a.size() < 2 || a.size() != b.size()) continue;
+        std::size_t differ = 0, at = 0;
+        for (std::size_t k = 0; k < a.size(); ++k)
+          if (a[k] != b[k]) ++differ, at = k;
+        if (differ == 1 && single(a[at]) && single(b[at])) {
+          out[a[at]].insert(b[at]);
+          out[b[at]].insert(a[at]);
+        }
+      }
   }
   return out;
 }
