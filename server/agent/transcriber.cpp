@@ -260,29 +260,25 @@ class Pocketsphinx final : public Transcriber {
     classes_ = wordClasses(grammar_);
     // The decoder's options: the model, the dictionary, then voice.pocketsphinx_options
     // (docs/voice.md says why the defaults are what they are).
-    ps_ = decoder(c, c.pocketsphinx_options);
+    ps_.reset(decoder(c, c.pocketsphinx_options));
     // Every senone scored: a decoder normalizes each frame's scores by the best
     // it computed, so two decodes compare only when both compute all.
-    check_ = decoder(c, c.pocketsphinx_options + " -compallsen yes");
+    check_.reset(decoder(c, c.pocketsphinx_options + " -compallsen yes"));
     for (const auto& [word, phones] : fullEndings(grammarWords(grammar_), pronunciations))
-      for (ps_decoder_t* ps : {ps_, check_})
+      for (ps_decoder_t* ps : {ps_.get(), check_.get()})
         if (ps_add_word(ps, word.c_str(), phones.c_str(), FALSE) < 0)
           throw TranscriberError("pocketsphinx refused the pronunciation " + word);
-    if (ps_set_jsgf_string(ps_, "commands", grammar_.c_str()) < 0 ||
-        ps_set_search(ps_, "commands") < 0)
+    if (ps_set_jsgf_string(ps_.get(), "commands", grammar_.c_str()) < 0 ||
+        ps_set_search(ps_.get(), "commands") < 0)
       throw TranscriberError("pocketsphinx refused the command grammar");
-    sentences_ = ps_get_fsg(ps_, "commands");
-  }
-  ~Pocketsphinx() override {
-    if (ps_) ps_free(ps_);
-    if (check_) ps_free(check_);
+    sentences_ = ps_get_fsg(ps_.get(), "commands");
   }
   std::string name() const override { return "pocketsphinx"; }
   Transcript hear(const Audio& audio) override { return hear(audio, {}); }
   Transcript hear(const Audio& audio, const AlternativeFilter& matters) override {
     std::lock_guard lock(m_);  // one decoder, one utterance at a time
     Transcript t;
-    const auto heard = decode(ps_, audio.samples);
+    const auto heard = decode(ps_.get(), audio.samples);
     if (!heard) return t;
     t.text = heard->text;
     // No posterior: decoding with a grammar, this pocketsphinx's lattice
@@ -421,11 +417,11 @@ class Pocketsphinx final : public Transcriber {
                                     const std::string& rule) {
     const std::string g = "#JSGF V1.0;\ngrammar check;\n" + rule + "\n";
     const std::string name = "check" + std::to_string(++checks_);
-    if (ps_set_jsgf_string(check_, name.c_str(), g.c_str()) < 0 ||
-        ps_set_search(check_, name.c_str()) < 0)
+    if (ps_set_jsgf_string(check_.get(), name.c_str(), g.c_str()) < 0 ||
+        ps_set_search(check_.get(), name.c_str()) < 0)
       throw TranscriberError("pocketsphinx refused a check grammar");
-    auto d = decode(check_, samples);
-    ps_unset_search(check_, name.c_str());
+    auto d = decode(check_.get(), samples);
+    ps_unset_search(check_.get(), name.c_str());
     return d;
   }
 
@@ -482,9 +478,13 @@ class Pocketsphinx final : public Transcriber {
 
   std::string grammar_;
   std::map<std::string, std::set<std::string>> sound_alikes_, classes_;
-  ps_decoder_t* ps_ = nullptr;
+  struct Free {
+    void operator()(ps_decoder_t* ps) const { ps_free(ps); }
+  };
+  // Owned, so that a constructor that throws half way frees what it made.
+  std::unique_ptr<ps_decoder_t, Free> ps_;
   fsg_model_t* sentences_ = nullptr;  ///< the grammar as the decoder reads it (ps_ owns it)
-  ps_decoder_t* check_ = nullptr;     ///< the close alternatives' decoder
+  std::unique_ptr<ps_decoder_t, Free> check_;  ///< the close alternatives' decoder
   std::uint64_t checks_ = 0;
   std::mutex m_;
 };
