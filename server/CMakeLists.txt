@@ -49,4 +49,5 @@ add_library(sf_server
 target_include_directories(sf_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sf_server
   PUBLIC sf_skills sf_sim_vehicle sf_files nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE PkgConfig::HTTPLIB CURL::libcurl SQLite::SQLite3 sf_pocketsphinx safeflight_warnings)
+  PRIVATE PkgConfig::HTTPLIB CURL::libcurl SQLite::SQLite3 sf_pocketsphinx sf_util
+          safeflight_warnings)

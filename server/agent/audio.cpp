@@ -1,5 +1,7 @@
 #include "server/agent/audio.hpp"
 
+#include "planner_core/util/rng.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -187,16 +189,10 @@ void trimAndNormalize(Audio& audio) {
   // A floor of faint noise, as every microphone has: digital silence (exact
   // zeros, as a synthesizer or a muted input gives) made pocketsphinx drop
   // words (docs/voice.md). Deterministic: the same audio, the same floor.
-  std::uint64_t state = 0x9E3779B97F4A7C15ull ^ x.size();
-  auto uniform = [&state] {  // splitmix64, in [0, 1)
-    std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return static_cast<double>((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
-  };
+  util::Rng rng(0x9E3779B97F4A7C15ull ^ x.size());
   for (std::int16_t& s : x) {
     // Two uniforms minus one: a triangular dither of standard deviation kNoiseFloor.
-    const double d = (uniform() - uniform()) * kNoiseFloor * std::sqrt(6.0);
+    const double d = (rng.uniform() - rng.uniform()) * kNoiseFloor * std::sqrt(6.0);
     s = toPcm((s * gain + d) / 32768.0);
   }
 }

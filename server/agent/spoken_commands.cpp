@@ -172,7 +172,7 @@ std::vector<SpokenResult> evaluateSpoken(Transcriber& transcriber, const skills:
     // What would fly without a question, and is not what was said: a stop
     // heard for a motion only stops (safe), a refusal moves nothing.
     r.heard_moves = got.script && movesTheVehicle(*got.script);
-    r.wrong_motion = got.script && r.doubt.empty() && !r.intended && movesTheVehicle(*got.script);
+    r.wrong_motion = r.heard_moves && r.doubt.empty() && !r.intended;
     out.push_back(std::move(r));
   }
   return out;
