@@ -71,6 +71,38 @@ std::optional<Object3D> liftDetection(const Detection& det, const sensor::RgbdFr
   if (!chosen || chosen->count < params.min_points) return std::nullopt;
   const double z_lo = chosen->first * params.bin_m, z_hi = (chosen->last + 1) * params.bin_m;
 
+  // The box bounds its object: what the cluster is must end at the box's top
+  // and bottom. A cluster that goes on through both, in most of its columns, is
+  // a pillar or a wall caught at the box's edge (the person beside it too far
+  // to have a depth of their own, or hidden behind it). Below a person's feet
+  // is the floor, and the floor is not counted.
+  auto inCluster = [&](int u, int v, double tolerance_m) {
+    if (v < 0 || v >= K.height) return false;
+    const std::uint16_t mm = depth.at(u, v);
+    if (mm == 0) return false;
+    const double z = mm * 1e-3;
+    if (z < z_lo - tolerance_m || z >= z_hi + tolerance_m) return false;
+    const Eigen::Vector3d pc((u - K.cx) * inv_fx * z, (v - K.cy) * inv_fy * z, z);
+    return (R * pc + t).z() >= params.floor_margin_m;
+  };
+  // Most of the edge_probe_px rows beyond an edge (depth noise drops a pixel or
+  // moves it a bin).
+  auto goesOn = [&](int u, int v_edge, int step) {
+    int in = 0;
+    for (int k = 1; k <= params.edge_probe_px; ++k)
+      in += inCluster(u, v_edge + step * k, params.bin_m);
+    return 2 * in > params.edge_probe_px;
+  };
+  int columns = 0, through = 0;
+  for (int u = u0; u <= u1; u += params.pixel_stride) {
+    bool has = false;
+    for (int v = v0; v <= v1 && !has; v += params.pixel_stride) has = inCluster(u, v, 0.0);
+    if (!has) continue;
+    ++columns;
+    through += goesOn(u, v0, -1) && goesOn(u, v1, 1);
+  }
+  if (through >= params.through_share * columns) return std::nullopt;
+
   Eigen::Vector2d sum = Eigen::Vector2d::Zero();
   double zmin = 1e9, zmax = -1e9;
   std::vector<const Sample*> kept;

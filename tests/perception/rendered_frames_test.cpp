@@ -111,6 +111,127 @@ TEST(ObjectLifter, IgnoresTheBackgroundInsideTheBox) {
   EXPECT_NEAR((o->centroid_world.head<2>() - w.people()[0].position_m).norm(), 0.0, 0.1);
 }
 
+TEST(ObjectLifter, APersonOutOfDepthRangeIsNotTakenForThePillarBesideThem) {
+  // Scene I: the crosser walks across the hall at x = 7.5, a pillar at x = 4.5
+  // on their way. From x = 1 they are beyond the depth camera's range along its
+  // axis (6 m); a detector's box jitters by a few pixels, so it catches a sliver
+  // of the pillar, which lifted would be a person standing at the pillar. From
+  // x = 2.5 they are in range and must still be lifted.
+  sim::World w(load("scene1.json"), 1);
+  auto isPillar = [&](std::uint16_t id) {
+    return id < w.objects().size() && w.objects()[id].cls == sim::ObjectClass::kPillar;
+  };
+  for (const double uav_x : {1.0, 2.5}) {
+    sim::QuadState s = w.uav();
+    s.position_m.x() = uav_x;
+    w.setUav(s);
+    int caught_pillar = 0, lifted = 0, wrong_unchecked = 0;
+    LiftParams unchecked;
+    unchecked.through_share = 2.0;
+    for (double t = 0.0; t < 14.0; t += 0.1) {
+      w.setTime(t);
+      const sim::CameraCapture cap = w.captureFrame();
+      const auto boxes = SimDetector::trueBoxes(cap.object_id, personIds(w), 150, 16);
+      if (boxes.empty()) continue;
+      const Eigen::Vector2d person = w.people()[0].position_m;
+      const auto& K = cap.frame.intrinsics;
+      for (const float grow : {2.0f, 4.0f, 6.0f}) {
+        Box2D box = boxes[0];
+        box.u0 -= grow;
+        box.u1 += grow;
+        box.v0 -= grow;
+        box.v1 += grow;
+        bool pillar = false;  // does the grown box hold some of a pillar?
+        for (int v = std::max(0, int(box.v0)); v <= std::min(K.height - 1, int(box.v1)); ++v)
+          for (int u = std::max(0, int(box.u0)); u <= std::min(K.width - 1, int(box.u1)); ++u)
+            pillar |= isPillar(cap.object_id.at(u, v)) && cap.frame.depth_mm.at(u, v) != 0;
+        caught_pillar += pillar;
+        const Detection d{box, kClassPerson, 0.9f, cap.frame.sequence};
+        if (const auto u = liftDetection(d, cap.frame, unchecked))
+          wrong_unchecked += (u->centroid_world.head<2>() - person).norm() >= 0.5;
+        const auto o = liftDetection(d, cap.frame);
+        if (!o) continue;
+        ++lifted;
+        EXPECT_LT((o->centroid_world.head<2>() - person).norm(), 0.5)
+            << "UAV at x = " << uav_x << ", t = " << t << ", box grown by " << grow
+            << " px: lifted at (" << o->centroid_world.x() << ", " << o->centroid_world.y()
+            << "), the person at (" << person.x() << ", " << person.y() << ")";
+      }
+    }
+    if (uav_x < 2.0) {
+      EXPECT_GT(caught_pillar, 5) << "the boxes must catch the pillar for this to mean anything";
+      EXPECT_GT(wrong_unchecked, 0) << "without the check the pillar is lifted as the person";
+    } else {
+      EXPECT_GT(lifted, 20) << "the person in range is lifted";
+    }
+  }
+}
+
+TEST(ObjectLifter, TheCheckForAStructureThroughTheBoxKeepsEveryPersonLiftedRight) {
+  // Every scene with pillars, walls beside the way or people in groups, the UAV
+  // at its start and 3 m on, looking ahead and 40 degrees to each side, people
+  // at 40 times along their walks, boxes tight and jittered by a few pixels:
+  // no person the lifter puts in the right place without the check is refused
+  // with it. (A box lifted as the person in front of its own is not right.)
+  LiftParams unchecked;
+  unchecked.through_share = 2.0;
+  int right = 0, refused = 0, structures = 0, wrong = 0;
+  for (const char* name :
+       {"scene1.json", "scene2.json", "pillar_hall.json", "behind_pillar.json",
+        "group_of_three.json", "corridor_near_wall.json", "doorway.json", "side_corridor.json"}) {
+    sim::World w(load(name), 2);
+    for (const double ahead : {0.0, 3.0})
+      for (const double turn_deg : {-40.0, 0.0, 40.0}) {
+        sim::QuadState s = w.uav();
+        s.position_m = w.scenario().start.position_m +
+                       Eigen::Vector3d(std::cos(w.scenario().start.yaw_rad),
+                                       std::sin(w.scenario().start.yaw_rad), 0.0) *
+                           ahead;
+        s.yaw_rad = w.scenario().start.yaw_rad + turn_deg * M_PI / 180.0;
+        w.setUav(s);
+        for (int k = 0; k < 40; ++k) {
+          w.setTime(0.75 * k);
+          const sim::CameraCapture cap = w.captureFrame();
+          const auto ids = personIds(w);
+          for (const Box2D& truth : SimDetector::trueBoxes(cap.object_id, ids, 150, 16)) {
+            // Whose box: the person most of its pixels are.
+            std::vector<int> pixels(w.people().size(), 0);
+            for (int v = int(truth.v0); v <= int(truth.v1); ++v)
+              for (int u = int(truth.u0); u <= int(truth.u1); ++u)
+                for (std::size_t i = 0; i < pixels.size(); ++i)
+                  pixels[i] += cap.object_id.at(u, v) == w.personObjectId(i);
+            const auto whose = static_cast<std::size_t>(
+                std::max_element(pixels.begin(), pixels.end()) - pixels.begin());
+            for (const float grow : {0.0f, 3.0f}) {
+              Box2D box = truth;
+              box.u0 -= grow;
+              box.u1 += grow;
+              box.v0 -= grow;
+              box.v1 += grow;
+              const Detection d{box, kClassPerson, 0.9f, cap.frame.sequence};
+              const auto u = liftDetection(d, cap.frame, unchecked);
+              if (!u) continue;
+              const bool ok =
+                  (u->centroid_world.head<2>() - w.people()[whose].position_m).norm() < 0.3;
+              const bool kept = liftDetection(d, cap.frame).has_value();
+              right += ok;
+              refused += ok && !kept;
+              structures += !ok && !kept;
+              wrong += !ok;
+            }
+          }
+        }
+      }
+  }
+  EXPECT_GT(right, 500);
+  EXPECT_EQ(refused, 0) << "of " << right << " people lifted right";
+  EXPECT_GT(structures, 0) << "the check refuses some wrong lifts, or it does nothing";
+  RecordProperty("lifted_right", right);
+  RecordProperty("structures_refused", structures);
+  std::printf("lifted right %d, refused of those %d; lifted wrong %d, refused of those %d\n", right,
+              refused, wrong, structures);
+}
+
 TEST(UDepthDetector, FindsThePersonInTheMiddleOfTheCorridor) {
   // Four seeds, four bodies drawn from the human ranges (none is the lifter's prior).
   for (std::uint64_t seed = 1; seed <= 4; ++seed) {
