@@ -8,7 +8,6 @@
 #include <map>
 #include <numbers>
 #include <random>
-#include <set>
 #include <stdexcept>
 
 namespace sf::bench {
@@ -17,12 +16,23 @@ using nlohmann::json;
 
 json MissionOutcome::toJson() const {
   json c = json::array();
-  for (const auto& k : counts)
+  for (const auto& k : counts) {
+    json people = json::array();
+    for (const auto& p : k.people)
+      people.push_back({{"person", p.index},
+                        {"frames", p.frames},
+                        {"frames_in_range", p.frames_in_range},
+                        {"nearest_m", p.nearest_m}});
     c.push_back({{"skill", k.skill},
                  {"said", k.said},
                  {"in_view", k.in_view},
                  {"in_range", k.in_range},
-                 {"in_scene", k.in_scene}});
+                 {"in_range_sustained", k.in_range_sustained},
+                 {"right", k.right()},
+                 {"in_scene", k.in_scene},
+                 {"people", people},
+                 {"objects", k.objects}});
+  }
   return {{"status", skills::to_string(status)},
           {"reason", reason},
           {"failure_cause", failure_cause},
@@ -50,25 +60,70 @@ std::string failureCause(const std::string& reason) {
 
 namespace {
 
-/// People the camera has in view now: at least kMinPixels of their body in
-/// the last frame's instance mask (the renderer's ground truth: in the field
-/// of view, not hidden behind walls or other people).
-std::set<int> peopleInView(const vehicle::SimVehicle& uav, double max_range_m = 1e9) {
+/// A person the camera has in view now: at least kMinPixels of their body in
+/// the last frame's instance mask (the renderer's ground truth: in the field of
+/// view, not hidden behind walls or other people); in range when that many of
+/// those pixels have a depth (the depth camera's range is along its axis, so a
+/// person at the edge of the view is measured farther away than one ahead).
+struct PersonInView {
+  bool in_range = false;
+  double distance_m = 0.0;  ///< horizontal, from the UAV
+};
+
+std::map<int, PersonInView> peopleInView(const vehicle::SimVehicle& uav) {
   constexpr int kMinPixels = 150;
   const auto& world = uav.world();
-  const auto& mask = uav.lastCapture().object_id;
-  std::map<std::uint16_t, int> pixels;
-  for (const std::uint16_t id : mask.data)
-    if (id) ++pixels[id];
-  std::set<int> out;
+  const auto& capture = uav.lastCapture();
+  const auto& mask = capture.object_id;
+  const auto& depth = capture.frame.depth_mm;
+  const bool with_depth = depth.data.size() == mask.data.size();
+  std::map<std::uint16_t, std::pair<int, int>> pixels;  // all, with a depth
+  for (std::size_t k = 0; k < mask.data.size(); ++k)
+    if (const std::uint16_t id = mask.data[k]) {
+      auto& [all, measured] = pixels[id];
+      ++all;
+      measured += with_depth && depth.data[k] != 0;
+    }
+  std::map<int, PersonInView> out;
   for (std::size_t i = 0; i < world.people().size(); ++i) {
     const auto it = pixels.find(world.personObjectId(i));
-    const double range = (world.people()[i].position_m - world.uav().position_m.head<2>()).norm();
-    if (it != pixels.end() && it->second >= kMinPixels && range <= max_range_m)
-      out.insert(static_cast<int>(i));
+    if (it == pixels.end() || it->second.first < kMinPixels) continue;
+    out[static_cast<int>(i)] = {
+        it->second.second >= kMinPixels,
+        (world.people()[i].position_m - world.uav().position_m.head<2>()).norm()};
   }
   return out;
 }
+
+/// Who was in view over a window, frame by frame.
+class InView {
+ public:
+  void add(const std::map<int, PersonInView>& now) {
+    for (const auto& [i, seen] : now) {
+      auto& p = people_[i];
+      p.index = i;
+      ++p.frames;
+      p.frames_in_range += seen.in_range;
+      p.nearest_m = std::min(p.nearest_m, seen.distance_m);
+    }
+  }
+  void clear() { people_.clear(); }
+  int inView() const { return static_cast<int>(people_.size()); }
+  /// People measured (150+ pixels with a depth) in at least `frames` frames.
+  int inRange(int frames = 1) const {
+    return static_cast<int>(std::count_if(people_.begin(), people_.end(), [&](const auto& p) {
+      return p.second.frames_in_range >= frames;
+    }));
+  }
+  std::vector<CountCheck::Person> people() const {
+    std::vector<CountCheck::Person> out;
+    for (const auto& [i, p] : people_) out.push_back(p);
+    return out;
+  }
+
+ private:
+  std::map<int, CountCheck::Person> people_;
+};
 
 }  // namespace
 
@@ -88,27 +143,30 @@ MissionOutcome runMission(const sim::Scenario& scene, const json& script,
   const double limit = uav.time() + v.expected_duration_s * 3.0 + 120.0;
   // People in view since the mission started, and during the scan under way
   // or last finished (what count and detect read).
-  std::set<int> seen_mission, seen_scan, seen_scan_running;
-  std::set<int> near_mission, near_scan, near_scan_running;  // within the depth range
+  InView seen_mission, seen_scan, seen_scan_running;
+  const int sustained_frames =
+      static_cast<int>(std::ceil(CountCheck::kSustainedS * scene.camera.rate_hz));
   bool scanning = false;
   auto handle = [&](const std::vector<skills::MissionEvent>& events) {
     for (const auto& e : events) {
       if (e.type == "step_started" && e.skill == "scan") {
         scanning = true;
         seen_scan_running.clear();
-        near_scan_running.clear();
       } else if (e.type == "step_finished" && e.skill == "scan") {
         scanning = false;
         seen_scan = seen_scan_running;
-        near_scan = near_scan_running;
       } else if (e.type == "counted" || e.type == "detected") {
         CountCheck c;
         c.skill = e.type == "counted" ? "count" : "detect";
         c.said = e.data.value("count", 0);
         const bool from_scan = e.data.value("source", "") == "last scan";
-        c.in_view = static_cast<int>((from_scan ? seen_scan : seen_mission).size());
-        c.in_range = static_cast<int>((from_scan ? near_scan : near_mission).size());
+        const InView& seen = from_scan ? seen_scan : seen_mission;
+        c.in_view = seen.inView();
+        c.in_range = seen.inRange();
+        c.in_range_sustained = seen.inRange(sustained_frames);
         c.in_scene = static_cast<int>(uav.world().people().size());
+        c.people = seen.people();
+        c.objects = e.data.value("objects", json::array());
         out.counts.push_back(c);
       }
     }
@@ -118,13 +176,8 @@ MissionOutcome runMission(const sim::Scenario& scene, const json& script,
     const std::string phase = exec.activity();
     handle(exec.tick());
     const auto now = peopleInView(uav);
-    const auto near = peopleInView(uav, scene.camera.max_range_m);
-    seen_mission.insert(now.begin(), now.end());
-    near_mission.insert(near.begin(), near.end());
-    if (scanning) {
-      seen_scan_running.insert(now.begin(), now.end());
-      near_scan_running.insert(near.begin(), near.end());
-    }
+    seen_mission.add(now);
+    if (scanning) seen_scan_running.add(now);
     if (phase == "ground") continue;  // before take-off or after touchdown: not flying
     const sim::Clearance c = uav.clearance();
     if (!uav.world().people().empty()) {

@@ -30,7 +30,24 @@ struct CountCheck {
   /// window it counted, and of those the ones in view within the depth range.
   int in_view = 0;
   int in_range = 0;
+  /// Of those in range, the ones measured for kSustainedS or more (in so many
+  /// frames): a glimpse shorter than the time a tracker needs to confirm a
+  /// walker may go uncounted, one that long may not.
+  int in_range_sustained = 0;
   int in_scene = 0;  ///< people in the scene
+  static constexpr double kSustainedS = 0.5;
+  /// Right: no fewer than the people measured for long, no more than all measured.
+  bool right() const { return said >= in_range_sustained && said <= in_range; }
+  /// Every person in view over the window: the frames they were in view, of
+  /// those within the depth range, and the nearest they came (what a count
+  /// that is wrong can be read against).
+  struct Person {
+    int index = 0;
+    int frames = 0, frames_in_range = 0;
+    double nearest_m = 1e9;
+  };
+  std::vector<Person> people;
+  nlohmann::json objects = nlohmann::json::array();  ///< what it said it saw
 };
 
 struct MissionOutcome {

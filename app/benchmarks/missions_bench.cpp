@@ -48,8 +48,9 @@ struct SceneRow {
   int missions = 0, success = 0, collisions = 0, collisions_static = 0, not_understood = 0;
   std::map<std::string, int> failed_by_cause, collisions_by_phase;
   std::map<std::string, double> min_clearance_m;
-  int counts = 0, counts_right = 0, counts_right_in_range = 0;
-  double count_abs_error = 0.0;
+  /// Right (CountCheck::right()), and said exactly the people measured / in view.
+  int counts = 0, counts_right = 0, counts_exact_in_range = 0, counts_exact_in_view = 0;
+  double count_abs_error = 0.0;  ///< |said - people measured|
   std::vector<double> durations_s;
 };
 
@@ -151,9 +152,10 @@ int missionsBench(const Args& args) {
       }
       for (const auto& c : o.counts) {
         ++row.counts;
-        row.counts_right += c.said == c.in_view;
-        row.counts_right_in_range += c.said == c.in_range;
-        row.count_abs_error += std::abs(c.said - c.in_view);
+        row.counts_right += c.right();
+        row.counts_exact_in_range += c.said == c.in_range;
+        row.counts_exact_in_view += c.said == c.in_view;
+        row.count_abs_error += std::abs(c.said - c.in_range);
       }
       row.durations_s.push_back(o.duration_s);
       nlohmann::json run = o.toJson();
@@ -171,7 +173,7 @@ int missionsBench(const Args& args) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
 
   std::fprintf(stderr, "\n%-18s %4s %5s %10s  %-32s %-30s %11s %9s\n", "scene", "runs", "succ",
-               "coll (wall)", "min clearance to people, m", "failed by cause", "counts r|v",
+               "coll (wall)", "min clearance to people, m", "failed by cause", "counts right",
                "time med");
   std::fprintf(stderr, "%-18s %4s %5s %10s  %7s %7s %7s %7s\n", "", "", "", "", "takeoff", "cruise",
                "inplace", "landing");
@@ -192,7 +194,8 @@ int missionsBench(const Args& args) {
     }
     all.counts += r.counts;
     all.counts_right += r.counts_right;
-    all.counts_right_in_range += r.counts_right_in_range;
+    all.counts_exact_in_range += r.counts_exact_in_range;
+    all.counts_exact_in_view += r.counts_exact_in_view;
     all.count_abs_error += r.count_abs_error;
     all.durations_s.insert(all.durations_s.end(), r.durations_s.begin(), r.durations_s.end());
   };
@@ -210,8 +213,7 @@ int missionsBench(const Args& args) {
       return std::string(b);
     };
     char counts[32];
-    std::snprintf(counts, sizeof counts, "%d | %d / %d", r.counts_right_in_range, r.counts_right,
-                  r.counts);
+    std::snprintf(counts, sizeof counts, "%d / %d", r.counts_right, r.counts);
     std::fprintf(stderr, "%-18s %4d %5d %5d (%d)   %s %s %s %s  %-30s %11s %7.1f s\n",
                  r.scene.c_str(), r.missions, r.success, r.collisions, r.collisions_static,
                  clear("takeoff").c_str(), clear("cruise").c_str(), clear("in_place").c_str(),
@@ -228,7 +230,8 @@ int missionsBench(const Args& args) {
                      {"min_clearance_m", r.min_clearance_m},
                      {"counts", r.counts},
                      {"counts_right", r.counts_right},
-                     {"counts_right_in_range", r.counts_right_in_range},
+                     {"counts_exact_in_range", r.counts_exact_in_range},
+                     {"counts_exact_in_view", r.counts_exact_in_view},
                      {"count_mean_abs_error", r.counts ? r.count_abs_error / r.counts : 0.0},
                      {"mission_time_median_s", bench::quantile(r.durations_s, 0.5)}});
   };
@@ -241,10 +244,10 @@ int missionsBench(const Args& args) {
   for (const auto& [k, n] : all.collisions_by_phase) phases += " " + k + " " + std::to_string(n);
   std::fprintf(stderr,
                "collisions by phase:%s\n"
-               "(clearance: surface to surface, least over the scene's missions; counts ok: count\n"
-               " and detect said the number of people the camera had in view over their window,\n"
-               " within its depth range | at any range: 150 pixels or more of them in the\n"
-               " instance mask of a frame)\n"
+               "(clearance: surface to surface, least over the scene's missions; counts right:\n"
+               " count and detect said no fewer people than the camera measured for 0.5 s or\n"
+               " more over their window and no more than it measured at all, measured: 150\n"
+               " pixels or more of them with a depth in a frame)\n"
                "detector: %s; sim_time / wall_time = %.1f\n",
                phases.empty() ? " none" : phases.c_str(), vehicle::to_string(options.detector),
                sim_s / wall_s);
