@@ -712,17 +712,30 @@ void MissionExecutor::instantSkill(const Step& st) {
     // that many are doubles.
     const int fewest =
         std::max(0, static_cast<int>(seen.size()) - (static_cast<int>(all_seen) - fewest_all));
+    // And as many as the tracks are when nobody seen again after a while is
+    // taken for someone seen before (near a place: at most all of those).
+    const int most_all = scanned ? memory_.mostBetween(class_id, scan_start_s_, scan_end_s_)
+                                 : memory_.mostBetween(class_id, report_.started_s, t);
+    const int most =
+        std::max(static_cast<int>(seen.size()),
+                 static_cast<int>(seen.size()) + most_all - static_cast<int>(all_seen));
     json result = {
-        {"class", cls},        {"count", seen.size()},
-        {"count_min", fewest}, {"sure", fewest == static_cast<int>(seen.size())},
-        {"objects", objs},     {"source", scanned ? "last scan" : "seen during this mission"}};
+        {"class", cls},
+        {"count", seen.size()},
+        {"count_min", fewest},
+        {"count_max", most},
+        {"sure", fewest == static_cast<int>(seen.size()) && most == static_cast<int>(seen.size())},
+        {"objects", objs},
+        {"source", scanned ? "last scan" : "seen during this mission"}};
     // How sure: the tracks could be fewer people when some were never seen at
     // the same time and one could have walked from one to the other.
-    const std::string doubt =
-        fewest < static_cast<int>(seen.size())
-            ? " (perhaps only " + std::to_string(fewest) +
-                  ": some were never in view at the same time and could be the same person)"
-            : "";
+    std::string doubt;
+    if (fewest < static_cast<int>(seen.size()))
+      doubt = " (perhaps only " + std::to_string(fewest) +
+              ": some were never in view at the same time and could be the same person)";
+    else if (most > static_cast<int>(seen.size()))
+      doubt = " (perhaps as many as " + std::to_string(most) +
+              ": I took some seen again after a while for people seen before)";
     if (st.args.contains("as")) report_.results[st.args["as"].get<std::string>()] = result;
     std::string text;
     if (st.skill == "count") {

@@ -1,5 +1,7 @@
 #include "skills/scene_memory.hpp"
 
+#include "planner_core/perception/hungarian.hpp"
+
 #include <algorithm>
 #include <functional>
 
@@ -39,6 +41,15 @@ void SceneMemory::update(const std::vector<perception::Track>& tracks, double t_
 }
 
 std::vector<SeenObject> SceneMemory::seenBetween(int class_id, double t0, double t1) const {
+  return chained(class_id, t0, t1, true);
+}
+
+int SceneMemory::mostBetween(int class_id, double t0, double t1) const {
+  return static_cast<int>(chained(class_id, t0, t1, false).size());
+}
+
+std::vector<SeenObject> SceneMemory::chained(int class_id, double t0, double t1,
+                                             bool rejoin) const {
   std::vector<SeenObject> in;
   for (const auto& o : objects_)
     if (o.class_id == class_id && o.last_seen_s >= t0 && o.first_seen_s <= t1) in.push_back(o);
@@ -58,9 +69,9 @@ std::vector<SeenObject> SceneMemory::seenBetween(int class_id, double t0, double
       const double apart = (o.first_position_m - predicted).norm();
       // Seen at the same time, two tracks are two objects unless they started on
       // the same spot (a second track for one person: nobody stands inside another).
-      bool same =
-          gap < 0 ? apart <= same_spot_m : apart <= same_place_m + spread_mps * gap && gap < 10.0;
-      if (!same && gap >= 0 && gap < 10.0) {
+      bool same = gap < 0 ? apart <= same_spot_m
+                          : apart <= same_place_m + spread_mps * gap && gap < short_gap_s;
+      if (!same && gap >= 0 && gap < short_gap_s) {
         // Turned back (or round a corner): it starts within a walk's reach of
         // where p was last seen and walks away from there.
         const Eigen::Vector2d d = o.first_position_m - p.position_m;
@@ -84,7 +95,47 @@ std::vector<SeenObject> SceneMemory::seenBetween(int class_id, double t0, double
     }
     if (!merged) out.push_back(o);
   }
-  return out;
+  if (!rejoin) return out;
+  // Seen again after a while (short_gap_s or more: long enough to have walked to
+  // the end of their way and back): a later object that starts where an earlier
+  // one could have walked to, at the pace either was seen walking, is the
+  // earlier one back (people here walk to and fro). The
+  // pairs are chosen together, the most pairs and then the tightest: costs
+  // scaled below one pair's worth, so that no saving in cost buys a pair fewer.
+  const std::size_t n = out.size();
+  if (n < 2) return out;
+  Eigen::MatrixXd cost = Eigen::MatrixXd::Constant(n, n, 2.0);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = 0; j < n; ++j) {
+      const SeenObject& a = out[i];
+      const SeenObject& b = out[j];
+      const double gap = b.first_seen_s - a.last_seen_s;
+      if (i == j || gap < short_gap_s) continue;
+      const double pace = std::clamp(std::max(a.velocity_mps.norm(), b.velocity_mps.norm()),
+                                     rejoin_min_pace_mps, max_walk_mps);
+      const double reach = same_place_m + pace * gap;
+      const double apart = (b.first_position_m - a.position_m).norm();
+      if (apart <= reach) cost(i, j) = apart / reach / static_cast<double>(n + 1);
+    }
+  const std::vector<int> next = perception::solveGatedAssignment(cost, 1.0);
+  std::vector<char> has_prev(n, 0);
+  for (std::size_t i = 0; i < n; ++i)
+    if (next[i] >= 0) has_prev[static_cast<std::size_t>(next[i])] = 1;
+  std::vector<SeenObject> joined;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (has_prev[i]) continue;  // not the first of its chain
+    std::size_t last = i;
+    while (next[last] >= 0) last = static_cast<std::size_t>(next[last]);
+    SeenObject o = out[last];  // as last seen, since first seen
+    o.track_id = out[i].track_id;
+    o.first_seen_s = out[i].first_seen_s;
+    o.first_position_m = out[i].first_position_m;
+    joined.push_back(o);
+  }
+  std::sort(joined.begin(), joined.end(), [](const SeenObject& a, const SeenObject& b) {
+    return a.first_seen_s < b.first_seen_s;
+  });
+  return joined;
 }
 
 int SceneMemory::fewestBetween(int class_id, double t0, double t1) const {

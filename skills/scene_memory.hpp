@@ -6,7 +6,10 @@
 // seen) was heading counts as the same object, and so does a second track that
 // starts on the very spot of one still seen, and one that starts walking away
 // from where another was lost, within a walk's reach (a person who turned
-// back). fewestBetween() says how few people the tracks could be at the least.
+// back), and, after a while, one that starts where an earlier one could have
+// walked to at the pace it was seen walking (someone walking to and fro, seen
+// again). fewestBetween() says how few people the tracks could be at the
+// least, mostBetween() how many without that last rule.
 
 #include "planner_core/perception/tracker.hpp"
 
@@ -46,6 +49,12 @@ class SceneMemory {
   /// earlier was last seen, may be one object (a minimum path cover of that
   /// order). seenBetween(...).size() is the likely number, this the lower bound.
   int fewestBetween(int class_id, double t0_s, double t1_s) const;
+  /// The most they are likely to be: the tracks chained only where one picks up
+  /// soon after another (or on its spot), not where someone is seen again after
+  /// short_gap_s or more. seenBetween() also takes those back, within the pace
+  /// either track was seen walking (at least rejoin_min_pace_mps, at most
+  /// max_walk_mps).
+  int mostBetween(int class_id, double t0_s, double t1_s) const;
   /// The ways walked by moving objects of `class_id` last seen at or after `since_s`.
   std::vector<Walkway> walkways(int class_id, double since_s) const;
 
@@ -56,10 +65,16 @@ class SceneMemory {
   /// where another was last seen at turn_walk_mps, and walking away from there.
   double turn_walk_mps = 1.5;
   double max_walk_mps = 2.5;  ///< the fastest a person is taken to walk (fewestBetween)
+  /// Within this gap the rules above say what a person did (walked on, turned
+  /// back); after it, anywhere within reach at their pace (seenBetween()).
+  double short_gap_s = 10.0;
+  double rejoin_min_pace_mps = 0.8;  ///< a track seen standing may walk off at this pace
   double trail_step_m = 0.25;
   static constexpr std::size_t kTrailPoints = 200;
 
  private:
+  std::vector<SeenObject> chained(int class_id, double t0_s, double t1_s, bool rejoin) const;
+
   std::vector<SeenObject> objects_;  ///< one per track id
 };
 

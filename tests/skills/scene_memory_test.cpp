@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <set>
 
 namespace sf::skills {
@@ -123,6 +124,84 @@ TEST(SceneMemory, TheFewestPeopleIsAMinimumPathCoverCheckedByBruteForce) {
   EXPECT_EQ(fewest, std::min(best, static_cast<int>(m.seenBetween(0, 0, 7).size())));
   EXPECT_LE(fewest, static_cast<int>(m.seenBetween(0, 0, 7).size()));
   EXPECT_GE(fewest, 2);  // tracks 1 and 2 overlap in time
+}
+
+TEST(SceneMemory, AGroupSeenAgainAfterAWhileWhereItCouldHaveWalkedIsTheSamePeople) {
+  // Three abreast walk +x at 1 m/s, seen 0-4 s; 12 s later three tracks walk
+  // back -x 6 m further on (they went to the end of their way and turned). The
+  // likely count is three, as many as six; the fewest is three.
+  std::vector<Walk> walks;
+  for (int k = 0; k < 3; ++k) {
+    const double y = 0.7 * k;
+    walks.push_back({1 + k, {0, y}, {1, 0}, 0.0, 4.0});
+    walks.push_back({4 + k, {10, y}, {-1, 0}, 16.0, 19.0});
+  }
+  const SceneMemory m = seen(walks, 20);
+  const auto objects = m.seenBetween(0, 0, 20);
+  ASSERT_EQ(objects.size(), 3u);
+  for (const auto& o : objects) {
+    EXPECT_DOUBLE_EQ(o.first_seen_s, 0.0);       // each one since first seen ...
+    EXPECT_NEAR(o.last_seen_s, 19.0, 1.0 / 30);  // ... and as last seen
+    EXPECT_NEAR(o.position_m.x(), 7.0, 0.05);
+  }
+  EXPECT_EQ(m.mostBetween(0, 0, 20), 6);
+  EXPECT_EQ(m.fewestBetween(0, 0, 20), 3);
+  // Seen again where they could not have walked at their pace (1 m/s for 12 s
+  // and the 1 m of a place: 30 m off): someone else.
+  const SceneMemory far =
+      seen({{1, {0, 0}, {1, 0}, 0.0, 4.0}, {2, {34, 0}, {-1, 0}, 16.0, 19.0}}, 20);
+  EXPECT_EQ(far.seenBetween(0, 0, 20).size(), 2u);
+  // Nor within the short gap, where the rules of walking on and turning back
+  // decide: starting behind where they were lost, walking the same way, is
+  // someone else coming.
+  const SceneMemory soon =
+      seen({{1, {8, 0}, {-1, 0}, 0.0, 3.0}, {2, {8.5, 0}, {-1, 0}, 7.0, 10.0}}, 11);
+  EXPECT_EQ(soon.seenBetween(0, 0, 11).size(), 2u);
+}
+
+TEST(SceneMemory, TakingBackThoseSeenAgainIsAMinimumPathCoverCheckedByBruteForce) {
+  // Six tracks, each pair either seen at the same time or short_gap_s or more
+  // apart (so only the rule of being seen again joins them), at several paces.
+  // Brute force over every grouping (consecutive tracks of a group within
+  // reach at the faster pace of the two) finds the fewest groups; seenBetween
+  // must say as many.
+  const std::vector<Walk> walks = {
+      {1, {0, 0}, {1, 0}, 0.0, 2.0},      {2, {10, 0}, {-1.5, 0}, 0.0, 2.0},
+      {3, {14, 3}, {0, 0.5}, 14.0, 16.0}, {4, {-2, 1}, {0, -1}, 14.0, 16.0},
+      {5, {40, 0}, {1, 0}, 30.0, 31.0},   {6, {3, 2}, {0.2, 0}, 30.0, 31.0}};
+  const SceneMemory m = seen(walks, 32);
+  auto lastAt = [](const Walk& w) { return w.from + w.v * (w.t1 - w.t0); };
+  auto pace = [&](const Walk& a, const Walk& b) {
+    return std::clamp(std::max(a.v.norm(), b.v.norm()), m.rejoin_min_pace_mps, m.max_walk_mps);
+  };
+  int best = 99;
+  const int n = static_cast<int>(walks.size());
+  std::vector<int> label(walks.size(), 0);
+  int codes = 1;
+  for (int k = 0; k < n; ++k) codes *= n;
+  for (int code = 0; code < codes; ++code) {
+    int c = code;
+    for (auto& l : label) l = c % n, c /= n;
+    bool valid = true;
+    for (int i = 0; i < n && valid; ++i)
+      for (int j = i + 1; j < n && valid; ++j) {
+        if (label[i] != label[j]) continue;
+        bool direct = true;
+        for (int k = i + 1; k < j; ++k) direct &= label[k] != label[i];
+        if (!direct) continue;
+        const Walk& a = walks[static_cast<std::size_t>(i)];
+        const Walk& b = walks[static_cast<std::size_t>(j)];
+        const double gap = b.t0 - a.t1;
+        valid = gap >= m.short_gap_s &&
+                (b.from - lastAt(a)).norm() <= m.same_place_m + pace(a, b) * gap + 0.05;
+      }
+    if (valid)
+      best = std::min(best, static_cast<int>(std::set<int>(label.begin(), label.end()).size()));
+  }
+  EXPECT_EQ(static_cast<int>(m.seenBetween(0, 0, 32).size()), best);
+  EXPECT_EQ(m.mostBetween(0, 0, 32), 6);
+  EXPECT_LT(best, 6);  // some are taken back
+  EXPECT_GT(best, 2);  // not all: two tracks at a time, and one too far to reach
 }
 
 }  // namespace
