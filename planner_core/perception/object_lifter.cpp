@@ -71,7 +71,7 @@ std::optional<Object3D> liftDetection(const Detection& det, const sensor::RgbdFr
   if (!chosen || chosen->count < params.min_points) return std::nullopt;
   const double z_lo = chosen->first * params.bin_m, z_hi = (chosen->last + 1) * params.bin_m;
 
-  // The box bounds its object: what the cluster is must end at the box's top
+  // The box bounds its object: what the cluster is must end near the box's top
   // and bottom. A cluster that goes on through both, in most of its columns, is
   // a pillar or a wall caught at the box's edge (the person beside it too far
   // to have a depth of their own, or hidden behind it). Below a person's feet
@@ -85,13 +85,15 @@ std::optional<Object3D> liftDetection(const Detection& det, const sensor::RgbdFr
     const Eigen::Vector3d pc((u - K.cx) * inv_fx * z, (v - K.cy) * inv_fy * z, z);
     return (R * pc + t).z() >= params.floor_margin_m;
   };
-  // Most of the edge_probe_px rows beyond an edge (depth noise drops a pixel or
-  // moves it a bin).
+  // Probed well beyond the edge (a box may cut into its object by more than a
+  // few pixels, never by a quarter of its height), in most of three rows there
+  // (depth noise drops a pixel or moves it a bin).
+  const int beyond = std::max(params.edge_probe_px,
+                              static_cast<int>(std::lround(params.probe_beyond * (v1 - v0))));
   auto goesOn = [&](int u, int v_edge, int step) {
     int in = 0;
-    for (int k = 1; k <= params.edge_probe_px; ++k)
-      in += inCluster(u, v_edge + step * k, params.bin_m);
-    return 2 * in > params.edge_probe_px;
+    for (int k = 0; k < 3; ++k) in += inCluster(u, v_edge + step * (beyond + k), params.bin_m);
+    return in >= 2;
   };
   int columns = 0, through = 0;
   for (int u = u0; u <= u1; u += params.pixel_stride) {

@@ -24,9 +24,11 @@ struct LiftParams {
   double floor_margin_m = 0.10;    ///< points lower than this above the floor are floor, dropped
   int min_points = 20;             ///< fewer points in the chosen cluster: no object
   /// Nor when, in this share of the cluster's columns or more, the cluster goes
-  /// on in most of the edge_probe_px rows above the box's top and below its
-  /// bottom (off the floor): a pillar or a wall through the box, not its object.
+  /// on probe_beyond of the box's height (at least edge_probe_px) above its top
+  /// and below its bottom (off the floor): a pillar or a wall through the box,
+  /// not its object.
   double through_share = 0.5;
+  double probe_beyond = 0.25;
   int edge_probe_px = 3;
   double footprint_long_m = 0.5;   ///< assumed body footprint (a person: shoulders ...
   double footprint_short_m = 0.3;  ///< ... and chest depth), used to correct for the front surface

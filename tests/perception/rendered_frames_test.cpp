@@ -170,7 +170,8 @@ TEST(ObjectLifter, APersonOutOfDepthRangeIsNotTakenForThePillarBesideThem) {
 TEST(ObjectLifter, TheCheckForAStructureThroughTheBoxKeepsEveryPersonLiftedRight) {
   // Every scene with pillars, walls beside the way or people in groups, the UAV
   // at its start and 3 m on, looking ahead and 40 degrees to each side, people
-  // at 40 times along their walks, boxes tight and jittered by a few pixels:
+  // at 40 times along their walks, boxes tight, cut into the body and grown by
+  // a few pixels (a detector's boxes are neither):
   // no person the lifter puts in the right place without the check is refused
   // with it. (A box lifted as the person in front of its own is not right.)
   LiftParams unchecked;
@@ -202,12 +203,21 @@ TEST(ObjectLifter, TheCheckForAStructureThroughTheBoxKeepsEveryPersonLiftedRight
                   pixels[i] += cap.object_id.at(u, v) == w.personObjectId(i);
             const auto whose = static_cast<std::size_t>(
                 std::max_element(pixels.begin(), pixels.end()) - pixels.begin());
-            for (const float grow : {0.0f, 3.0f}) {
+            // Each edge moved out by `px` pixels plus `share` of the box's size:
+            // cut and grown by pixels, and cut by a sixth (the realistic
+            // profile's errors, at two sigma).
+            struct Change {
+              float px, share;
+            };
+            for (const Change c :
+                 {Change{-8, 0}, Change{-4, 0}, Change{0, 0}, Change{3, 0}, Change{0, -1.0f / 6}}) {
               Box2D box = truth;
-              box.u0 -= grow;
-              box.u1 += grow;
-              box.v0 -= grow;
-              box.v1 += grow;
+              const float du = c.px + c.share * truth.width();
+              const float dv = c.px + c.share * truth.height();
+              box.u0 -= du;
+              box.u1 += du;
+              box.v0 -= dv;
+              box.v1 += dv;
               const Detection d{box, kClassPerson, 0.9f, cap.frame.sequence};
               const auto u = liftDetection(d, cap.frame, unchecked);
               if (!u) continue;
@@ -368,19 +378,23 @@ TEST(PerceptionPipeline, WalkingPersonLeavesNoTrailAndWallsStay) {
 class FixedBoxDetector final : public Detector {
  public:
   std::vector<Detection> detect(const sensor::RgbdFrame& f) override {
-    return {{{70, 20, 90, 100}, kClassPerson, 0.9f, f.sequence}};
+    return {{{70, 40, 90, 80}, kClassPerson, 0.9f, f.sequence}};
   }
   std::string_view name() const override { return "FixedBoxDetector"; }
 };
 
-// Every pixel at depth d, the camera at the origin looking along +x.
-sensor::RgbdFrame flatFrame(double d, std::int64_t seq) {
+// A wall at depth `wall`, and a body at depth `body` filling the fixed box,
+// the camera at the origin looking along +x.
+sensor::RgbdFrame wallFrame(double wall, double body, std::int64_t seq) {
   sensor::RgbdFrame f;
   f.sequence = seq;
   f.stamp_s = seq / 30.0;
   f.intrinsics =
       sensor::PinholeIntrinsics::fromFov(160, 120, geometry::deg2rad(87), geometry::deg2rad(58));
-  f.depth_mm = sensor::DepthImageMm(160, 120, 1, static_cast<std::uint16_t>(std::lround(d * 1000)));
+  auto mm = [](double d) { return static_cast<std::uint16_t>(std::lround(d * 1000)); };
+  f.depth_mm = sensor::DepthImageMm(160, 120, 1, mm(wall));
+  for (int v = 40; v <= 80; ++v)
+    for (int u = 70; u <= 90; ++u) f.depth_mm.at(u, v) = mm(body);
   f.T_world_camera = geometry::forwardCameraPose(Eigen::Vector3d(0, 0, 1.2), 0.0);
   return f;
 }
@@ -390,23 +404,28 @@ TEST(PerceptionPipeline, APersonMeasuredThroughAWallIsDropped) {
   params.use_global_map = false;
   params.local_map.pixel_stride = 1;
   PerceptionPipeline pipeline(params, std::make_unique<FixedBoxDetector>());
-  // A wall at 2 m, seen for 40 frames, with the box on it: a person standing
-  // in front of the wall (the lift puts them at the wall's face) is kept.
+  // A wall at 2.6 m, seen for 40 frames with the box on it: the wall goes on
+  // above and below the box, so it is not a person (and it is in the map).
   std::int64_t k = 0;
-  for (; k < 40; ++k) pipeline.process(flatFrame(2.0, k));
+  for (; k < 40; ++k) pipeline.process(wallFrame(2.6, 2.6, k));
+  EXPECT_TRUE(pipeline.tracker().tracks().empty());
+  // Then, in the box, a person standing 0.6 m in front of it: kept.
+  for (; k < 80; ++k) pipeline.process(wallFrame(2.6, 2.0, k));
   ASSERT_EQ(pipeline.tracker().tracks().size(), 1u);
   EXPECT_EQ(pipeline.droppedTracks(), 0);
-  // Now the depth behind the box reads 5 m while the map still holds the wall
-  // (a reading through an edge): a person measured there is impossible.
-  for (int n = 0; n < 3; ++n, ++k) pipeline.process(flatFrame(5.0, k));
+  // Now the depth in the box reads 5 m while the map still holds the wall (a
+  // reading through an edge): a person measured there is impossible.
+  for (int n = 0; n < 3; ++n, ++k) pipeline.process(wallFrame(2.6, 5.0, k));
   EXPECT_GT(pipeline.droppedTracks(), 0);
   for (const Track& t : pipeline.tracker().tracks())
     EXPECT_LT(t.positionAt(k / 30.0).x(), 2.5) << "no track stays behind the wall";
 
   params.drop_tracks_behind_walls = false;  // the rule is what drops it
   PerceptionPipeline without(params, std::make_unique<FixedBoxDetector>());
-  for (std::int64_t j = 0; j < 40; ++j) without.process(flatFrame(2.0, j));
-  for (std::int64_t j = 40; j < 43; ++j) without.process(flatFrame(5.0, j));
+  for (std::int64_t j = 0; j < 40; ++j) without.process(wallFrame(2.6, 2.6, j));
+  for (std::int64_t j = 40; j < 80; ++j) without.process(wallFrame(2.6, 2.0, j));
+  ASSERT_EQ(without.tracker().tracks().size(), 1u);
+  for (std::int64_t j = 80; j < 83; ++j) without.process(wallFrame(2.6, 5.0, j));
   EXPECT_EQ(without.droppedTracks(), 0);
 }
 
