@@ -188,11 +188,16 @@ std::string fillReport(const std::string& text, const json& results) {
     const json& r = results[name];
     if (field.empty() || field == "count") {
       // `{people}` says how sure the count is; `{people.count}` is the number alone.
-      const int n = r.value("count", 0), fewest = r.value("count_min", n);
+      const int n = r.value("count", 0), fewest = r.value("count_min", n),
+                most = r.value("count_max", n);
       out += std::to_string(n);
-      if (field.empty() && fewest < n) out += " (perhaps " + std::to_string(fewest) + ")";
-    } else if (field == "count_min") {
-      out += std::to_string(r.value("count_min", r.value("count", 0)));
+      if (field.empty() && fewest < n) {
+        out += " (perhaps " + std::to_string(fewest) + ")";
+      } else if (field.empty() && most > n) {
+        out += " (perhaps " + std::to_string(most) + ")";
+      }
+    } else if (field == "count_min" || field == "count_max") {
+      out += std::to_string(r.value(field, r.value("count", 0)));
     } else if (field == "positions") {
       std::string list;
       const auto& objs = r.value("objects", json::array());

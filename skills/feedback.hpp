@@ -38,8 +38,10 @@ std::string relativePlace(const Eigen::Vector2d& object, const autopilot::Vehicl
 std::string motionText(const Eigen::Vector2d& object, const Eigen::Vector2d& velocity,
                        const autopilot::VehicleState& state);
 
-/// A report's text with {name}, {name.count}, {name.positions} filled in from
-/// `results` (each {"count": n, "objects": [{"x_m", "y_m"}, ...]}).
+/// A report's text with {name}, {name.count}, {name.count_min}, {name.count_max}
+/// and {name.positions} filled in from `results` (each {"count": n, "count_min",
+/// "count_max", "objects": [{"x_m", "y_m"}, ...]}); {name} is the count with its
+/// doubt, "2 (perhaps 1)" or "3 (perhaps 6)".
 std::string fillReport(const std::string& text, const nlohmann::json& results);
 
 }  // namespace sf::skills

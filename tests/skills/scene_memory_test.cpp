@@ -2,6 +2,7 @@
 // people side by side are two.
 
 #include "skills/scene_memory.hpp"
+#include "skills/feedback.hpp"
 
 #include <gtest/gtest.h>
 
@@ -202,6 +203,21 @@ TEST(SceneMemory, TakingBackThoseSeenAgainIsAMinimumPathCoverCheckedByBruteForce
   EXPECT_EQ(m.mostBetween(0, 0, 32), 6);
   EXPECT_LT(best, 6);  // some are taken back
   EXPECT_GT(best, 2);  // not all: two tracks at a time, and one too far to reach
+}
+
+TEST(SceneMemory, AReportSaysTheCountWithItsDoubt) {
+  using nlohmann::json;
+  const json results = {
+      {"sure", {{"count", 2}, {"count_min", 2}, {"count_max", 2}, {"objects", json::array()}}},
+      {"fewer", {{"count", 2}, {"count_min", 1}, {"count_max", 2}}},
+      {"more", {{"count", 3}, {"count_min", 3}, {"count_max", 6}}},
+      {"old", {{"count", 4}}}};  // a result without the bounds (an earlier mission's)
+  EXPECT_EQ(fillReport("{sure} / {fewer} / {more} / {old}", results),
+            "2 / 2 (perhaps 1) / 3 (perhaps 6) / 4");
+  EXPECT_EQ(
+      fillReport("{more.count}, {more.count_min} to {more.count_max}; {old.count_max}", results),
+      "3, 3 to 6; 4");
+  EXPECT_EQ(fillReport("{sure.positions} {nobody}", results), "nowhere {nobody}");
 }
 
 }  // namespace
