@@ -1,10 +1,12 @@
 #include "bench/flight.hpp"
 
+#include "planner_core/geometry/box.hpp"
 #include "planner_core/util/rng.hpp"
 #include "vehicle/sim_vehicle.hpp"
 
 #include "sim/pedestrian.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <string>
@@ -29,7 +31,20 @@ sim::Scenario varied(const sim::Scenario& s, std::uint64_t seed) {
     p.phase = std::fmod(p.phase + shift_s / cycle, 1.0);
   }
   const double r = 0.3 * std::sqrt(rng.uniform()), a = rng.uniform(0, 6.283185307179586);
-  out.start.position_m += Eigen::Vector3d(r * std::cos(a), r * std::sin(a), 0.0);
+  // Moved toward a wall no farther than leaves 0.1 m between it and the body: a
+  // vehicle set down touching a wall is not a start anyone would make.
+  const Eigen::Vector3d offset(r * std::cos(a), r * std::sin(a), 0.0);
+  const double keep = s.vehicle.radius_m + 0.1;
+  for (int k = 0; k <= 10; ++k) {
+    const Eigen::Vector3d p = s.start.position_m + offset * (1.0 - 0.1 * k);
+    const bool clear = std::all_of(s.statics.begin(), s.statics.end(), [&](const auto& o) {
+      return geometry::distance(o.box, p) >= keep;
+    });
+    if (clear || k == 10) {
+      out.start.position_m = p;
+      break;
+    }
+  }
   return out;
 }
 

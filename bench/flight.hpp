@@ -50,7 +50,8 @@ FlightResult fly(const sim::Scenario& scenario, const FlightOptions& options,
                  const FrameObserver& observer = {});
 
 /// Applies a seed's variation (benchmarks.md §3): pedestrians' start phase and the
-/// UAV's start position by up to 0.3 m.
+/// UAV's start position by up to 0.3 m, less where that would leave under 0.1 m
+/// between the vehicle's body and a wall (the offset shortened in tenths).
 sim::Scenario varied(const sim::Scenario& s, std::uint64_t seed);
 
 }  // namespace sf::bench

@@ -1,6 +1,7 @@
 // The autopilot flying in the simulator, through the same driver the benchmarks use.
 
 #include "bench/flight.hpp"
+#include "planner_core/geometry/box.hpp"
 #include "planner_core/geometry/pose.hpp"
 
 #include <gtest/gtest.h>
@@ -264,22 +265,22 @@ TEST(Autopilot, DodgesARunnerItSawTooLateToEscapeWithFullUncertainty) {
   }
 }
 
-// Following a walker (or a group) who walks away and then turns round at the
-// end of the room: planned as if they might turn at any moment, the vehicle
-// keeps a distance it can stop in or passes beside; without that hypothesis
-// it follows close behind and is walked into. Both directions asserted.
+// Following a group who walk away and then turn round at the end of the room:
+// planned as if they might turn at any moment, the vehicle keeps a distance it
+// can stop in or passes beside; without that hypothesis it follows close behind
+// and is walked into. Both directions asserted. (The lone walker of
+// turns_around, seed 1, was such a case too until the varied start stopped
+// setting the vehicle down against a wall; in seeds 1-40 no flight of
+// that scene needs the hypothesis now.)
 TEST(Autopilot, AWalkerAheadWhoTurnsRoundIsNotRunInto) {
-  for (const auto& [scene, seed] : {std::pair<const char*, std::uint64_t>{"turns_around.json", 1},
-                                    {"group_of_three.json", 4}}) {
-    for (bool hypothesis : {true, false}) {
-      FlightOptions o;
-      o.seed = seed;
-      o.autopilot.reversal_hypothesis = hypothesis;
-      const FlightResult r = fly(varied(load(scene), seed), o);
-      EXPECT_EQ(r.collision, !hypothesis)
-          << scene << " seed " << seed << (hypothesis ? " with" : " without")
-          << " the hypothesis, min clearance " << r.min_person_clearance_m;
-    }
+  for (bool hypothesis : {true, false}) {
+    FlightOptions o;
+    o.seed = 4;
+    o.autopilot.reversal_hypothesis = hypothesis;
+    const FlightResult r = fly(varied(load("group_of_three.json"), 4), o);
+    EXPECT_EQ(r.collision, !hypothesis)
+        << (hypothesis ? "with" : "without") << " the hypothesis, min clearance "
+        << r.min_person_clearance_m;
   }
 }
 
@@ -300,6 +301,36 @@ TEST(Autopilot, TheReflexStepsAsideWhenNothingElseIsFound) {
       EXPECT_TRUE(has(r, autopilot::EventType::kEvading));
     }
   }
+}
+
+// The benchmarks' varied start: up to 0.3 m from the scene's, never so near a
+// wall that less than 0.1 m is left between it and the vehicle's body (a
+// vehicle set down touching a wall), in every shipped scene for 300 seeds.
+TEST(Varied, AStartIsNeverSetDownAgainstAWall) {
+  int moved = 0, shortened = 0, starts = 0;
+  for (const char* name :
+       {"corridor.json", "doorway.json", "side_corridor.json", "narrow_passage.json", "scene2.json",
+        "long_wall.json", "corridor_near_wall.json"}) {
+    const sim::Scenario s = load(name);
+    const double keep = s.vehicle.radius_m + 0.1;
+    auto clearance = [&](const Eigen::Vector3d& p) {
+      double d = 1e9;
+      for (const auto& o : s.statics) d = std::min(d, geometry::distance(o.box, p));
+      return d;
+    };
+    ASSERT_GE(clearance(s.start.position_m), keep) << name;
+    for (std::uint64_t seed = 1; seed <= 300; ++seed) {
+      const Eigen::Vector3d p = varied(s, seed).start.position_m;
+      const double r = (p - s.start.position_m).norm();
+      ++starts;
+      EXPECT_LE(r, 0.3 + 1e-9) << name << " seed " << seed;
+      EXPECT_GE(clearance(p), keep - 1e-9) << name << " seed " << seed;
+      moved += r > 0.2;
+      shortened += clearance(p) < keep + 0.05;  // as near as allowed
+    }
+  }
+  EXPECT_GT(moved, starts / 4) << "most starts still move by the full offset";
+  EXPECT_GT(shortened, 0) << "some offsets toward a wall are shortened";
 }
 
 }  // namespace
