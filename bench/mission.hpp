@@ -27,7 +27,8 @@ struct CountCheck {
   std::string skill;  ///< count or detect
   int said = 0;       ///< what it reported
   /// People in the camera's view (150+ pixels of the instance mask) over the
-  /// window it counted, and of those the ones in view within the depth range.
+  /// window it counted, and of those the ones measured (150+ of those pixels
+  /// with a depth) in a frame.
   int in_view = 0;
   int in_range = 0;
   /// Of those in range, the ones measured for kSustainedS or more (in so many

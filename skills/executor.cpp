@@ -453,10 +453,11 @@ bool MissionExecutor::lookBeforeLanding() {
   }
   landing_.looked = true;
   const Eigen::Vector2d here = s.position_m.head<2>();
-  // Where each would be now had they walked on (for at most 5 s), the nearest.
+  // Where each would be now had they walked on (for at most 5 s), the nearest
+  // (everyone the tracks may be: none taken for someone seen long before).
   std::optional<Eigen::Vector2d> nearest;
   for (const SeenObject& o :
-       memory_.seenBetween(perception::kClassPerson, t - g.look_memory_s, t)) {
+       memory_.everyoneBetween(perception::kClassPerson, t - g.look_memory_s, t)) {
     const Eigen::Vector2d p = o.position_m + o.velocity_mps * std::min(5.0, t - o.last_seen_s);
     if (!nearest || (p - here).norm() < (*nearest - here).norm()) nearest = p;
   }

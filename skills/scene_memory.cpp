@@ -45,7 +45,11 @@ std::vector<SeenObject> SceneMemory::seenBetween(int class_id, double t0, double
 }
 
 int SceneMemory::mostBetween(int class_id, double t0, double t1) const {
-  return static_cast<int>(chained(class_id, t0, t1, false).size());
+  return static_cast<int>(everyoneBetween(class_id, t0, t1).size());
+}
+
+std::vector<SeenObject> SceneMemory::everyoneBetween(int class_id, double t0, double t1) const {
+  return chained(class_id, t0, t1, false);
 }
 
 std::vector<SeenObject> SceneMemory::chained(int class_id, double t0, double t1,

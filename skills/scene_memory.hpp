@@ -55,6 +55,9 @@ class SceneMemory {
   /// either track was seen walking (at least rejoin_min_pace_mps, at most
   /// max_walk_mps).
   int mostBetween(int class_id, double t0_s, double t1_s) const;
+  /// The objects mostBetween() counts: each where last seen, none taken for
+  /// another seen long before (what a safety check that looks for everyone reads).
+  std::vector<SeenObject> everyoneBetween(int class_id, double t0_s, double t1_s) const;
   /// The ways walked by moving objects of `class_id` last seen at or after `since_s`.
   std::vector<Walkway> walkways(int class_id, double since_s) const;
 

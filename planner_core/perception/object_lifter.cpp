@@ -72,7 +72,7 @@ std::optional<Object3D> liftDetection(const Detection& det, const sensor::RgbdFr
   const double z_lo = chosen->first * params.bin_m, z_hi = (chosen->last + 1) * params.bin_m;
 
   // The box bounds its object: what the cluster is must end near the box's top
-  // and bottom. A cluster that goes on through both, in most of its columns, is
+  // and bottom. A cluster that goes on through both, in half its columns, is
   // a pillar or a wall caught at the box's edge (the person beside it too far
   // to have a depth of their own, or hidden behind it). Below a person's feet
   // is the floor, and the floor is not counted.

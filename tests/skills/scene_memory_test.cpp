@@ -146,6 +146,7 @@ TEST(SceneMemory, AGroupSeenAgainAfterAWhileWhereItCouldHaveWalkedIsTheSamePeopl
     EXPECT_NEAR(o.position_m.x(), 7.0, 0.05);
   }
   EXPECT_EQ(m.mostBetween(0, 0, 20), 6);
+  EXPECT_EQ(m.everyoneBetween(0, 0, 20).size(), 6u);  // for a look that must miss nobody
   EXPECT_EQ(m.fewestBetween(0, 0, 20), 3);
   // Seen again where they could not have walked at their pace (1 m/s for 12 s
   // and the 1 m of a place: 30 m off): someone else.
