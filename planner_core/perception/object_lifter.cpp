@@ -29,13 +29,17 @@ std::optional<Object3D> liftDetection(const Detection& det, const sensor::RgbdFr
                   ((v1 - v0) / params.pixel_stride + 1));
   const int bins = static_cast<int>(std::ceil(frame.max_range_m / params.bin_m)) + 1;
   std::vector<int> hist(static_cast<std::size_t>(bins), 0);
+  // Pixel (u, v) at depth z in the world.
+  auto toWorld = [&](int u, int v, double z) {
+    return Eigen::Vector3d(
+        R * Eigen::Vector3d((u - K.cx) * inv_fx * z, (v - K.cy) * inv_fy * z, z) + t);
+  };
   for (int v = v0; v <= v1; v += params.pixel_stride) {
     for (int u = u0; u <= u1; u += params.pixel_stride) {
       const std::uint16_t mm = depth.at(u, v);
       if (mm == 0) continue;
       const double z = mm * 1e-3;
-      const Eigen::Vector3d pc((u - K.cx) * inv_fx * z, (v - K.cy) * inv_fy * z, z);
-      const Eigen::Vector3d pw = R * pc + t;
+      const Eigen::Vector3d pw = toWorld(u, v, z);
       if (pw.z() < params.floor_margin_m) continue;
       samples.push_back({pw, z});
       ++hist[static_cast<std::size_t>(std::min(bins - 1, static_cast<int>(z / params.bin_m)))];
@@ -82,8 +86,7 @@ std::optional<Object3D> liftDetection(const Detection& det, const sensor::RgbdFr
     if (mm == 0) return false;
     const double z = mm * 1e-3;
     if (z < z_lo - tolerance_m || z >= z_hi + tolerance_m) return false;
-    const Eigen::Vector3d pc((u - K.cx) * inv_fx * z, (v - K.cy) * inv_fy * z, z);
-    return (R * pc + t).z() >= params.floor_margin_m;
+    return toWorld(u, v, z).z() >= params.floor_margin_m;
   };
   // Probed well beyond the edge (a box may cut into its object by more than a
   // few pixels, never by a quarter of its height), in most of three rows there
