@@ -13,6 +13,8 @@ void SceneMemory::update(const std::vector<perception::Track>& tracks, double t_
     // was predicted to be, not where they were seen.
     if (tr.status != perception::TrackStatus::kConfirmed) continue;
     if (t_s - tr.last_update_s > 0.2) continue;
+    // A track measured mostly through a pillar or a wall is that structure.
+    if (tr.mostlyThroughStructure()) continue;
     auto it = std::find_if(objects_.begin(), objects_.end(),
                            [&](const SeenObject& o) { return o.track_id == tr.id; });
     if (it == objects_.end()) {

@@ -78,8 +78,9 @@ std::optional<Object3D> liftDetection(const Detection& det, const sensor::RgbdFr
   // The box bounds its object: what the cluster is must end near the box's top
   // and bottom. A cluster that goes on through both, in half its columns, is
   // a pillar or a wall caught at the box's edge (the person beside it too far
-  // to have a depth of their own, or hidden behind it). Below a person's feet
-  // is the floor, and the floor is not counted.
+  // to have a depth of their own, or hidden behind it): lifted all the same
+  // (something is there) and marked. Below a person's feet is the floor, and
+  // the floor is not counted.
   auto inCluster = [&](int u, int v, double tolerance_m) {
     if (v < 0 || v >= K.height) return false;
     const std::uint16_t mm = depth.at(u, v);
@@ -106,7 +107,7 @@ std::optional<Object3D> liftDetection(const Detection& det, const sensor::RgbdFr
     ++columns;
     through += goesOn(u, v0, -1) && goesOn(u, v1, 1);
   }
-  if (through >= params.through_share * columns) return std::nullopt;
+  const bool through_structure = through >= params.through_share * columns;
 
   Eigen::Vector2d sum = Eigen::Vector2d::Zero();
   double zmin = 1e9, zmax = -1e9;
@@ -166,6 +167,7 @@ std::optional<Object3D> liftDetection(const Detection& det, const sensor::RgbdFr
   o.frame_sequence = frame.sequence;
   o.stamp_s = frame.stamp_s;
   o.box2d = det.box;
+  o.through_structure = through_structure;
   return o;
 }
 

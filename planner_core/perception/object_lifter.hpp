@@ -23,10 +23,10 @@ struct LiftParams {
   double dominant_fraction = 0.3;  ///< a nearer cluster wins when it has this share of the largest
   double floor_margin_m = 0.10;    ///< points lower than this above the floor are floor, dropped
   int min_points = 20;             ///< fewer points in the chosen cluster: no object
-  /// Nor when, in this share of the cluster's columns or more, the cluster goes
-  /// on probe_beyond of the box's height (at least edge_probe_px) above its top
-  /// and below its bottom (off the floor): a pillar or a wall through the box,
-  /// not its object.
+  /// When, in this share of the cluster's columns or more, the cluster goes on
+  /// probe_beyond of the box's height (at least edge_probe_px) above its top
+  /// and below its bottom (off the floor), it is a pillar or a wall through the
+  /// box, not its object: the object is marked `through_structure`.
   double through_share = 0.5;
   double probe_beyond = 0.25;
   int edge_probe_px = 3;
@@ -45,6 +45,11 @@ struct Object3D {
   std::int64_t frame_sequence = 0;
   double stamp_s = 0.0;
   Box2D box2d;
+  /// What the depth holds in the box goes on above and below it: a pillar or
+  /// a wall caught at the box's edge (the person too far to have a depth of
+  /// their own, or hidden behind it). Something is there, and the planner
+  /// avoids it all the same; it is not counted as a person (docs/perception.md).
+  bool through_structure = false;
 };
 
 /// Lifts one detection with the frame whose depth it describes; nullopt when the

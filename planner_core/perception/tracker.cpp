@@ -48,6 +48,7 @@ void Tracker::startTrack(const Object3D& o, double stamp_s) {
   t.class_id = o.class_id;
   t.created_s = t.last_update_s = stamp_s;
   t.hits = 1;
+  t.structure_hits = o.through_structure ? 1 : 0;
   t.width_m = std::max(o.box_world.size().x(), o.box_world.size().y());
   t.height_m = o.box_world.max.z();
   tracks_.push_back(t);
@@ -65,12 +66,14 @@ void Tracker::fuse(Track& t, const Object3D& o, double stamp_s) {
     t.status = TrackStatus::kTentative;
     t.motion = MotionState::kUnknown;
     t.hits = 1;
+    t.structure_hits = o.through_structure ? 1 : 0;
     t.above_vd = t.below_vd = 0;
     ++t.resets;
     return;
   }
   t.kf.update(z);
   ++t.hits;
+  t.structure_hits += o.through_structure ? 1 : 0;
   t.travelled_m = std::max(t.travelled_m, (t.kf.position() - t.born_m).norm());
   const double speed_sigma = std::sqrt(std::max(t.kf.covariance()(2, 2), t.kf.covariance()(3, 3)));
   if (t.status == TrackStatus::kLost ||

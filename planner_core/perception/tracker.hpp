@@ -51,6 +51,10 @@ struct Track {
   double created_s = 0.0;
   double last_update_s = 0.0;  ///< time of the last fused measurement (the KF's time)
   int hits = 0;
+  /// Of the hits since the last reset, those lifted through a structure
+  /// (Object3D::through_structure): a track made mostly of them is a pillar or
+  /// a wall caught at a box's edge, avoided but not counted as a person.
+  int structure_hits = 0;
   int resets = 0;
   int above_vd = 0, below_vd = 0;
   Eigen::Vector2d born_m = Eigen::Vector2d::Zero();  ///< first position (since the last reset)
@@ -65,6 +69,7 @@ struct Track {
   /// The body's box at time t, grown by `margin_m`.
   geometry::Aabb boxAt(double t_s, double margin_m) const;
   bool isMoving() const { return motion == MotionState::kMoving; }
+  bool mostlyThroughStructure() const { return 2 * structure_hits > hits; }
 };
 
 class Tracker {

@@ -115,8 +115,9 @@ TEST(ObjectLifter, APersonOutOfDepthRangeIsNotTakenForThePillarBesideThem) {
   // Scene I: the crosser walks across the hall at x = 7.5, a pillar at x = 4.5
   // on their way. From x = 1 they are beyond the depth camera's range along its
   // axis (6 m); a detector's box jitters by a few pixels, so it catches a sliver
-  // of the pillar, which lifted would be a person standing at the pillar. From
-  // x = 2.5 they are in range and must still be lifted.
+  // of the pillar, which lifted would be a person standing at the pillar: it is
+  // marked as a structure through the box. From x = 2.5 they are in range and
+  // must be lifted unmarked.
   sim::World w(load("scene1.json"), 1);
   auto isPillar = [&](std::uint16_t id) {
     return id < w.objects().size() && w.objects()[id].cls == sim::ObjectClass::kPillar;
@@ -125,9 +126,7 @@ TEST(ObjectLifter, APersonOutOfDepthRangeIsNotTakenForThePillarBesideThem) {
     sim::QuadState s = w.uav();
     s.position_m.x() = uav_x;
     w.setUav(s);
-    int caught_pillar = 0, lifted = 0, wrong_unchecked = 0;
-    LiftParams unchecked;
-    unchecked.through_share = 2.0;
+    int caught_pillar = 0, lifted = 0, wrong = 0;
     for (double t = 0.0; t < 14.0; t += 0.1) {
       w.setTime(t);
       const sim::CameraCapture cap = w.captureFrame();
@@ -147,10 +146,10 @@ TEST(ObjectLifter, APersonOutOfDepthRangeIsNotTakenForThePillarBesideThem) {
             pillar |= isPillar(cap.object_id.at(u, v)) && cap.frame.depth_mm.at(u, v) != 0;
         caught_pillar += pillar;
         const Detection d{box, kClassPerson, 0.9f, cap.frame.sequence};
-        if (const auto u = liftDetection(d, cap.frame, unchecked))
-          wrong_unchecked += (u->centroid_world.head<2>() - person).norm() >= 0.5;
         const auto o = liftDetection(d, cap.frame);
         if (!o) continue;
+        wrong += (o->centroid_world.head<2>() - person).norm() >= 0.5;
+        if (o->through_structure) continue;
         ++lifted;
         EXPECT_LT((o->centroid_world.head<2>() - person).norm(), 0.5)
             << "UAV at x = " << uav_x << ", t = " << t << ", box grown by " << grow
@@ -160,7 +159,7 @@ TEST(ObjectLifter, APersonOutOfDepthRangeIsNotTakenForThePillarBesideThem) {
     }
     if (uav_x < 2.0) {
       EXPECT_GT(caught_pillar, 5) << "the boxes must catch the pillar for this to mean anything";
-      EXPECT_GT(wrong_unchecked, 0) << "without the check the pillar is lifted as the person";
+      EXPECT_GT(wrong, 0) << "without the mark the pillar would be taken for the person";
     } else {
       EXPECT_GT(lifted, 20) << "the person in range is lifted";
     }
@@ -172,10 +171,9 @@ TEST(ObjectLifter, TheCheckForAStructureThroughTheBoxKeepsEveryPersonLiftedRight
   // at its start and 3 m on, looking ahead and 40 degrees to each side, people
   // at 40 times along their walks, boxes tight, cut into the body and grown by
   // a few pixels (a detector's boxes are neither):
-  // no person the lifter puts in the right place without the check is refused
-  // with it. (A box lifted as the person in front of its own is not right.)
-  LiftParams unchecked;
-  unchecked.through_share = 2.0;
+  // no person the lifter puts in the right place is marked as a structure
+  // through the box. (A box lifted as the person in front of its own is not
+  // right.)
   int right = 0, refused = 0, structures = 0, wrong = 0;
   for (const char* name :
        {"scene1.json", "scene2.json", "pillar_hall.json", "behind_pillar.json",
@@ -219,11 +217,11 @@ TEST(ObjectLifter, TheCheckForAStructureThroughTheBoxKeepsEveryPersonLiftedRight
               box.v0 -= dv;
               box.v1 += dv;
               const Detection d{box, kClassPerson, 0.9f, cap.frame.sequence};
-              const auto u = liftDetection(d, cap.frame, unchecked);
+              const auto u = liftDetection(d, cap.frame);
               if (!u) continue;
               const bool ok =
                   (u->centroid_world.head<2>() - w.people()[whose].position_m).norm() < 0.3;
-              const bool kept = liftDetection(d, cap.frame).has_value();
+              const bool kept = !u->through_structure;
               right += ok;
               refused += ok && !kept;
               structures += !ok && !kept;
@@ -235,10 +233,10 @@ TEST(ObjectLifter, TheCheckForAStructureThroughTheBoxKeepsEveryPersonLiftedRight
   }
   EXPECT_GT(right, 500);
   EXPECT_EQ(refused, 0) << "of " << right << " people lifted right";
-  EXPECT_GT(structures, 0) << "the check refuses some wrong lifts, or it does nothing";
+  EXPECT_GT(structures, 0) << "the check marks some wrong lifts, or it does nothing";
   RecordProperty("lifted_right", right);
-  RecordProperty("structures_refused", structures);
-  std::printf("lifted right %d, refused of those %d; lifted wrong %d, refused of those %d\n", right,
+  RecordProperty("structures_marked", structures);
+  std::printf("lifted right %d, marked of those %d; lifted wrong %d, marked of those %d\n", right,
               refused, wrong, structures);
 }
 
@@ -405,13 +403,16 @@ TEST(PerceptionPipeline, APersonMeasuredThroughAWallIsDropped) {
   params.local_map.pixel_stride = 1;
   PerceptionPipeline pipeline(params, std::make_unique<FixedBoxDetector>());
   // A wall at 2.6 m, seen for 40 frames with the box on it: the wall goes on
-  // above and below the box, so it is not a person (and it is in the map).
+  // above and below the box, so what is tracked there is a structure, not a
+  // person (and it is in the map).
   std::int64_t k = 0;
   for (; k < 40; ++k) pipeline.process(wallFrame(2.6, 2.6, k));
-  EXPECT_TRUE(pipeline.tracker().tracks().empty());
-  // Then, in the box, a person standing 0.6 m in front of it: kept.
+  ASSERT_FALSE(pipeline.tracker().tracks().empty());
+  for (const Track& t : pipeline.tracker().tracks()) EXPECT_TRUE(t.mostlyThroughStructure());
+  // Then, in the box, a person standing 0.6 m in front of it: kept, a person.
   for (; k < 80; ++k) pipeline.process(wallFrame(2.6, 2.0, k));
   ASSERT_EQ(pipeline.tracker().tracks().size(), 1u);
+  EXPECT_FALSE(pipeline.tracker().tracks()[0].mostlyThroughStructure());
   EXPECT_EQ(pipeline.droppedTracks(), 0);
   // Now the depth in the box reads 5 m while the map still holds the wall (a
   // reading through an edge): a person measured there is impossible.

@@ -2,6 +2,7 @@
 // people side by side are two.
 
 #include "skills/scene_memory.hpp"
+#include "planner_core/perception/tracker.hpp"
 #include "skills/feedback.hpp"
 
 #include <gtest/gtest.h>
@@ -204,6 +205,42 @@ TEST(SceneMemory, TakingBackThoseSeenAgainIsAMinimumPathCoverCheckedByBruteForce
   EXPECT_EQ(m.mostBetween(0, 0, 32), 6);
   EXPECT_LT(best, 6);  // some are taken back
   EXPECT_GT(best, 2);  // not all: two tracks at a time, and one too far to reach
+}
+
+// A pillar caught at the edge of a detector's box, far beyond a person with no
+// depth of their own (ObjectLifter.APersonOutOfDepthRangeIsNotTakenForThePillarBesideThem),
+// is lifted as an object marked through a structure: the tracker follows it
+// (the planner avoids whatever is there), the count leaves it out; a person
+// some of whose lifts were marked (walking past the pillar) is still counted.
+TEST(SceneMemory, WhatWasMeasuredMostlyThroughAStructureIsNotCounted) {
+  auto object = [](Eigen::Vector2d p, bool through) {
+    perception::Object3D o;
+    o.centroid_world = Eigen::Vector3d(p.x(), p.y(), 0.9);
+    o.box_world = {Eigen::Vector3d(p.x() - 0.2, p.y() - 0.2, 0.0),
+                   Eigen::Vector3d(p.x() + 0.2, p.y() + 0.2, 1.8)};
+    o.class_id = perception::kClassPerson;
+    o.through_structure = through;
+    return o;
+  };
+  perception::Tracker tracker;
+  SceneMemory memory;
+  const Eigen::Vector2d pillar(4.5, 2.0);
+  int frame = 0;
+  for (double t = 0.0; t < 6.0; t += 1.0 / 30, ++frame) {
+    const Eigen::Vector2d walker(1.0 + 1.2 * t, -1.0);
+    // The walker's lifts are marked one frame in three (passing the pillar).
+    const std::vector<perception::Object3D> objects{object(pillar, true),
+                                                    object(walker, frame % 3 == 0)};
+    tracker.update(objects, t);
+    memory.update(tracker.tracks(), t);
+  }
+  int confirmed = 0;
+  for (const auto& tr : tracker.tracks())
+    confirmed += tr.status == perception::TrackStatus::kConfirmed;
+  ASSERT_EQ(confirmed, 2) << "both are tracked";
+  const auto people = memory.seenBetween(perception::kClassPerson, 0.0, 6.0);
+  ASSERT_EQ(people.size(), 1u);
+  EXPECT_GT((people[0].position_m - pillar).norm(), 2.0) << "the one counted is the walker";
 }
 
 TEST(SceneMemory, AReportSaysTheCountWithItsDoubt) {
