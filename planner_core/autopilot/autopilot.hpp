@@ -88,10 +88,7 @@ struct AutopilotParams {
   double look_latency_s = 0.2;
   double look_margin_m = 0.5;
   double look_edge_rad = 0.17;
-  /// "Seen free" means within this many frames (5 s at 30 Hz). With 1 s the
-  /// rule turned the camera off a walker close behind whenever the vehicle
-  /// stepped aside into space it had seen a moment before (docs/planner.md).
-  int look_recent_frames = 150;
+  int look_recent_frames = 30;     ///< "seen free" means within this many frames (1 s at 30 Hz)
   bool evade_when_holding = true;  ///< hovering, move out of the way of a person coming
   /// A person near ahead walking away may turn round at any moment (the ends
   /// of a corridor, a group that changes its mind): within reversal_range_m,

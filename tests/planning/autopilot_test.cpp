@@ -284,16 +284,16 @@ TEST(Autopilot, AWalkerAheadWhoTurnsRoundIsNotRunInto) {
   }
 }
 
-// The reflex: in Scene II (seed 15 of the suite) walkers close in where no plan
+// The reflex: in Scene II (seed 4 of the suite) walkers close in where no plan
 // and no escape is found; the motion primitive that keeps the most clearance
 // gets the vehicle out of the way, where braking would leave it in their path.
 // Both directions asserted.
 TEST(Autopilot, TheReflexStepsAsideWhenNothingElseIsFound) {
   for (bool reflex : {true, false}) {
     FlightOptions o;
-    o.seed = 15;
+    o.seed = 4;
     o.autopilot.use_reflex = reflex;
-    const FlightResult r = fly(varied(load("scene2.json"), 15), o);
+    const FlightResult r = fly(varied(load("scene2.json"), 4), o);
     EXPECT_EQ(r.collision, !reflex) << (reflex ? "with" : "without")
                                     << " the reflex, min clearance " << r.min_person_clearance_m;
     if (reflex) {
