@@ -133,16 +133,38 @@ std::optional<Object3D> liftDetection(const Detection& det, const sensor::RgbdFr
   // Robust width: 2nd to 98th percentile of the lateral spread.
   const auto lo_it = lateral.begin() + static_cast<std::ptrdiff_t>(0.02 * (lateral.size() - 1));
   std::nth_element(lateral.begin(), lo_it, lateral.end());
-  const double lat_lo = *lo_it;
+  double lat_lo = *lo_it;
   const auto hi_it = lateral.begin() + static_cast<std::ptrdiff_t>(0.98 * (lateral.size() - 1));
   std::nth_element(lateral.begin(), hi_it, lateral.end());
-  const double lat_hi = *hi_it;
-  const double width = lat_hi - lat_lo;
+  double lat_hi = *hi_it;
+  double width = lat_hi - lat_lo;
+
+  const double lo_dim = std::min(params.footprint_long_m, params.footprint_short_m);
+  const double hi_dim = std::max(params.footprint_long_m, params.footprint_short_m);
+  // A box cut by the image's left or right border holds only part of its
+  // object, and the visible part's centre is not the object's: a person
+  // coming into view would seem to walk sideways, as fast as the camera turns.
+  // The hidden side is completed to a typical width (the mean of the
+  // footprint), on the side of the border.
+  const bool cut_left = u0 <= params.border_px;
+  const bool cut_right = u1 >= K.width - 1 - params.border_px;
+  const double typical = 0.5 * (lo_dim + hi_dim);
+  bool cut = false;
+  if (cut_left != cut_right && width < typical) {
+    // A sliver says too little of where its object is: not lifted.
+    if (width < params.min_cut_width_m) return std::nullopt;
+    // The image's +u axis seen across the view: which side the border is on.
+    const bool right_is_across = across.dot(R.col(0).head<2>()) >= 0.0;
+    if (cut_right == right_is_across)
+      lat_hi = lat_lo + typical;
+    else
+      lat_lo = lat_hi - typical;
+    width = typical;
+    cut = true;
+  }
 
   // Seeing the long side (width ~ long) means the body extends short/2 behind the
   // surface, and the other way round; in between, interpolate.
-  const double lo_dim = std::min(params.footprint_long_m, params.footprint_short_m);
-  const double hi_dim = std::max(params.footprint_long_m, params.footprint_short_m);
   const double behind = std::clamp(0.5 * (lo_dim + hi_dim - width), 0.5 * lo_dim, 0.5 * hi_dim);
 
   Object3D o;
@@ -168,6 +190,7 @@ std::optional<Object3D> liftDetection(const Detection& det, const sensor::RgbdFr
   o.stamp_s = frame.stamp_s;
   o.box2d = det.box;
   o.through_structure = through_structure;
+  o.cut_by_border = cut;
   return o;
 }
 

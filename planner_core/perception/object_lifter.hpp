@@ -32,13 +32,17 @@ struct LiftParams {
   int edge_probe_px = 3;
   double footprint_long_m = 0.5;   ///< assumed body footprint (a person: shoulders ...
   double footprint_short_m = 0.3;  ///< ... and chest depth), used to correct for the front surface
+  /// A box this near the image's left or right border is cut by it: the
+  /// object's hidden side is completed to the footprint's mean width.
+  int border_px = 2;
+  double min_cut_width_m = 0.12;  ///< ... and not lifted when less than this of it shows
 };
 
 struct Object3D {
   Eigen::Vector3d centroid_world =
       Eigen::Vector3d::Zero();   ///< centre of the body, z at mid-height
   geometry::Aabb box_world;      ///< the body's extent
-  double visible_width_m = 0.0;  ///< extent across the viewing direction
+  double visible_width_m = 0.0;  ///< extent across the viewing direction (completed when cut)
   int class_id = kClassUnknown;
   float score = 0.0f;
   int points = 0;
@@ -50,10 +54,14 @@ struct Object3D {
   /// their own, or hidden behind it). Something is there, and the planner
   /// avoids it all the same; it is not counted as a person (docs/perception.md).
   bool through_structure = false;
+  /// The box was cut by the image's side border and the object narrower than
+  /// a typical body: its centre and extent are completed on the hidden side.
+  bool cut_by_border = false;
 };
 
 /// Lifts one detection with the frame whose depth it describes; nullopt when the
-/// box holds too little valid depth.
+/// box holds too little valid depth, or is a sliver of its object at the
+/// image's border.
 std::optional<Object3D> liftDetection(const Detection& det, const sensor::RgbdFrame& frame,
                                       const LiftParams& params = {});
 

@@ -97,6 +97,63 @@ TEST(ObjectLifter, CentroidMatchesGroundTruth) {
   EXPECT_EQ(lifted, 12) << "three of the four times are in range, for each of four seeds";
 }
 
+TEST(ObjectLifter, APersonCutByTheImageBorderIsPlacedWhereTheyAre) {
+  // The corridor's walker 2-4 m ahead, the camera turned so that they come
+  // into view from either side a degree at a time: the box cut by the image
+  // border holds only part of them. Completed on the hidden side, the centre
+  // stays within 0.15 m of the truth as they come in; taken as the
+  // visible part's, it moves across by the hidden part, which a tracker reads
+  // as walking sideways at the speed the camera turns (docs/perception.md).
+  LiftParams uncorrected;
+  uncorrected.border_px = -100000;  // no box counts as cut
+  double worst = 0.0, worst_uncorrected = 0.0;
+  int cut = 0, cut_uncorrected = 0, slivers = 0;
+  for (const double t : {7.0, 8.0, 9.0}) {
+    sim::World w(load("corridor.json"), 2);
+    w.setTime(t);
+    const Eigen::Vector2d to = w.people()[0].position_m - w.uav().position_m.head<2>();
+    const double bearing = std::atan2(to.y(), to.x());
+    const double half = 0.5 * w.scenario().camera.hfov_deg * M_PI / 180.0;
+    for (const double side : {-1.0, 1.0})
+      for (int k = -6; k <= 10; ++k) {
+        sim::QuadState s = w.uav();
+        s.yaw_rad = bearing + side * (half + k * M_PI / 180.0);
+        w.setUav(s);
+        const sim::CameraCapture cap = w.captureFrame();
+        const auto boxes = SimDetector::trueBoxes(cap.object_id, personIds(w), 150, 16);
+        if (boxes.empty()) continue;
+        const Detection d{boxes[0], kClassPerson, 0.9f, cap.frame.sequence};
+        const auto o = liftDetection(d, cap.frame);
+        const auto u = liftDetection(d, cap.frame, uncorrected);
+        ASSERT_TRUE(u) << t << " " << side << " " << k;
+        if (!o) {  // a sliver at the border: too little to place
+          EXPECT_LT(u->visible_width_m, LiftParams{}.min_cut_width_m);
+          ++slivers;
+          continue;
+        }
+        const Eigen::Vector2d truth = w.people()[0].position_m;
+        if (o->cut_by_border) {
+          ++cut;
+          worst = std::max(worst, (o->centroid_world.head<2>() - truth).norm());
+        }
+        EXPECT_FALSE(u->cut_by_border);
+        if (d.box.u0 <= 2 || d.box.u1 >= cap.frame.intrinsics.width - 3) {
+          ++cut_uncorrected;
+          worst_uncorrected =
+              std::max(worst_uncorrected, (u->centroid_world.head<2>() - truth).norm());
+        }
+      }
+  }
+  EXPECT_GT(cut, 12) << "people seen cut by the border, from both sides, at three ranges";
+  EXPECT_GT(slivers, 0) << "and some only as a sliver, not lifted";
+  EXPECT_LT(worst, 0.15) << "completed on the hidden side";
+  EXPECT_GT(worst_uncorrected, 0.18) << "the visible part's centre is off by what is hidden";
+  std::printf(
+      "cut by the border: %d boxes (and %d slivers); worst centre error %.3f m completed, %.3f m "
+      "not\n",
+      cut, slivers, worst, worst_uncorrected);
+}
+
 TEST(ObjectLifter, IgnoresTheBackgroundInsideTheBox) {
   // A box twice as wide as the person: wall and floor behind must not pull the centroid.
   sim::World w(load("corridor.json"), 3);
