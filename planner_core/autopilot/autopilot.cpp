@@ -416,22 +416,38 @@ std::vector<planning::MovingObstacle> Autopilot::forecast(double t0, int segment
   return out;
 }
 
-double Autopilot::seenFreeAhead(double t, const VehicleState& state) const {
+double Autopilot::seenFreeAhead(double t, const VehicleState& state,
+                                Eigen::Vector3d* first_unseen) const {
   // Along the committed trajectory (else straight along the velocity), the
   // length of path whose voxels the camera has seen free lately, up to the
-  // first one it has not.
+  // first one it has not. The vehicle's width counts: beside the path, a
+  // radius out on either side, must have been seen free too (a pillar's face
+  // alongside the path is as hard as one across it).
   const auto& map = perception_.localMap();
+  const double side = params_.planner.limits.radius_m;
   Eigen::Vector3d prev = state.position_m;
   double length = 0.0;
   const double dt = 0.05;
-  for (double tau = dt; tau <= params_.check_horizon_s + 1e-9; tau += dt) {
-    const Eigen::Vector3d p = trajectory_.empty()
-                                  ? state.position_m + state.velocity_mps * tau
-                                  : trajectory_.position(std::min(t + tau, trajectory_.endTime()));
+  auto unseen = [&](const Eigen::Vector3d& p) {
     // Unknown, an obstacle, or not seen lately (someone may have walked in).
-    if (!map.inWindow(p) || map.logOdds(p) >= 0.0f ||
-        map.framesSinceSeen(p) > params_.look_recent_frames)
+    return !map.inWindow(p) || map.logOdds(p) >= 0.0f ||
+           map.framesSinceSeen(p) > params_.look_recent_frames;
+  };
+  for (double tau = dt; tau <= params_.check_horizon_s + 1e-9; tau += dt) {
+    const double at = std::min(t + tau, trajectory_.empty() ? 0.0 : trajectory_.endTime());
+    const Eigen::Vector3d p = trajectory_.empty() ? state.position_m + state.velocity_mps * tau
+                                                  : trajectory_.position(at);
+    Eigen::Vector2d along = (p - prev).head<2>();
+    if (along.norm() < 1e-6 && !trajectory_.empty()) along = trajectory_.velocity(at).head<2>();
+    const Eigen::Vector3d across = along.norm() > 1e-6
+                                       ? Eigen::Vector3d(-along.y(), along.x(), 0.0).normalized()
+                                       : Eigen::Vector3d::Zero();
+    for (const double k : {0.0, 1.0, -1.0}) {
+      const Eigen::Vector3d q = p + k * side * across;
+      if (!unseen(q)) continue;
+      if (first_unseen) *first_unseen = q;
       return length;
+    }
     length += (p - prev).norm();
     prev = p;
   }
@@ -492,10 +508,17 @@ void Autopilot::updateHeading(double t, const VehicleState& state) {
     const double a = params_.planner.limits.max_accel_mps2;
     const double stop = v * v / (2.0 * a) + v * params_.look_latency_s +
                         params_.planner.limits.radius_m + params_.look_margin_m;
-    if (seenFreeAhead(t, state) < stop) {
+    Eigen::Vector3d unseen = state.position_m;
+    if (seenFreeAhead(t, state, &unseen) < stop) {
+      // Keep in view the first place along the way not seen free lately
+      // (ahead, or beside the path within the vehicle's width), else the
+      // direction of travel.
+      const Eigen::Vector2d to_unseen = (unseen - state.position_m).head<2>();
+      const double keep =
+          to_unseen.norm() > 0.3 ? std::atan2(to_unseen.y(), to_unseen.x()) : travel_yaw;
       const double half = std::max(0.0, 0.5 * hfov_rad_ - params_.look_edge_rad);
-      const double off = std::remainder(want - travel_yaw, 2.0 * M_PI);
-      want = travel_yaw + std::clamp(off, -half, half);
+      const double off = std::remainder(want - keep, 2.0 * M_PI);
+      want = keep + std::clamp(off, -half, half);
     }
   }
   yaw_ = want;

@@ -88,7 +88,7 @@ struct AutopilotParams {
   double look_latency_s = 0.2;
   double look_margin_m = 0.5;
   double look_edge_rad = 0.17;
-  int look_recent_frames = 30;     ///< "seen free" means within this many frames (1 s at 30 Hz)
+  int look_recent_frames = 150;    ///< "seen free" means within this many frames (5 s at 30 Hz)
   bool evade_when_holding = true;  ///< hovering, move out of the way of a person coming
   /// A person near ahead walking away may turn round at any moment (the ends
   /// of a corridor, a group that changes its mind): within reversal_range_m,
@@ -228,7 +228,8 @@ class Autopilot {
                                                  const Eigen::Vector2d& from) const;
   void updateHeading(double t, const VehicleState& state);
   /// Path length ahead (along the trajectory) the camera has seen free.
-  double seenFreeAhead(double t, const VehicleState& state) const;
+  double seenFreeAhead(double t, const VehicleState& state,
+                       Eigen::Vector3d* first_unseen = nullptr) const;
   /// Where a tracked person is expected at time t: their prediction, or for the
   /// static baseline where they were last seen.
   Eigen::Vector2d expectedPosition(const perception::Track& tr, double t) const;
