@@ -81,10 +81,10 @@ struct AutopilotParams {
   double threat_distance_m = 2.0;  ///< heading: look at a person predicted to come this close
   double watch_distance_m = 6.0;   ///< heading: the only person known is watched while this near
   double watch_lost_s = 1.0;       ///< ... a lost track only this long after it was last seen
-  /// Fly where you have looked: when the space seen free ahead (lately) is shorter than
-  /// the stopping distance (v^2 / 2a + v * look_latency_s + radius +
-  /// look_margin_m), the direction of travel stays within the field of view,
-  /// look_edge_rad inside its edge.
+  /// Fly where you have looked: when the space seen free ahead (lately; on the
+  /// path and a radius to either side) is shorter than the stopping distance
+  /// (v^2 / 2a + v * look_latency_s + radius + look_margin_m), the first place
+  /// not seen free stays within the field of view, look_edge_rad inside its edge.
   double look_latency_s = 0.2;
   double look_margin_m = 0.5;
   double look_edge_rad = 0.17;
