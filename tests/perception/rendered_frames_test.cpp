@@ -98,7 +98,7 @@ TEST(ObjectLifter, CentroidMatchesGroundTruth) {
 }
 
 TEST(ObjectLifter, APersonCutByTheImageBorderIsPlacedWhereTheyAre) {
-  // The corridor's walker 2-4 m ahead, the camera turned so that they come
+  // The corridor's walker 2.5-4.5 m ahead, the camera turned so that they come
   // into view from either side a degree at a time: the box cut by the image
   // border holds only part of them. Completed on the hidden side, the centre
   // stays within 0.15 m of the truth as they come in; taken as the
