@@ -107,7 +107,7 @@ TEST(ObjectLifter, APersonCutByTheImageBorderIsPlacedWhereTheyAre) {
   LiftParams uncorrected;
   uncorrected.border_px = -100000;  // no box counts as cut
   double worst = 0.0, worst_uncorrected = 0.0;
-  int cut = 0, cut_uncorrected = 0, slivers = 0;
+  int cut = 0, slivers = 0;
   for (const double t : {7.0, 8.0, 9.0}) {
     sim::World w(load("corridor.json"), 2);
     w.setTime(t);
@@ -137,11 +137,10 @@ TEST(ObjectLifter, APersonCutByTheImageBorderIsPlacedWhereTheyAre) {
           worst = std::max(worst, (o->centroid_world.head<2>() - truth).norm());
         }
         EXPECT_FALSE(u->cut_by_border);
-        if (d.box.u0 <= 2 || d.box.u1 >= cap.frame.intrinsics.width - 3) {
-          ++cut_uncorrected;
+        const int border = LiftParams{}.border_px;
+        if (d.box.u0 <= border || d.box.u1 >= cap.frame.intrinsics.width - 1 - border)
           worst_uncorrected =
               std::max(worst_uncorrected, (u->centroid_world.head<2>() - truth).norm());
-        }
       }
   }
   EXPECT_GT(cut, 12) << "people seen cut by the border, from both sides, at three ranges";
