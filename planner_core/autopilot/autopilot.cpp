@@ -48,6 +48,9 @@ using Clock = std::chrono::steady_clock;
 double msSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
+// A plan starts on the current trajectory when the vehicle is this close to it,
+// else from the vehicle's own state.
+constexpr double kOnTrajectoryM = 0.3;
 }  // namespace
 
 Autopilot::Autopilot(const AutopilotParams& params, std::unique_ptr<perception::Detector> detector,
@@ -141,19 +144,64 @@ bool Autopilot::evade(double t, const VehicleState& state) {
   }
   std::sort(candidates.begin(), candidates.end(),
             [](const auto& x, const auto& y) { return x.clearance > y.clearance; });
-  for (std::size_t i = 0; i < candidates.size() && i < 4; ++i)
+  if (candidates.size() > 4) candidates.resize(4);
+  std::vector<planning::PlanInfo> tried;
+  for (std::size_t i = 0; i < candidates.size(); ++i) {
+    if (i == 1) {
+      // The first escape failed: one distance field for the others and the
+      // last resort's tries, each one's region (its start, within kOnTrajectoryM of
+      // the vehicle, to its escape point, grown by the margin) inside it.
+      const auto t0 = Clock::now();
+      const Eigen::Vector3d grow =
+          Eigen::Vector3d::Constant(params_.map_region_margin_m + kOnTrajectoryM);
+      geometry::Aabb all{state.position_m, state.position_m};
+      for (std::size_t k = 0; k < candidates.size(); ++k) {
+        all.min = all.min.cwiseMin(candidates[k].p);
+        all.max = all.max.cwiseMax(candidates[k].p);
+      }
+      perception_.localMap().updateDistanceField({all.min - grow, all.max + grow});
+      timings_.planning_ms += msSince(t0);
+    }
     if (replan(t, state, candidates[i].p)) return true;
+    tried.push_back(last_attempt_);
+  }
   if (!params_.last_resort_dodge) return false;
   // Last resort, rather than wait in a person's way: the same escapes planned
   // around where people are expected (their uncertainty capped small), the
   // way out checked the same way. A runner seen late leaves no room for the
   // full uncertainty; sitting still in their path is worse than a dodge.
+  const std::vector<planning::MovingObstacle> full = obstacles_;  // the tries' prisms
   tight_ = true;
+  const auto t0 = Clock::now();
+  const std::vector<planning::MovingObstacle> small =
+      forecast(t, forecastSegments(), planStart(t, state).head<2>());
+  timings_.planning_ms += msSince(t0);
   bool dodged = false;
-  for (std::size_t i = 0; i < candidates.size() && i < 4 && !dodged; ++i)
-    dodged = replan(t, state, candidates[i].p);
+  for (std::size_t i = 0; i < candidates.size() && !dodged; ++i)
+    dodged = canDiffer(tried[i], full, small) && replan(t, state, candidates[i].p);
   tight_ = false;
   return dodged;
+}
+
+bool Autopilot::canDiffer(const planning::PlanInfo& tried,
+                          const std::vector<planning::MovingObstacle>& prisms,
+                          const std::vector<planning::MovingObstacle>& smaller) {
+  // A search that failed runs again exactly the same with smaller prisms when
+  // no prism refused any of its segments (the map did), or when the prisms are
+  // the same on every segment it checked against people.
+  if (tried.search_status == planning::SearchStatus::kReachedGoal) return true;
+  if (tried.people_rejections == 0) return false;
+  if (prisms.size() != smaller.size()) return true;
+  const auto up_to = static_cast<std::size_t>(tried.deepest_people_check);
+  for (std::size_t o = 0; o < prisms.size(); ++o) {
+    const auto& a = prisms[o].segment_hulls;
+    const auto& b = smaller[o].segment_hulls;
+    for (std::size_t j = 0; j <= up_to && (j < a.size() || j < b.size()); ++j)
+      if (j >= a.size() || j >= b.size() || a[j].footprint != b[j].footprint ||
+          a[j].z_max_m != b[j].z_max_m)
+        return true;
+  }
+  return false;
 }
 
 bool Autopilot::reflex(double t, const VehicleState& state, bool over_escape) {
@@ -174,7 +222,7 @@ bool Autopilot::reflex(double t, const VehicleState& state, bool over_escape) {
   pr.start_time_s = t;
   pr.p = state.position_m;
   pr.v = state.velocity_mps;
-  if (!trajectory_.empty() && (trajectory_.position(t) - state.position_m).norm() < 0.3) {
+  if (onTrajectory(t, state)) {
     pr.p = trajectory_.position(t);
     pr.v = trajectory_.velocity(t);
     pr.a = trajectory_.acceleration(t);
@@ -572,6 +620,20 @@ bool Autopilot::pointIsSafe(double t_now, const Eigen::Vector3d& p, int* track_h
   return true;
 }
 
+bool Autopilot::onTrajectory(double t, const VehicleState& state) const {
+  return !trajectory_.empty() &&
+         (trajectory_.position(t) - state.position_m).norm() < kOnTrajectoryM;
+}
+
+Eigen::Vector3d Autopilot::planStart(double t, const VehicleState& state) const {
+  return onTrajectory(t, state) ? trajectory_.position(t) : state.position_m;
+}
+
+int Autopilot::forecastSegments() const {
+  return static_cast<int>(
+      std::ceil(params_.prediction_horizon_s / params_.planner.search.knot_interval_s));
+}
+
 bool Autopilot::replan(double t_now, const VehicleState& state,
                        const std::optional<Eigen::Vector3d>& escape) {
   const auto t0 = Clock::now();
@@ -587,7 +649,7 @@ bool Autopilot::replan(double t_now, const VehicleState& state,
   // Continue the current trajectory smoothly where the vehicle follows it;
   // otherwise start from the vehicle's own state.
   Eigen::Vector3d p = state.position_m, v = state.velocity_mps, a = Eigen::Vector3d::Zero();
-  if (!trajectory_.empty() && (trajectory_.position(t_now) - state.position_m).norm() < 0.3) {
+  if (onTrajectory(t_now, state)) {
     p = trajectory_.position(t_now);
     v = trajectory_.velocity(t_now);
     a = trajectory_.acceleration(t_now);
@@ -616,13 +678,13 @@ bool Autopilot::replan(double t_now, const VehicleState& state,
   geometry::Aabb region{p.cwiseMin(pr.goal_m) - Eigen::Vector3d::Constant(m),
                         p.cwiseMax(pr.goal_m) + Eigen::Vector3d::Constant(m)};
   perception_.localMap().updateDistanceField(region);
-  obstacles_ =
-      forecast(t_now, static_cast<int>(std::ceil(params_.prediction_horizon_s / dt)), p.head<2>());
+  obstacles_ = forecast(t_now, forecastSegments(), p.head<2>());
   pr.obstacles = obstacles_;
   if (escape)  // escaping: the first segment is committed anyway; do not let it block every way out
     for (auto& o : pr.obstacles)
       if (!o.segment_hulls.empty()) o.segment_hulls.front().footprint.clear();
   planning::PlanResult result = planning::plan(pr, P);
+  last_attempt_ = result.info;
   timings_.planning_ms += msSince(t0);
   timings_.planned = true;
   last_plan_t_ = t_now;

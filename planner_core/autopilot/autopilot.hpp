@@ -226,6 +226,15 @@ class Autopilot {
                                                const Eigen::Vector2d& from, double at_s) const;
   std::vector<planning::MovingObstacle> forecast(double t0, int segments,
                                                  const Eigen::Vector2d& from) const;
+  int forecastSegments() const;  ///< the prisms' segments: the prediction horizon's
+  /// Whether the vehicle follows the current trajectory: a plan starts on it.
+  bool onTrajectory(double t, const VehicleState& state) const;
+  /// Where a plan starts: on the current trajectory when the vehicle follows it.
+  Eigen::Vector3d planStart(double t, const VehicleState& state) const;
+  /// Whether a failed try's search could go differently with smaller prisms.
+  static bool canDiffer(const planning::PlanInfo& tried,
+                        const std::vector<planning::MovingObstacle>& prisms,
+                        const std::vector<planning::MovingObstacle>& smaller);
   void updateHeading(double t, const VehicleState& state);
   /// Path length ahead (along the trajectory) the camera has seen free.
   double seenFreeAhead(double t, const VehicleState& state,
@@ -242,6 +251,7 @@ class Autopilot {
   bool evasion_enabled_ = true;
   geometry::UniformBspline trajectory_;
   planning::PlanResult last_plan_;
+  planning::PlanInfo last_attempt_;  ///< the last plan tried, taken or not
   std::vector<planning::MovingObstacle> obstacles_;
   Reference hold_;
   double last_plan_t_ = -1e9;

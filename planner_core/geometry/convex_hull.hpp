@@ -4,34 +4,45 @@
 #include <Eigen/Core>
 
 #include <algorithm>
+#include <span>
 #include <vector>
 
 namespace sf::geometry {
 
 using Polygon2 = std::vector<Eigen::Vector2d>;  ///< counter-clockwise, no repeated first vertex
 
-/// Convex hull of `points`, counter-clockwise, collinear points dropped.
-/// Fewer than 3 distinct points give the distinct points themselves.
-inline Polygon2 convexHull(std::vector<Eigen::Vector2d> points) {
-  std::sort(points.begin(), points.end(), [](const auto& a, const auto& b) {
+/// Convex hull of the n points at `points` (sorted in place), written to `out`
+/// (room for 2n points), counter-clockwise, collinear points dropped; returns
+/// its size. Fewer than 3 distinct points give the distinct points themselves.
+inline std::size_t convexHullInto(Eigen::Vector2d* points, std::size_t n, Eigen::Vector2d* out) {
+  std::sort(points, points + n, [](const auto& a, const auto& b) {
     return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
   });
-  points.erase(std::unique(points.begin(), points.end()), points.end());
-  if (points.size() < 3) return points;
+  n = static_cast<std::size_t>(std::unique(points, points + n) - points);
+  if (n < 3) {
+    std::copy(points, points + n, out);
+    return n;
+  }
   auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
     return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
   };
-  Polygon2 hull(2 * points.size());
   std::size_t k = 0;
-  for (const auto& p : points) {  // lower chain
-    while (k >= 2 && cross(hull[k - 2], hull[k - 1], p) <= 0) --k;
-    hull[k++] = p;
+  for (std::size_t i = 0; i < n; ++i) {  // lower chain
+    while (k >= 2 && cross(out[k - 2], out[k - 1], points[i]) <= 0) --k;
+    out[k++] = points[i];
   }
-  for (std::size_t i = points.size() - 1, lower = k + 1; i-- > 0;) {  // upper chain
-    while (k >= lower && cross(hull[k - 2], hull[k - 1], points[i]) <= 0) --k;
-    hull[k++] = points[i];
+  for (std::size_t i = n - 1, lower = k + 1; i-- > 0;) {  // upper chain
+    while (k >= lower && cross(out[k - 2], out[k - 1], points[i]) <= 0) --k;
+    out[k++] = points[i];
   }
-  hull.resize(k - 1);
+  return k - 1;
+}
+
+/// Convex hull of `points`, counter-clockwise, collinear points dropped.
+/// Fewer than 3 distinct points give the distinct points themselves.
+inline Polygon2 convexHull(std::vector<Eigen::Vector2d> points) {
+  Polygon2 hull(2 * points.size());
+  hull.resize(convexHullInto(points.data(), points.size(), hull.data()));
   return hull;
 }
 
@@ -55,38 +66,68 @@ struct Separation {
   double gap() const { return b_min - a_max; }
 };
 
-/// The best separating axis among the edge normals of both polygons (and the
-/// centre-to-centre direction, for degenerate polygons). The polygons are
-/// disjoint iff the returned gap is positive (separating axis theorem).
-inline Separation separatingAxis(const Polygon2& a, const Polygon2& b) {
-  Separation best;
-  best.a_max = 1e300;
-  best.b_min = -1e300;
-  auto consider = [&](Eigen::Vector2d n) {
-    const double len = n.norm();
-    if (len < 1e-12) return;
-    n /= len;
-    double amax = -1e300, bmin = 1e300;
-    for (const auto& p : a) amax = std::max(amax, n.dot(p));
-    for (const auto& p : b) bmin = std::min(bmin, n.dot(p));
-    if (bmin - amax > best.gap()) best = {n, amax, bmin};
-  };
-  auto edges = [&](const Polygon2& poly) {
-    if (poly.size() < 2) return;
+namespace detail {
+/// The polygons' extents along axis n (normalized here): max over A, min over
+/// B. False for a degenerate axis.
+inline bool extentsAlong(Eigen::Vector2d n, std::span<const Eigen::Vector2d> a,
+                         std::span<const Eigen::Vector2d> b, Separation* out) {
+  const double len = n.norm();
+  if (len < 1e-12) return false;
+  n /= len;
+  double amax = -1e300, bmin = 1e300;
+  for (const auto& p : a) amax = std::max(amax, n.dot(p));
+  for (const auto& p : b) bmin = std::min(bmin, n.dot(p));
+  *out = {n, amax, bmin};
+  return true;
+}
+
+/// Calls f on each axis the separating-axis test tries: both normals of every
+/// edge of A, then of B, then the centre-to-centre direction (for degenerate
+/// polygons). Stops when f returns true.
+template <class F>
+void forEachAxis(std::span<const Eigen::Vector2d> a, std::span<const Eigen::Vector2d> b, F&& f) {
+  for (const auto poly : {a, b}) {
+    if (poly.size() < 2) continue;
     for (std::size_t i = 0; i < poly.size(); ++i) {
       const Eigen::Vector2d e = poly[(i + 1) % poly.size()] - poly[i];
-      consider(Eigen::Vector2d(e.y(), -e.x()));
-      consider(Eigen::Vector2d(-e.y(), e.x()));
+      if (f(Eigen::Vector2d(e.y(), -e.x())) || f(Eigen::Vector2d(-e.y(), e.x()))) return;
     }
-  };
-  edges(a);
-  edges(b);
+  }
+  if (a.empty() || b.empty()) return;
   Eigen::Vector2d ca = Eigen::Vector2d::Zero(), cb = Eigen::Vector2d::Zero();
   for (const auto& p : a) ca += p;
   for (const auto& p : b) cb += p;
-  if (!a.empty() && !b.empty())
-    consider(cb / static_cast<double>(b.size()) - ca / static_cast<double>(a.size()));
+  f(Eigen::Vector2d(cb / static_cast<double>(b.size()) - ca / static_cast<double>(a.size())));
+}
+}  // namespace detail
+
+/// The best separating axis among the edge normals of both polygons (and the
+/// centre-to-centre direction, for degenerate polygons). The polygons are
+/// disjoint iff the returned gap is positive (separating axis theorem).
+inline Separation separatingAxis(std::span<const Eigen::Vector2d> a,
+                                 std::span<const Eigen::Vector2d> b) {
+  Separation best;
+  best.a_max = 1e300;
+  best.b_min = -1e300;
+  detail::forEachAxis(a, b, [&](const Eigen::Vector2d& n) {
+    Separation s;
+    if (detail::extentsAlong(n, a, b, &s) && s.gap() > best.gap()) best = s;
+    return false;
+  });
   return best;
+}
+
+/// Whether separatingAxis(a, b).gap() > min_gap, the same axes tried the same
+/// way, but stopping at the first that is enough (the planner's yes-or-no test).
+inline bool apartBy(std::span<const Eigen::Vector2d> a, std::span<const Eigen::Vector2d> b,
+                    double min_gap) {
+  bool apart = false;
+  detail::forEachAxis(a, b, [&](const Eigen::Vector2d& n) {
+    Separation s;
+    apart = detail::extentsAlong(n, a, b, &s) && s.gap() > min_gap;
+    return apart;
+  });
+  return apart;
 }
 
 }  // namespace sf::geometry

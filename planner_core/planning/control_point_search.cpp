@@ -114,6 +114,19 @@ SearchResult searchControlPoints(const PlanningProblem& pr, const VehicleLimits&
   std::unordered_set<long long> closed;
   open.push({P.heuristic_weight * h(nodes[2].q), 2});
 
+  // Whether a segment misses every person's prism over its interval.
+  auto clearOfPeople = [&](const Eigen::Vector3d* seg, int j) {
+    result.deepest_people_check = std::max(result.deepest_people_check, j);
+    for (const auto& o : pr.obstacles) {
+      const auto& hulls = o.segment_hulls;
+      if (j < static_cast<int>(hulls.size()) &&
+          !hulls[static_cast<std::size_t>(j)].footprint.empty() &&
+          !segmentSeparated(seg, hulls[static_cast<std::size_t>(j)]))
+        return false;
+    }
+    return true;
+  };
+
   // Ends the curve at the goal from node i ("one shot"): K control points on a
   // cubic Hermite curve from the node's position and velocity to rest at the
   // goal, then three at the goal; the first K that keeps velocity, acceleration
@@ -139,8 +152,14 @@ SearchResult searchControlPoints(const PlanningProblem& pr, const VehicleLimits&
             (q[static_cast<std::size_t>(j)] - q[static_cast<std::size_t>(j - 1)]) / dt;
         ok = v.norm() <= vmax + 1e-9 && (v - v_prev).norm() / dt <= amax + 1e-9;
       }
-      for (int j = std::max(0, first - 2); ok && j + 3 < static_cast<int>(q.size()); ++j)
-        ok = segmentIsSafe(q, j, pr, lim);
+      for (int j = std::max(0, first - 2); ok && j + 3 < static_cast<int>(q.size()); ++j) {
+        const Eigen::Vector3d* seg = q.data() + j;
+        ok = segmentClearOfMap(seg, *pr.map, lim.radius_m + lim.static_margin_m);
+        if (ok && !clearOfPeople(seg, j)) {
+          ++result.people_rejections;
+          ok = false;
+        }
+      }
       if (ok) {
         result.control_points = std::move(q);
         return true;
@@ -180,21 +199,19 @@ SearchResult searchControlPoints(const PlanningProblem& pr, const VehicleLimits&
       if (!inBounds(next.q, pr, lim)) continue;
       next.parent = cur;
       next.depth = n.depth + 1;
+      // A cell already expanded is not pushed again: checked first, since it
+      // is far cheaper than the segment's collision checks.
+      if (closed.count(key(next))) continue;
       // The new segment: the last four control points of the chain.
       const Node& p1 = nodes[static_cast<std::size_t>(n.parent)];
       const Node& p2 = nodes[static_cast<std::size_t>(p1.parent)];
       const std::array<Eigen::Vector3d, 4> seg = {p2.q, p1.q, n.q, next.q};
-      const int j = next.depth - 3;
-      bool safe = segmentClearOfMap(seg.data(), *pr.map, lim.radius_m + lim.static_margin_m);
-      for (std::size_t o = 0; safe && o < pr.obstacles.size(); ++o) {
-        const auto& hulls = pr.obstacles[o].segment_hulls;
-        if (j < static_cast<int>(hulls.size()) &&
-            !segmentSeparated(seg.data(), hulls[static_cast<std::size_t>(j)]))
-          safe = false;
+      if (!segmentClearOfMap(seg.data(), *pr.map, lim.radius_m + lim.static_margin_m)) continue;
+      if (!clearOfPeople(seg.data(), next.depth - 3)) {
+        ++result.people_rejections;
+        continue;
       }
-      if (!safe) continue;
       next.g = n.g + dt + P.accel_weight * acc.squaredNorm() * dt;
-      if (closed.count(key(next))) continue;
       nodes.push_back(next);
       open.push({next.g + P.heuristic_weight * h(next.q), static_cast<int>(nodes.size()) - 1});
     }

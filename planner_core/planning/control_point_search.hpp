@@ -44,6 +44,12 @@ struct SearchResult {
   SearchStatus status = SearchStatus::kNoPath;
   std::vector<Eigen::Vector3d> control_points;  ///< the whole curve, start and goal points included
   int expansions = 0;
+  /// Segments refused for a person's prism alone (the map let them through).
+  /// None: the same search with smaller prisms would run exactly the same.
+  int people_rejections = 0;
+  /// The last segment index checked against people's prisms (-1: none). Prisms
+  /// the same up to it: the same search too.
+  int deepest_people_check = -1;
   double time_ms = 0.0;
   explicit operator bool() const { return status == SearchStatus::kReachedGoal; }
 };

@@ -19,6 +19,8 @@ PlanResult plan(const PlanningProblem& problem, const PlannerParams& params) {
   const SearchResult found = searchControlPoints(problem, params.limits, params.search);
   r.info.search_status = found.status;
   r.info.expansions = found.expansions;
+  r.info.people_rejections = found.people_rejections;
+  r.info.deepest_people_check = found.deepest_people_check;
   r.info.search_ms = found.time_ms;
   if (!found) return r;
   const double dt = params.search.knot_interval_s;

@@ -25,6 +25,8 @@ struct PlanInfo {
   SearchStatus search_status = SearchStatus::kNoPath;
   OptimizeStatus optimize_status = OptimizeStatus::kFailed;
   int expansions = 0;
+  int people_rejections = 0;      ///< the search's segments refused for a person alone
+  int deepest_people_check = -1;  ///< the last segment it checked against people
   int evaluations = 0;
   int planes = 0;
   double search_ms = 0.0, optimize_ms = 0.0;

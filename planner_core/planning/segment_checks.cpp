@@ -1,6 +1,8 @@
 #include "planner_core/planning/segment_checks.hpp"
 
 #include <algorithm>
+#include <array>
+#include <span>
 
 namespace sf::planning {
 
@@ -25,6 +27,21 @@ bool segmentClearOfMap(const Eigen::Vector3d* q, const geometry::DistanceMap& ma
   return true;
 }
 
+namespace {
+// The footprint of a segment's convex hull: its four control points' hull in
+// the plane, without allocating (the search asks for it at every expansion).
+struct SegmentFootprint {
+  std::array<Eigen::Vector2d, 4> points;
+  std::array<Eigen::Vector2d, 8> hull;
+  std::size_t size;
+  explicit SegmentFootprint(const Eigen::Vector3d* q)
+      : points{q[0].head<2>(), q[1].head<2>(), q[2].head<2>(), q[3].head<2>()},
+        size(geometry::convexHullInto(points.data(), points.size(), hull.data())) {}
+  std::span<const Eigen::Vector2d> polygon() const { return {hull.data(), size}; }
+};
+constexpr double kMinGap = 1e-9;  ///< apart by less is touching
+}  // namespace
+
 std::optional<SeparatingPlane> separateFromObstacle(const Eigen::Vector3d* q,
                                                     const perception::PredictedHull& hull) {
   double q_zmin = q[0].z();
@@ -34,10 +51,9 @@ std::optional<SeparatingPlane> separateFromObstacle(const Eigen::Vector3d* q,
     // n = (0, 0, -1/h): n.O + d >= 1 below, n.Q + d <= -1 above.
     return SeparatingPlane{Eigen::Vector3d(0, 0, -1.0 / half_gap), mid / half_gap};
   }
-  const geometry::Polygon2 a =
-      geometry::convexHull({q[0].head<2>(), q[1].head<2>(), q[2].head<2>(), q[3].head<2>()});
-  const geometry::Separation sep = geometry::separatingAxis(a, hull.footprint);
-  if (sep.gap() <= 1e-9) return std::nullopt;
+  const SegmentFootprint a(q);
+  const geometry::Separation sep = geometry::separatingAxis(a.polygon(), hull.footprint);
+  if (sep.gap() <= kMinGap) return std::nullopt;
   // Scale the vertical plane so that the gap maps to [-1, 1].
   const double half_gap = 0.5 * sep.gap(), mid = 0.5 * (sep.a_max + sep.b_min);
   SeparatingPlane p;
@@ -64,7 +80,8 @@ bool segmentSeparated(const Eigen::Vector3d* q, const perception::PredictedHull&
   if (f_lo.x() - hi.x() > kApart || lo.x() - f_hi.x() > kApart || f_lo.y() - hi.y() > kApart ||
       lo.y() - f_hi.y() > kApart)
     return true;
-  return separateFromObstacle(q, hull).has_value();
+  // The plane itself is not needed here: the first axis that separates will do.
+  return geometry::apartBy(SegmentFootprint(q).polygon(), hull.footprint, kMinGap);
 }
 
 }  // namespace sf::planning

@@ -118,17 +118,26 @@ TEST(LocalMap, DistanceFieldMatchesBruteForce) {
   }
   occupied = map.occupiedVoxels();
   ASSERT_GT(occupied.size(), 20u);
-  map.updateDistanceField();
-  for (int i = 0; i < 300; ++i) {
-    // Voxel centres, where the interpolated field equals the voxel's value.
-    const Eigen::Vector3d lo = map.windowMin(), hi = map.windowMax();
-    Eigen::Vector3d q(rng.uniform(lo.x() + 0.2, hi.x() - 0.2),
-                      rng.uniform(lo.y() + 0.2, hi.y() - 0.2),
-                      rng.uniform(lo.z() + 0.2, hi.z() - 0.2));
-    q = ((q / 0.1).array().floor() + 0.5).matrix() * 0.1;
-    double best = 1e9;
-    for (const auto& o : occupied) best = std::min(best, (o - q).norm());
-    EXPECT_NEAR(map.distance(q), std::min(best, p.distance_max_m), 1e-4) << q.transpose();
+  // Every voxel centre (where the interpolated field equals the voxel's value)
+  // whose interpolation stays inside the region: of the whole window and of a
+  // region of it that is longer than it is wide.
+  const Eigen::Vector3d lo = map.windowMin(), hi = map.windowMax();
+  const geometry::Aabb part{lo + Eigen::Vector3d(0.4, 1.0, 0.0),
+                            hi - Eigen::Vector3d(0.4, 1.0, 0.3)};
+  for (const geometry::Aabb& region : {geometry::Aabb{lo, hi}, part}) {
+    map.updateDistanceField(region);
+    int checked = 0;
+    for (double x = region.min.x() + 0.15; x < region.max.x() - 0.1; x += 0.1)
+      for (double y = region.min.y() + 0.15; y < region.max.y() - 0.1; y += 0.1)
+        for (double z = region.min.z() + 0.15; z < region.max.z() - 0.1; z += 0.1) {
+          const Eigen::Vector3d q =
+              ((Eigen::Vector3d(x, y, z) / 0.1).array().floor() + 0.5).matrix() * 0.1;
+          double best = 1e9;
+          for (const auto& o : occupied) best = std::min(best, (o - q).norm());
+          ASSERT_NEAR(map.distance(q), std::min(best, p.distance_max_m), 1e-4) << q.transpose();
+          ++checked;
+        }
+    EXPECT_GT(checked, 2000);
   }
 }
 

@@ -149,6 +149,97 @@ TEST(ControlPointSearch, ReportsNoPathWhenWalledIn) {
   EXPECT_FALSE(static_cast<bool>(r));
 }
 
+// The evasion's last resort plans again with people's uncertainty capped
+// small, but skips an escape whose first search no person's prism refused, or
+// whose prisms are the same capped on every segment it checked: that search
+// runs exactly the same. Checked on random scenes (pillars and walkers, some
+// walled in, some walkers tracked long), against the search itself.
+TEST(ControlPointSearch, ASearchSmallerPrismsCannotChangeRunsTheSame) {
+  util::Rng rng(31);
+  const VehicleLimits lim;
+  SearchParams sp;
+  sp.max_expansions = 600;
+  sp.max_time_s = 600.0;  // the expansion budget ends it, on any machine
+  int same = 0, failed_same = 0, refused = 0, refused_same_prisms = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    std::vector<PillarMap::Pillar> pillars;
+    const int n_pillars = static_cast<int>(rng.uniform(0, 8));
+    for (int k = 0; k < n_pillars; ++k)
+      pillars.push_back({Eigen::Vector2d(rng.uniform(1, 7), rng.uniform(-2, 2)), 0.3});
+    if (trial % 4 == 0)  // walled in: a ring of pillars around the start
+      for (int k = 0; k < 16; ++k)
+        pillars.push_back(
+            {Eigen::Vector2d(0.9 * std::cos(k * M_PI / 8), 0.9 * std::sin(k * M_PI / 8)), 0.25});
+    const PillarMap map(pillars);
+    auto pr = problem(map, {0, 0, 1.2}, {rng.uniform(4, 8), rng.uniform(-2, 2), 1.2});
+    std::vector<perception::Track> walkers;
+    for (int k = 0; k < 1 + trial % 3; ++k) {
+      perception::Track w;
+      const Eigen::Vector2d at(rng.uniform(-3, 9), rng.uniform(-4, 4));
+      const double heading = rng.uniform(-M_PI, M_PI), speed = rng.uniform(0.3, 1.8);
+      const Eigen::Vector2d v(speed * std::cos(heading), speed * std::sin(heading));
+      perception::ConstantVelocityKF kf(perception::KalmanParams{}, at - 2.0 * v);
+      if (trial % 2 == 0)  // tracked for 2 s: a small uncertainty, near prisms capped alike
+        for (int f = 1; f <= 60; ++f) {
+          kf.predict(1.0 / 30);
+          kf.update(at - 2.0 * v + v * (f / 30.0));
+        }
+      w.kf = perception::ConstantVelocityKF::withState(
+          kf, Eigen::Vector4d(at.x(), at.y(), v.x(), v.y()));
+      w.width_m = 0.5;
+      w.height_m = 1.75;
+      walkers.push_back(w);
+    }
+    auto withPrisms = [&](double max_sigma_m) {
+      perception::PredictionParams pp;
+      pp.extra_margin_m += lim.radius_m + 0.1;
+      pp.max_sigma_m = max_sigma_m;
+      const perception::Predictor predictor(pp);
+      PlanningProblem q = pr;
+      for (const auto& w : walkers) {
+        MovingObstacle o;
+        for (int j = 0; j < 12; ++j)
+          o.segment_hulls.push_back(predictor.hull(w, j * 0.25, (j + 1) * 0.25));
+        q.obstacles.push_back(o);
+      }
+      return q;
+    };
+    const PlanningProblem full = withPrisms(0.5), tight = withPrisms(0.1);
+    const SearchResult a = searchControlPoints(full, lim, sp);
+    // Prisms refused segments: the same search only if the prisms are the same
+    // on every segment it checked against people.
+    auto samePrismsChecked = [&] {
+      for (std::size_t o = 0; o < full.obstacles.size(); ++o)
+        for (int j = 0; j <= a.deepest_people_check && j < 12; ++j) {
+          const auto& x = full.obstacles[o].segment_hulls[static_cast<std::size_t>(j)];
+          const auto& y = tight.obstacles[o].segment_hulls[static_cast<std::size_t>(j)];
+          if (x.footprint != y.footprint || x.z_max_m != y.z_max_m) return false;
+        }
+      return true;
+    };
+    if (a.people_rejections > 0) {
+      ++refused;
+      if (!samePrismsChecked()) continue;
+      ++refused_same_prisms;
+    }
+    const SearchResult b = searchControlPoints(tight, lim, sp);
+    EXPECT_EQ(a.status, b.status) << "trial " << trial;
+    EXPECT_EQ(a.expansions, b.expansions) << "trial " << trial;
+    EXPECT_EQ(b.people_rejections, a.people_rejections) << "trial " << trial;
+    ASSERT_EQ(a.control_points.size(), b.control_points.size()) << "trial " << trial;
+    for (std::size_t i = 0; i < a.control_points.size(); ++i)
+      EXPECT_EQ(a.control_points[i], b.control_points[i]) << "trial " << trial << " point " << i;
+    ++same;
+    if (!a) ++failed_same;
+  }
+  // Each kind happened: prisms that refused segments (some the same where
+  // checked), and searches they did not touch, failed ones among them (the
+  // cases the last resort skips).
+  EXPECT_GE(refused, 40);
+  EXPECT_GE(refused_same_prisms, 4);
+  EXPECT_GE(same, 60);
+  EXPECT_GE(failed_same, 20);
+}
 TEST(SegmentChecks, SeparatingPlaneSeparates) {
   perception::PredictedHull hull;
   hull.footprint = geometry::convexHull({{2, -0.5}, {3, -0.5}, {3, 0.5}, {2, 0.5}});
