@@ -65,6 +65,10 @@ TrajectoryObjective::TrajectoryObjective(const PlanningProblem& problem,
 
 std::vector<Eigen::Vector3d> TrajectoryObjective::controlPoints(
     const std::vector<double>& x) const {
+  return controlPoints(x.data());
+}
+
+std::vector<Eigen::Vector3d> TrajectoryObjective::controlPoints(const double* x) const {
   std::vector<Eigen::Vector3d> q = q_;
   for (int i = 0; i < free_count_; ++i)
     q[static_cast<std::size_t>(first_free_ + i)] =
@@ -121,15 +125,21 @@ int TrajectoryObjective::constraints() const {
 
 void TrajectoryObjective::evaluateConstraints(const std::vector<double>& x, std::vector<double>& c,
                                               std::vector<double>* jac) const {
-  const std::vector<Eigen::Vector3d> q = controlPoints(x);
-  const std::size_t n = x.size();
   c.assign(static_cast<std::size_t>(constraints()), 0.0);
-  if (jac) jac->assign(c.size() * n, 0.0);
+  if (jac) jac->assign(c.size() * x.size(), 0.0);
+  evaluateConstraints(x.data(), c.data(), jac ? jac->data() : nullptr);
+}
+
+void TrajectoryObjective::evaluateConstraints(const double* x, double* c, double* jac) const {
+  const std::vector<Eigen::Vector3d> q = controlPoints(x);
+  const std::size_t n = x0_.size(), m = static_cast<std::size_t>(constraints());
+  std::fill(c, c + m, 0.0);
+  if (jac) std::fill(jac, jac + m * n, 0.0);
   auto freeIndex = [&](int i) {
     return i >= first_free_ && i < first_free_ + free_count_ ? i - first_free_ : -1;
   };
   std::size_t row = 0;
-  auto J = [&](std::size_t r, std::size_t col) -> double& { return (*jac)[r * n + col]; };
+  auto J = [&](std::size_t r, std::size_t col) -> double& { return jac[r * n + col]; };
   // Separating planes.
   for (std::size_t p = 0; p < pairs_.size(); ++p) {
     const std::size_t base = static_cast<std::size_t>(3 * free_count_) + 4 * p;
@@ -206,14 +216,10 @@ double costCallback(const std::vector<double>& x, std::vector<double>& grad, voi
   return ctx->objective->cost(x, grad.empty() ? nullptr : &grad);
 }
 
-void constraintCallback(unsigned m, double* result, unsigned n, const double* x, double* grad,
-                        void* data) {
-  auto* ctx = static_cast<Context*>(data);
-  const std::vector<double> xv(x, x + n);
-  std::vector<double> c, jac;
-  ctx->objective->evaluateConstraints(xv, c, grad ? &jac : nullptr);
-  std::copy(c.begin(), c.begin() + m, result);
-  if (grad) std::copy(jac.begin(), jac.end(), grad);
+void constraintCallback(unsigned /*m*/, double* result, unsigned /*n*/, const double* x,
+                        double* grad, void* data) {
+  // m and n are the objective's constraints() and dimension(): NLopt was set up with them.
+  static_cast<Context*>(data)->objective->evaluateConstraints(x, result, grad);
 }
 
 const char* resultName(nlopt::result r) {

@@ -62,7 +62,11 @@ class TrajectoryObjective {
   /// c_k(x) <= 0 for every k; jacobian row-major (constraints x dimension) if not null.
   void evaluateConstraints(const std::vector<double>& x, std::vector<double>& c,
                            std::vector<double>* jacobian) const;
+  /// The same into the optimizer's own arrays (constraints() values, and
+  /// constraints() x dimension() for the jacobian), copying neither.
+  void evaluateConstraints(const double* x, double* c, double* jacobian) const;
   std::vector<Eigen::Vector3d> controlPoints(const std::vector<double>& x) const;
+  std::vector<Eigen::Vector3d> controlPoints(const double* x) const;
 
  private:
   struct Pair {
