@@ -367,17 +367,27 @@ void LocalMap::updateDistanceField(const geometry::Aabb& region) {
   const std::size_t dz = static_cast<std::size_t>(D.z()),
                     dyz = static_cast<std::size_t>(D.y()) * dz;
   // Each pass copies its line into a contiguous buffer (strided lines are slow).
-  // A line holding only the saturation value stays so: skip it (most lines of a
-  // sparse map).
+  // Only the span from reach before the line's first value below saturation to
+  // reach after its last is transformed: beyond, every value is more than the
+  // saturation distance from any of them and stays saturated (a line holding
+  // only the saturation value, most lines of a sparse map, is skipped whole).
+  // Within the span the result is the same as over the whole line: what is
+  // left out adds only parabolas at or above saturation.
+  const int reach = static_cast<int>(std::ceil(cap));
   auto pass = [&](float* first, int n, std::size_t stride) {
-    bool any = false;
+    int lo = n, hi = -1;
     for (int q = 0; q < n; ++q) {
       line[static_cast<std::size_t>(q)] = first[q * stride];
-      any |= line[static_cast<std::size_t>(q)] < cap2;
+      if (line[static_cast<std::size_t>(q)] < cap2) {
+        lo = std::min(lo, q);
+        hi = q;
+      }
     }
-    if (!any) return;
-    edt1d(line.data(), n, 1, d, v, zb);
-    for (int q = 0; q < n; ++q) first[q * stride] = line[static_cast<std::size_t>(q)];
+    if (hi < 0) return;
+    lo = std::max(0, lo - reach);
+    hi = std::min(n - 1, hi + reach);
+    edt1d(line.data() + lo, hi - lo + 1, 1, d, v, zb);
+    for (int q = lo; q <= hi; ++q) first[q * stride] = line[static_cast<std::size_t>(q)];
   };
   for (std::size_t xy = 0; xy < static_cast<std::size_t>(D.x()) * D.y(); ++xy)
     pass(distance_.data() + xy * dz, D.z(), 1);
