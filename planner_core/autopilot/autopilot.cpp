@@ -172,10 +172,14 @@ bool Autopilot::evade(double t, const VehicleState& state) {
   // full uncertainty; sitting still in their path is worse than a dodge.
   const std::vector<planning::MovingObstacle> full = obstacles_;  // the tries' prisms
   tight_ = true;
-  const auto t0 = Clock::now();
-  const std::vector<planning::MovingObstacle> small =
-      forecast(t, forecastSegments(), planStart(t, state).head<2>());
-  timings_.planning_ms += msSince(t0);
+  std::vector<planning::MovingObstacle> small;  // needed only for a try people refused
+  if (std::any_of(tried.begin(), tried.end(), [](const planning::PlanInfo& p) {
+        return p.search_status != planning::SearchStatus::kReachedGoal && p.people_rejections > 0;
+      })) {
+    const auto t0 = Clock::now();
+    small = forecast(t, forecastSegments(), planStart(t, state).head<2>());
+    timings_.planning_ms += msSince(t0);
+  }
   bool dodged = false;
   for (std::size_t i = 0; i < candidates.size() && !dodged; ++i)
     dodged = canDiffer(tried[i], full, small) && replan(t, state, candidates[i].p);

@@ -14,20 +14,7 @@ Eigen::Vector3d segmentPoint(const Eigen::Vector3d* q, double s) {
   const double b2 = (1 + 3 * s + 3 * s2 - 3 * s3) / 6, b3 = s3 / 6;
   return b0 * q[0] + b1 * q[1] + b2 * q[2] + b3 * q[3];
 }
-}  // namespace
 
-bool segmentClearOfMap(const Eigen::Vector3d* q, const geometry::DistanceMap& map,
-                       double clearance) {
-  const Eigen::Vector3d c = 0.25 * (q[0] + q[1] + q[2] + q[3]);
-  double r = 0.0;
-  for (int i = 0; i < 4; ++i) r = std::max(r, (q[i] - c).norm());
-  if (map.distance(c) >= r + clearance) return true;  // the whole hull is clear
-  for (int k = 0; k <= 6; ++k)
-    if (map.distance(segmentPoint(q, k / 6.0)) < clearance) return false;
-  return true;
-}
-
-namespace {
 // The footprint of a segment's convex hull: its four control points' hull in
 // the plane, without allocating (the search asks for it at every expansion).
 struct SegmentFootprint {
@@ -41,6 +28,17 @@ struct SegmentFootprint {
 };
 constexpr double kMinGap = 1e-9;  ///< apart by less is touching
 }  // namespace
+
+bool segmentClearOfMap(const Eigen::Vector3d* q, const geometry::DistanceMap& map,
+                       double clearance) {
+  const Eigen::Vector3d c = 0.25 * (q[0] + q[1] + q[2] + q[3]);
+  double r = 0.0;
+  for (int i = 0; i < 4; ++i) r = std::max(r, (q[i] - c).norm());
+  if (map.distance(c) >= r + clearance) return true;  // the whole hull is clear
+  for (int k = 0; k <= 6; ++k)
+    if (map.distance(segmentPoint(q, k / 6.0)) < clearance) return false;
+  return true;
+}
 
 std::optional<SeparatingPlane> separateFromObstacle(const Eigen::Vector3d* q,
                                                     const perception::PredictedHull& hull) {
