@@ -87,6 +87,30 @@ std::vector<std::string> numbersToDigits(const std::vector<std::string>& in) {
       i += 2;
       continue;
     }
+    // "another meter": one more; "another 2 meters", "2 more meters": the number.
+    if (w == "another" && i + 1 < in.size()) {
+      if (units.count(in[i + 1]) && in[i + 1].size() > 2) {
+        out.push_back("1");
+        ++i;
+        continue;
+      }
+      if (numberOf(in[i + 1]) || isNumberWord(lx, in[i + 1])) {
+        ++i;
+        continue;
+      }
+    }
+    if (w == "more" && !out.empty() && numberOf(out.back()) && i + 1 < in.size() &&
+        units.count(in[i + 1])) {
+      ++i;
+      continue;
+    }
+    // "a few seconds": three; a few metres is not a distance to fly.
+    if (w == "few" && !out.empty() && out.back() == "a" && i + 1 < in.size() &&
+        units.count(in[i + 1]) && units.at(in[i + 1]).base == "s") {
+      out.back() = "3";
+      ++i;
+      continue;
+    }
     // "a meter", "a minute": one of it ("a m" and "a s" are not units).
     if ((w == "a" || w == "an") && i + 1 < in.size() && units.count(in[i + 1]) &&
         in[i + 1].size() > 2) {
@@ -434,9 +458,39 @@ struct Builder {
       add({{"skill", "return_home"}});
       return true;
     }
+    if (viaPhrase(phrase)) return true;
     json step = {{"skill", "goto"}};
     if (!target(phrase, step)) return false;
     add(step);
+    return true;
+  }
+
+  /// "through the opening to the far end", "to the far end via the door": a
+  /// place on the way, then the goal, when both are places of this world.
+  bool viaPhrase(const std::string& phrase) {
+    static const std::set<std::string> via = {"through", "via"};
+    static const std::set<std::string> to = {"to", "towards", "toward", "into", "onto"};
+    const std::vector<std::string> w = wordsOf(phrase);
+    std::string first, then;
+    if (!w.empty() && via.count(w[0])) {
+      const auto k =
+          std::find_if(w.begin() + 1, w.end(), [&](const auto& x) { return to.count(x); });
+      if (k == w.end()) return false;
+      first = join({w.begin() + 1, k});
+      then = join({k + 1, w.end()});
+    } else {
+      const auto k = std::find_if(w.begin(), w.end(), [&](const auto& x) { return via.count(x); });
+      if (k == w.begin() || k == w.end()) return false;
+      then = join({w.begin(), k});
+      first = join({k + 1, w.end()});
+    }
+    std::string said;
+    bool tie_a = false, tie_b = false;
+    const Landmark* a = place(first, &said, &tie_a);
+    const Landmark* b = place(then, &said, &tie_b);
+    if (!a || !b || tie_a || tie_b || a == b) return false;
+    add({{"skill", "goto"}, {"landmark", a->name}});
+    add({{"skill", "goto"}, {"landmark", b->name}});
     return true;
   }
 
@@ -774,7 +828,8 @@ bool Builder::clause(Tokens c, int& repeat) {
     return true;
   }
   if (is("@turn around") || is("@turn %back") || is("@turn around|%back N deg") ||
-      is("do a u-turn|uturn") || is("about face|about-face") || is("@turn the other way")) {
+      is("do a u-turn|uturn") || is("about face|about-face") || is("@turn the other way") ||
+      is("face|look %back")) {
     add({{"skill", "turn"}, {"yaw_deg", 180.0}});
     return true;
   }
@@ -1033,6 +1088,13 @@ std::string normalizeRequest(std::string_view text) {
   t = replaceAll(t, sentence_end, " , ");
   t = replaceAll(t, unit_suffix, "$1 $2");
   std::vector<std::string> words = normalizeUnits(numbersToDigits(split(t)));
+  // "your current altitude", "the present position": the only one there is.
+  for (std::size_t i = 1; i < words.size(); ++i) {
+    const std::string& prev = words[i - 1];
+    if ((words[i] == "current" || words[i] == "present") &&
+        (prev == "your" || prev == "the" || prev == "my" || prev == "its"))
+      words.erase(words.begin() + static_cast<long>(i--));
+  }
   t = join(words);
   // "x=3, y=1": one point, not two clauses.
   t = replaceAll(t, point_pair, "$1 $2 $3 $4");

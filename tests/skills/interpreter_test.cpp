@@ -115,6 +115,17 @@ const Phrasing kTable[] = {
      "duration_s=10.0 "
      "| "
      "return_home"},
+    // "another", "N more", "a few seconds", a place on the way.
+    {true, "go up another 50 cm", "move direction=up distance_m=0.5"},
+    {true, "go forward 2 more meters", "move direction=forward distance_m=2.0 heading_deg=0.0"},
+    {true, "wait a few seconds", "hover duration_s=3.0"},
+    {true, "go forward a few meters", ""},  // how far is a few? asked, not guessed
+    {true, "fly to the end of the corridor via the middle",
+     "goto landmark=middle_of_corridor | goto landmark=end_of_corridor"},
+    {true, "fly through the middle to the start",
+     "goto landmark=middle_of_corridor | goto landmark=start"},
+    {true, "fly through the door to the end", ""},  // no door here: refused, not half flown
+    {true, "look the other way", "turn yaw_deg=180.0"},
     // Stop requests: no script, the caller stops the mission.
     {true, "stop", "STOP"},
     {true, "cancel the mission", "STOP"},
