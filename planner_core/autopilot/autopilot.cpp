@@ -78,6 +78,34 @@ void Autopilot::setGoal(const Eigen::Vector3d& goal_m, double /*t_s*/, double ma
   speed_limit_mps_ = std::max(0.0, max_speed_mps);
   mode_ = Mode::kFlying;
   last_plan_t_ = -1e9;  // plan at the next step
+  turn_pending_ = params_.turn_first && !params_.static_baseline;
+  turning_since_s_ = -1.0;
+}
+
+bool Autopilot::turningFirst(double t, const VehicleState& state) {
+  if (!goal_ || (!turn_pending_ && turning_since_s_ < 0.0)) return false;
+  const Eigen::Vector2d to = (*goal_ - state.position_m).head<2>();
+  const double half = 0.5 * hfov_rad_ - params_.look_edge_rad;
+  const double want = std::atan2(to.y(), to.x());
+  const bool outside = std::abs(std::remainder(want - state.yaw_rad, 2.0 * M_PI)) > half;
+  if (turn_pending_) {
+    turn_pending_ = false;
+    // Not when a person is watched: moving out of their way comes first.
+    if (hfov_rad_ <= 0.0 || watching_ || to.norm() < params_.turn_first_min_m || !outside ||
+        state.velocity_mps.head<2>().norm() > params_.turn_first_speed_mps)
+      return false;
+    turning_since_s_ = t;
+    // Hold here (braking from what is left of the motion) while turning.
+    brake(state, t);
+    mode_ = Mode::kFlying;
+  }
+  if (!outside || t - turning_since_s_ > params_.turn_first_timeout_s) {
+    turning_since_s_ = -1.0;
+    return false;
+  }
+  yaw_ = want;
+  hold_.yaw_rad = want;
+  return true;
 }
 
 void Autopilot::setHeading(double yaw_rad) {
@@ -541,6 +569,7 @@ void Autopilot::updateHeading(double t, const VehicleState& state) {
   if (!threat && known.size() == 1 &&
       (now(*known[0]) - state.position_m.head<2>()).norm() < params_.watch_distance_m)
     threat = known[0];
+  watching_ = threat != nullptr;
 
   Eigen::Vector2d dir = state.velocity_mps.head<2>();
   if (!trajectory_.empty()) dir = trajectory_.velocity(t + 0.3).head<2>();
@@ -736,7 +765,8 @@ std::vector<Event> Autopilot::step(const sensor::RgbdFrame& frame, const Vehicle
     e.speed_mps = tr->kf.velocity().norm();
     events.push_back(e);
   }
-  if (!goal_ || mode_ == Mode::kIdle || mode_ == Mode::kArrived) {
+  const bool turning = turningFirst(t, state);
+  if (!goal_ || mode_ == Mode::kIdle || mode_ == Mode::kArrived || turning) {
     // Holding still, a person walking into the vehicle is avoided all the same:
     // when their prediction comes near where it holds, it moves out of the way.
     const Eigen::Vector3d here = reference(t).position_m;
@@ -755,6 +785,10 @@ std::vector<Event> Autopilot::step(const sensor::RgbdFrame& frame, const Vehicle
             {EventType::kEvading, t, hit, trajectory_.position(trajectory_.endTime())});
     }
     if (!goal_ || mode_ == Mode::kIdle) return events;
+    if (turning) {
+      last_plan_t_ = -1e9;  // plan as soon as the turn is done
+      return events;
+    }
   }
 
   if ((state.position_m - *goal_).norm() <= params_.goal_tolerance_m &&

@@ -88,7 +88,17 @@ struct AutopilotParams {
   double look_latency_s = 0.2;
   double look_margin_m = 0.5;
   double look_edge_rad = 0.17;
-  int look_recent_frames = 150;    ///< "seen free" means within this many frames (5 s at 30 Hz)
+  int look_recent_frames = 150;  ///< "seen free" means within this many frames (5 s at 30 Hz)
+  /// Turn before going: from a hover, toward a goal outside the field of view
+  /// (look_edge_rad inside its edge), the vehicle holds where it is and turns
+  /// to it first (the camera only sees ahead: backing into space seen seconds
+  /// ago meets whoever walked in since). Not while a person is watched (moving
+  /// out of their way comes first), not for goals nearer than
+  /// turn_first_min_m, and for turn_first_timeout_s at most.
+  bool turn_first = true;
+  double turn_first_min_m = 0.5;
+  double turn_first_speed_mps = 0.5;  ///< "from a hover": slower than this
+  double turn_first_timeout_s = 3.0;
   bool evade_when_holding = true;  ///< hovering, move out of the way of a person coming
   /// A person near ahead walking away may turn round at any moment (the ends
   /// of a corridor, a group that changes its mind): within reversal_range_m,
@@ -236,6 +246,8 @@ class Autopilot {
                         const std::vector<planning::MovingObstacle>& prisms,
                         const std::vector<planning::MovingObstacle>& smaller);
   void updateHeading(double t, const VehicleState& state);
+  /// Whether the vehicle holds and turns to a new goal before going (turn_first).
+  bool turningFirst(double t, const VehicleState& state);
   /// Path length ahead (along the trajectory) the camera has seen free.
   double seenFreeAhead(double t, const VehicleState& state,
                        Eigen::Vector3d* first_unseen = nullptr) const;
@@ -271,6 +283,10 @@ class Autopilot {
   std::string refusal_;
   bool tight_ = false;      ///< planning a last-resort dodge (evade)
   bool reflexing_ = false;  ///< flying a reflex primitive
+  /// Turning to a new goal before going (turn_first): since when, or < 0.
+  double turning_since_s_ = -1.0;
+  bool turn_pending_ = false;  ///< a new goal: see at the next step whether to turn first
+  bool watching_ = false;      ///< the heading watches a person (updateHeading)
 };
 
 }  // namespace sf::autopilot

@@ -116,6 +116,37 @@ TEST(Autopilot, APillarTakenForAPersonStaysInTheMapAndIsNotHit) {
   EXPECT_GE(pillar_occupied, frames_near - 5) << "the claim did not erase the pillar";
 }
 
+TEST(Autopilot, TurnsToAGoalBehindItBeforeGoing) {
+  // The corridor without its walker, the UAV hovering at x = 8 looking down
+  // the corridor, the goal 5 m behind it: it turns to the goal where it is,
+  // then goes. Without the turn it backs away at once, into space the camera
+  // is not looking at.
+  sim::Scenario s = load("corridor.json");
+  s.people.clear();
+  s.start.position_m = Eigen::Vector3d(8.0, 0.0, 1.2);
+  s.start.yaw_rad = 0.0;
+  const double half_fov = 0.5 * geometry::deg2rad(s.camera.hfov_deg);
+  auto backedBlind = [&](bool turn_first) {
+    FlightOptions o;
+    o.goal = Eigen::Vector3d(3.0, 0.0, 1.2);
+    o.autopilot.turn_first = turn_first;
+    double moved_unseen = 0.0;
+    const FlightResult r =
+        fly(s, o, [&](const sim::World& w, const autopilot::Autopilot&, const auto&) {
+          const Eigen::Vector2d to = o.goal->head<2>() - w.uav().position_m.head<2>();
+          const double off = std::remainder(std::atan2(to.y(), to.x()) - w.uav().yaw_rad, 2 * M_PI);
+          if (std::abs(off) > half_fov)
+            moved_unseen = std::max(moved_unseen, (w.uav().position_m - s.start.position_m).norm());
+        });
+    EXPECT_TRUE(r.reached) << turn_first;
+    EXPECT_FALSE(r.collision) << turn_first;
+    return moved_unseen;
+  };
+  EXPECT_LT(backedBlind(true), 0.3) << "moved toward the goal before the camera faced it";
+  EXPECT_GT(backedBlind(false), 0.5) << "without the turn it backs away unseeing, or the test "
+                                        "shows nothing";
+}
+
 TEST(Autopilot, KeepsTheWayAheadInViewWhenItCannotStopInWhatItHasSeen) {
   // The corridor, the UAV at x = 4 looking back at a person standing at x = 2
   // (the one person known, whom the heading watches while near), the goal

@@ -395,8 +395,12 @@ TEST(Failsafe, BatteryCriticalLandsBesideTheWayAWalkerWalks) {
   ASSERT_NE(crit, nullptr) << r.said();
   EXPECT_TRUE(exec.landed()) << r.said();
   EXPECT_FALSE(flight.collided()) << r.said();
+  // Beside the way: a walker passing on their line (y = 0) would keep the
+  // missions' clearance goal, 0.3 m surface to surface, from the vehicle.
   const Eigen::Vector3d p = flight.world().uav().position_m;
-  EXPECT_GE(std::abs(p.y()), 0.8) << p.transpose() << "\n" << r.said();
+  const double beside =
+      0.5 * flight.world().personPath(0).at(0.0).body.width_m + corridor.vehicle.radius_m + 0.3;
+  EXPECT_GE(std::abs(p.y()), beside) << p.transpose() << "\n" << r.said();
 }
 
 TEST(Failsafe, AGustThroughTheCeilingStopsTheMissionAndHoldsBelowTheLimit) {
