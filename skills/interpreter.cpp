@@ -94,7 +94,9 @@ std::vector<std::string> numbersToDigits(const std::vector<std::string>& in) {
         ++i;
         continue;
       }
-      if (numberOf(in[i + 1]) || isNumberWord(lx, in[i + 1])) {
+      if (numberOf(in[i + 1]) || isNumberWord(lx, in[i + 1]) || in[i + 1] == "half" ||
+          (i + 2 < in.size() && (in[i + 1] == "a" || in[i + 1] == "an") &&
+           (in[i + 2] == "half" || in[i + 2] == "couple"))) {
         ++i;
         continue;
       }
@@ -963,6 +965,8 @@ bool Builder::clause(Tokens c, int& repeat) {
   if (is("@go|@back_verb [to|towards|toward|into|onto] +")) {
     return gotoPhrase(m.back());
   }
+  // "go down the hall to the wall", "fly up the corridor": along, not a height.
+  if (is("@descend|@ascend the|this|that +")) return gotoPhrase(m.back());
   // No verb but a place, after a motion: "then the end of the corridor".
   problem = "I didn't understand \"" + clause_said + "\".";
   return false;
