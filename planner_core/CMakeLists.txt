@@ -49,6 +49,7 @@ add_library(sf_planning
   planning/planner.cpp
   planning/global_route.cpp
   planning/phantom_field.cpp
+  planning/unseen_reach.cpp
   planning/dodge.cpp)
 target_link_libraries(sf_planning
   PUBLIC sf_perception sf_geometry

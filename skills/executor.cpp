@@ -111,7 +111,7 @@ VehicleSnapshot MissionExecutor::snapshot() const {
   v.flying = !landed_;
   v.position_m = s.position_m;
   if (landed_) v.position_m.z() = 0.0;
-  v.yaw_rad = s.yaw_rad;
+  v.yaw_rad = landed_ ? s.yaw_rad : vehicle_.facingYaw();
   v.home_m = home_;
   v.battery_pct = vehicle_.battery().percent;
   return v;
@@ -300,7 +300,7 @@ void MissionExecutor::hoverHere() {
     vehicle_.setManualReference(autopilot::Reference{hold_point_, {0, 0, 0}, {0, 0, 0}, s.yaw_rad});
     return;
   }
-  vehicle_.setHeading(s.yaw_rad);
+  vehicle_.setHeading(vehicle_.facingYaw());
   vehicle_.hold(s);
   vehicle_.setManualReference(std::nullopt);
   vehicle_.setYawOverride(std::nullopt);
@@ -327,6 +327,9 @@ bool MissionExecutor::updateClimb() {
     climb_z_ += dz > 0 ? step : -step;
     vz = dz > 0 ? params_.climb_speed_mps : -params_.climb_speed_mps;
   }
+  // Straight up or down; the heading is the autopilot's (watching a person,
+  // or looking around for whoever could be coming).
+  yaw_ = vehicle_.reference().yaw_rad;
   vehicle_.setManualReference(autopilot::Reference{
       Eigen::Vector3d(hold_point_.x(), hold_point_.y(), climb_z_), {0, 0, vz}, {0, 0, 0}, yaw_});
   const auto s = vehicle_.state();
@@ -445,10 +448,13 @@ bool MissionExecutor::lookBeforeLanding() {
   const auto s = vehicle_.state();
   const GroundParams& g = params_.ground;
   if (landing_.looked) {
-    if (t >= landing_.look_until_s) return false;
+    if (landing_.look_until_s < 0.0) return false;
     const double err = std::remainder(s.yaw_rad - landing_.look_yaw_rad, 2 * std::numbers::pi);
-    if (std::abs(err) > 10.0 * kDeg) return true;
-    landing_.look_until_s = t;  // facing them
+    if (std::abs(err) > 10.0 * kDeg && t < landing_.look_until_s) return true;
+    // Facing them, or out of time: the autopilot's heading again.
+    landing_.look_until_s = -1.0;
+    vehicle_.setHeading(landing_.look_yaw_rad);
+    vehicle_.setYawOverride(std::nullopt);
     return false;
   }
   landing_.looked = true;
@@ -469,7 +475,7 @@ bool MissionExecutor::lookBeforeLanding() {
   if (std::abs(std::remainder(yaw - s.yaw_rad, 2 * std::numbers::pi)) < half_view) return false;
   landing_.look_yaw_rad = yaw;
   landing_.look_until_s = t + g.look_max_s;
-  vehicle_.setHeading(yaw);
+  vehicle_.setYawOverride(yaw);
   emit("landing_looking", "Before landing, looking toward where a person I saw would be now (" +
                               f1(nearest->x()) + ", " + f1(nearest->y()) + ").");
   return true;
@@ -634,11 +640,12 @@ void MissionExecutor::startInPlace(const Step& st) {
   const json& a = st.args;
   const auto s = vehicle_.state();
   if (st.skill == "turn") {
-    const double delta = a.contains("yaw_deg")
-                             ? a["yaw_deg"].get<double>() * kDeg
-                             : std::remainder(a["heading_deg"].get<double>() * kDeg - s.yaw_rad,
-                                              2 * std::numbers::pi);
-    startYaw(delta);
+    // From the heading it faces (not a glance while looking round).
+    const double from = vehicle_.facingYaw();
+    const double end = a.contains("yaw_deg") ? from + a["yaw_deg"].get<double>() * kDeg
+                                             : a["heading_deg"].get<double>() * kDeg;
+    startYaw(a.contains("yaw_deg") ? end - s.yaw_rad
+                                   : std::remainder(end - s.yaw_rad, 2 * std::numbers::pi));
   } else if (st.skill == "hover") {
     hoverHere();
     wait_until_s_ = vehicle_.time() + a["duration_s"].get<double>();

@@ -46,6 +46,7 @@ safeflight_test(planning_tests
   planning/autopilot_test.cpp
   planning/global_route_test.cpp
   planning/phantom_field_test.cpp
+  planning/unseen_reach_test.cpp
   planning/dodge_test.cpp)
 target_link_libraries(planning_tests PRIVATE sf_planning sf_bench)
 

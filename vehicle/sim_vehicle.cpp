@@ -138,6 +138,13 @@ void SimVehicle::setHeading(double yaw_rad) {
   pilot_->setHeading(yaw_rad);
 }
 
+double SimVehicle::facingYaw() const {
+  if (yaw_override_) return *yaw_override_;
+  // On the ground, or climbing with the autopilot not looking round, the yaw.
+  if (!armed_ || !pilot_->params().look_around) return state_.yaw_rad;
+  return pilot_->facingYaw();
+}
+
 void SimVehicle::setManualReference(const std::optional<autopilot::Reference>& ref) {
   manual_ = ref;
   pilot_->setEvasionEnabled(!ref);

@@ -69,6 +69,7 @@ class SimVehicle final : public Vehicle {
   void setHeading(double yaw_rad) override;
   void setManualReference(const std::optional<autopilot::Reference>& ref) override;
   void setYawOverride(const std::optional<double>& yaw_rad) override { yaw_override_ = yaw_rad; }
+  double facingYaw() const override;
   void setArmed(bool armed) override { armed_ = armed; }
   autopilot::Mode mode() const override { return pilot_->mode(); }
   autopilot::Reference reference() const override { return pilot_->reference(time()); }

@@ -65,6 +65,9 @@ class Vehicle {
   // --- what it knows of itself ---
   /// The vehicle's own state estimate (never ground truth).
   virtual autopilot::VehicleState state() const = 0;
+  /// The heading it faces as its autopilot means it, without the glances of
+  /// looking around in place (what "forward" and "turn right" start from).
+  virtual double facingYaw() const { return state().yaw_rad; }
   /// When the last depth frame reached the autopilot (a dropout stops it).
   virtual double lastFrameTime() const = 0;
   /// Distance flown since start, by odometry.

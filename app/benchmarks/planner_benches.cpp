@@ -412,7 +412,7 @@ int cycleBench(const Args& args) {
   const auto seed0 = static_cast<std::uint64_t>(p.getInt("seed"));
   const sim::Scenario scene = sim::loadScenario(paths::resolve(p.get("scenario")));
   struct Timings {
-    std::vector<double> perception, planning, per_frame;
+    std::vector<double> perception, planning, per_frame, look_around;
   };
   Timings with_sim, with_udepth;
   const auto wall0 = Clock::now();
@@ -431,7 +431,9 @@ int cycleBench(const Args& args) {
               [&](const sim::World&, const autopilot::Autopilot& a,
                   const std::vector<autopilot::Event>&) {
                 const auto& t = a.lastTimings();
-                tm.per_frame.push_back(t.perception_ms + (t.planned ? t.planning_ms : 0.0));
+                tm.per_frame.push_back(t.perception_ms + (t.planned ? t.planning_ms : 0.0) +
+                                       t.reach_ms);
+                if (t.reach_ms > 0.0) tm.look_around.push_back(t.reach_ms);
               });
       sim_s += r.sim_s;
       tm.perception.insert(tm.perception.end(), r.perception_ms.begin(), r.perception_ms.end());
@@ -457,10 +459,11 @@ int cycleBench(const Args& args) {
        {std::pair<const char*, const std::vector<double>*>{
             "SimDetector: perception (ms/frame, no det.)", &with_sim.perception},
         {"SimDetector: planning (ms/cycle)", &with_sim.planning},
-        {"SimDetector: both, per frame (ms)", &with_sim.per_frame},
+        {"SimDetector: look around (ms/update)", &with_sim.look_around},
+        {"SimDetector: all, per frame (ms)", &with_sim.per_frame},
         {"UDepthDetector: perception (ms/frame)", &with_udepth.perception},
         {"UDepthDetector: planning (ms/cycle)", &with_udepth.planning},
-        {"UDepthDetector: both, per frame (ms)", &with_udepth.per_frame}})
+        {"UDepthDetector: all, per frame (ms)", &with_udepth.per_frame}})
     std::fprintf(stderr, "%-44s %8.2f %8.2f %8.2f %8.2f %8zu\n", name, quantile(*v, 0.5),
                  quantile(*v, 0.9), quantile(*v, 0.99), quantile(*v, 1.0), v->size());
   std::fprintf(
@@ -476,6 +479,7 @@ int cycleBench(const Args& args) {
     auto block = [&](const Timings& t) {
       return nlohmann::json{{"perception_ms", summary(t.perception)},
                             {"planning_ms", summary(t.planning)},
+                            {"look_around_ms", summary(t.look_around)},
                             {"per_frame_ms", summary(t.per_frame)},
                             {"frame_budget_ratio", ratio(t)}};
     };

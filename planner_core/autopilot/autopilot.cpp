@@ -69,6 +69,7 @@ Autopilot::Autopilot(const AutopilotParams& params, std::unique_ptr<perception::
   planning::PhantomParams pp = params_.phantom;
   if (params_.static_baseline) pp.enabled = false;
   phantoms_ = planning::PhantomField(pp);
+  reach_ = planning::UnseenReach(params_.unseen_reach);
 }
 
 void Autopilot::setGoal(const Eigen::Vector3d& goal_m, double /*t_s*/, double max_speed_mps) {
@@ -103,13 +104,13 @@ bool Autopilot::turningFirst(double t, const VehicleState& state) {
     turning_since_s_ = -1.0;
     return false;
   }
-  yaw_ = want;
+  yaw_ = facing_yaw_ = want;
   hold_.yaw_rad = want;
   return true;
 }
 
 void Autopilot::setHeading(double yaw_rad) {
-  yaw_ = yaw_rad;
+  yaw_ = facing_yaw_ = yaw_rad;
   hold_.yaw_rad = yaw_rad;
 }
 
@@ -134,7 +135,12 @@ void Autopilot::brake(const VehicleState& state, double /*t_now*/) {
 }
 
 Reference Autopilot::reference(double t) const {
-  if (trajectory_.empty()) return hold_;
+  if (trajectory_.empty()) {
+    // Holding, the heading still looks round (and watches) when it may.
+    Reference r = hold_;
+    if (params_.look_around && !params_.static_baseline) r.yaw_rad = yaw_;
+    return r;
+  }
   Reference r;
   r.position_m = trajectory_.position(t);
   r.velocity_mps = t <= trajectory_.endTime() ? trajectory_.velocity(t) : Eigen::Vector3d::Zero();
@@ -332,11 +338,7 @@ void Autopilot::updateRoute(const VehicleState& state) {
   timings_.route_ms = msSince(t0);
 }
 
-void Autopilot::updatePhantoms(double t, const VehicleState& state) {
-  if (!phantoms_.params().enabled || frames_ % params_.phantom_every_n_frames != 0) return;
-  const auto t0 = Clock::now();
-  // Tracked people are covered by their predictions: their cells are not
-  // possible unseen people.
+std::vector<geometry::Aabb> Autopilot::trackedFootprints(double t) const {
   std::vector<geometry::Aabb> tracked;
   for (const perception::Track* tr : perception_.dynamicTracks()) {
     const Eigen::Vector2d c = tr->positionAt(t);
@@ -344,6 +346,23 @@ void Autopilot::updatePhantoms(double t, const VehicleState& state) {
     tracked.push_back({Eigen::Vector3d(c.x() - r, c.y() - r, 0.0),
                        Eigen::Vector3d(c.x() + r, c.y() + r, tr->height_m)});
   }
+  return tracked;
+}
+
+void Autopilot::updateReach(double t, const VehicleState& state) {
+  const int every = std::max(1, params_.look_around_every_n_frames);
+  if (!params_.look_around || params_.static_baseline || frames_ % every != 0) return;
+  const auto t0 = Clock::now();
+  reach_.update(perception_.localMap(), every, t, trackedFootprints(t), state.position_m.head<2>());
+  timings_.reach_ms = msSince(t0);
+}
+
+void Autopilot::updatePhantoms(double t, const VehicleState& state) {
+  if (!phantoms_.params().enabled || frames_ % params_.phantom_every_n_frames != 0) return;
+  const auto t0 = Clock::now();
+  // Tracked people are covered by their predictions: their cells are not
+  // possible unseen people.
+  const std::vector<geometry::Aabb> tracked = trackedFootprints(t);
   // The direction of travel: the trajectory's, else toward the goal, else
   // none (every possible person counts).
   Eigen::Vector2d dir = Eigen::Vector2d::Zero();
@@ -535,6 +554,16 @@ double Autopilot::seenFreeAhead(double t, const VehicleState& state,
 }
 
 void Autopilot::updateHeading(double t, const VehicleState& state) {
+  // What the camera looks at now (the look sectors' record).
+  if (params_.look_sectors > 0 && hfov_rad_ > 0.0) {
+    looked_s_.resize(static_cast<std::size_t>(params_.look_sectors), -1.0);
+    for (int k = 0; k < params_.look_sectors; ++k) {
+      const double bearing = 2.0 * M_PI * k / params_.look_sectors;
+      if (std::abs(std::remainder(bearing - state.yaw_rad, 2.0 * M_PI)) <
+          0.5 * hfov_rad_ - params_.look_edge_rad)
+        looked_s_[static_cast<std::size_t>(k)] = t;
+    }
+  }
   // Look where the danger is (perception-aware heading, after PANTHER): at the
   // tracked person whose predicted path comes closest to the UAV's over the
   // next seconds, when that is close; otherwise where the UAV flies.
@@ -576,7 +605,26 @@ void Autopilot::updateHeading(double t, const VehicleState& state) {
   const bool travelling = dir.norm() > 0.3;
   const double travel_yaw = travelling ? std::atan2(dir.y(), dir.x()) : yaw_;
   if (!threat) {
-    yaw_ = travel_yaw;
+    yaw_ = facing_yaw_ = travelling ? travel_yaw : facing_yaw_;
+    // In place, with nobody to watch: toward where someone could be coming from.
+    if (!travelling && params_.look_around && !reach_.empty() &&
+        looked_s_.size() == static_cast<std::size_t>(params_.look_sectors)) {
+      double best = 0.0;
+      for (int k = 0; k < params_.look_sectors; ++k) {
+        const double bearing = 2.0 * M_PI * k / params_.look_sectors;
+        const double open =
+            reach_.openDistance(state.position_m.head<2>(), bearing, params_.look_open_m);
+        if (open < params_.look_min_open_m) continue;
+        const double age = looked_s_[static_cast<std::size_t>(k)] < 0.0
+                               ? 1e3
+                               : t - looked_s_[static_cast<std::size_t>(k)];
+        const double score = std::min(age, 1e3) * open / params_.look_open_m;
+        if (age > params_.look_around_age_s && score > best) {
+          best = score;
+          yaw_ = bearing;
+        }
+      }
+    }
     return;
   }
   const Eigen::Vector2d to = now(*threat) - state.position_m.head<2>();
@@ -602,7 +650,7 @@ void Autopilot::updateHeading(double t, const VehicleState& state) {
       want = keep + std::clamp(off, -half, half);
     }
   }
-  yaw_ = want;
+  yaw_ = facing_yaw_ = want;
 }
 
 Eigen::Vector2d Autopilot::expectedPosition(const perception::Track& tr, double t) const {
@@ -753,6 +801,7 @@ std::vector<Event> Autopilot::step(const sensor::RgbdFrame& frame, const Vehicle
   last_frame_t_ = t;
   updateRoute(state);
   updatePhantoms(t, state);
+  updateReach(t, state);
   ++frames_;
   if (frame.intrinsics.fx > 0)
     hfov_rad_ = 2.0 * std::atan(0.5 * frame.intrinsics.width / frame.intrinsics.fx);

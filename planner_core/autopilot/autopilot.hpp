@@ -12,6 +12,7 @@
 #include "planner_core/planning/global_route.hpp"
 #include "planner_core/planning/phantom_field.hpp"
 #include "planner_core/planning/planner.hpp"
+#include "planner_core/planning/unseen_reach.hpp"
 
 #include <Eigen/Core>
 
@@ -144,6 +145,24 @@ struct AutopilotParams {
   bool verify_way_out = true;
   double commit_s = 0.2;
   double min_phantom_speed_mps = 0.3;  ///< the speed limit from possible people never below this
+  /// Looking around in place: hovering, turning to go, or going up or down
+  /// (not travelling) with nobody to watch, the heading turns toward the
+  /// direction (of look_sectors) it has looked at least lately, weighting
+  /// each by how far it is open (walls from the grid of
+  /// planning/unseen_reach.hpp; up to look_open_m), when that was more than
+  /// look_around_age_s ago. An 87 degree camera sees a quarter of the way
+  /// round; a walker does not see a drone. Off by default: measured on
+  /// `bench missions` it is not yet a clear gain (docs/planner.md, "Looking
+  /// round in place").
+  bool look_around = false;
+  planning::UnseenReachParams unseen_reach;
+  int look_sectors = 16;
+  double look_open_m = 6.0;
+  double look_min_open_m = 1.0;  ///< a wall nearer than this: nobody comes from there
+  double look_around_age_s = 1.5;
+  /// 7.5 Hz at 30 frames/s: 1.5 m/s x 0.133 s is the grid's 0.2 m, a step
+  /// each update (the set grows no faster than the walker's speed).
+  int look_around_every_n_frames = 4;
 };
 
 struct CycleTimings {
@@ -152,6 +171,7 @@ struct CycleTimings {
   bool planned = false;
   double route_ms = 0.0;    ///< route grid update and search, when they ran this step
   double phantom_ms = 0.0;  ///< possible unseen people, when recomputed this step
+  double reach_ms = 0.0;    ///< where a person could be by now (look_around), when updated
 };
 
 class Autopilot {
@@ -183,6 +203,10 @@ class Autopilot {
   const CycleTimings& lastTimings() const { return timings_; }
   std::optional<Eigen::Vector3d> goal() const { return goal_; }
   const AutopilotParams& params() const { return params_; }
+  /// The heading the vehicle faces as the autopilot means it: where it flies,
+  /// watches or was turned to, without the glances of looking around (what
+  /// "forward" means to a user).
+  double facingYaw() const { return facing_yaw_; }
   /// The moving obstacles handed to the last plan (for drawing).
   const std::vector<planning::MovingObstacle>& lastObstacles() const { return obstacles_; }
   /// The route to the goal the local goals are taken from (empty: none; the
@@ -190,6 +214,8 @@ class Autopilot {
   const planning::Route& route() const { return route_; }
   /// Possible unseen people (empty when off).
   const planning::PhantomField& phantoms() const { return phantoms_; }
+  /// Where a person could be by now (empty when look_around is off).
+  const planning::UnseenReach& unseenReach() const { return reach_; }
   /// Why a new trajectory was refused in the last step (empty: none was).
   const std::string& lastRefusal() const { return refusal_; }
   /// Whether following `traj` from t for commit_s, then braking in a straight
@@ -228,6 +254,9 @@ class Autopilot {
   Eigen::Vector3d localGoal(const Eigen::Vector3d& from) const;
   void updateRoute(const VehicleState& state);
   void updatePhantoms(double t, const VehicleState& state);
+  void updateReach(double t, const VehicleState& state);
+  /// The tracked people's footprints now (their cells are no unseen person).
+  std::vector<geometry::Aabb> trackedFootprints(double t) const;
   bool verifying() const { return params_.verify_way_out && !params_.static_baseline; }
   /// The reversal hypothesis for `t` seen from `from` (params.reversal_*): the
   /// track walking back from where it was last measured (`at_s`: when it is
@@ -269,7 +298,8 @@ class Autopilot {
   double last_plan_t_ = -1e9;
   double speed_limit_mps_ = 0.0;  ///< 0: the vehicle's limit
   double yaw_ = 0.0;
-  double hfov_rad_ = 0.0;  ///< the camera's, from the frames
+  double facing_yaw_ = 0.0;  ///< yaw_ without looking around (facingYaw)
+  double hfov_rad_ = 0.0;    ///< the camera's, from the frames
   std::set<int> announced_tracks_;
   CycleTimings timings_;
   planning::RouteGrid route_grid_;
@@ -277,6 +307,8 @@ class Autopilot {
   long frames_ = 0;
   bool route_stale_ = true;  ///< a new goal: search at the next step
   planning::PhantomField phantoms_;
+  planning::UnseenReach reach_;
+  std::vector<double> looked_s_;  ///< per look sector, when it was last in view (-1: never)
   std::vector<perception::LocalMap::ColumnSummary> columns_;  ///< scratch
   double frame_rate_hz_ = 30.0;
   double last_frame_t_ = -1.0;

@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 namespace sf::skills {
@@ -157,6 +158,42 @@ TEST(Executor, ALandedVehicleDoesNotEvade) {
   EXPECT_EQ(std::count(after.begin(), after.end(), "evading"), 0);
   EXPECT_LT((flight.world().uav().position_m - landed_at).norm(), 0.05);
   EXPECT_LT(flight.world().uav().position_m.z(), 0.05);
+}
+
+TEST(Executor, AHoveringVehicleLooksAroundAndGetsOutOfTheWayOfAWalkerFromBehind) {
+  // Hovering in the corridor at x = 6 facing west, the walker of
+  // corridor.json coming from x = 12 behind it at 1 m/s: in place, the
+  // heading looks round for whoever could be coming, sees them and the
+  // vehicle moves out of their way. Without looking round the camera never
+  // turns and they walk into it.
+  const sim::Scenario s = corridor();
+  auto hover = [&](bool look_around) {
+    vehicle::SimVehicleOptions o;
+    o.start_landed = false;
+    o.start_position_m = Eigen::Vector3d(6.0, 0.0, 1.2);
+    o.start_yaw_rad = M_PI;
+    o.autopilot.look_around = look_around;
+    vehicle::SimVehicle flight(s, o);
+    MissionExecutor exec(flight);
+    const auto steps = stepsOf(json::parse(R"({"version": 1, "steps": [
+        {"skill": "hover", "duration_s": 12}]})"),
+                               exec.world(), exec.snapshot());
+    EXPECT_TRUE(exec.start("m-1", steps));
+    double least = 1e9, turned = 0.0;
+    runMission(exec, flight, 14.0, [&](double) {
+      least = std::min(least, flight.world().clearance().to_people_m);
+      turned =
+          std::max(turned, std::abs(std::remainder(flight.world().uav().yaw_rad - M_PI, 2 * M_PI)));
+    });
+    EXPECT_EQ(exec.status(), MissionStatus::kSucceeded) << look_around;
+    return std::pair{least, turned};
+  };
+  const auto [with_look, turned] = hover(true);
+  EXPECT_GT(with_look, 0.3) << "surface to surface, looking round";
+  EXPECT_GT(turned, 1.0) << "the heading never turned";
+  const double without = hover(false).first;
+  EXPECT_LE(without, 0.0) << "without looking round the walker was avoided anyway: the test "
+                             "shows nothing";
 }
 
 TEST(Executor, CancelMidFlightBrakesAndHovers) {
