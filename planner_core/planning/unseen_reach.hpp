@@ -14,7 +14,7 @@
 // walked to it from somewhere still possible: a look behind rules out the space behind for as long
 // as it would take someone to come from beyond what the look reached.
 //
-// The autopilot keeps it (the page draws it) and, in place, looks round
+// The autopilot keeps it while looking round is on and, in place, looks round
 // along the directions its walls leave open (Autopilot, params.look_around).
 
 #include "planner_core/geometry/box.hpp"
