@@ -83,7 +83,14 @@ std::vector<std::string> numbersToDigits(const std::vector<std::string>& in) {
       continue;
     }
     if ((w == "a" || w == "an") && i + 1 < in.size() && in[i + 1] == "half") {
-      out.push_back("0.5");
+      // "a meter and a half", "two minutes and a half": a half more of the unit.
+      const std::size_t n = out.size();
+      if (n >= 3 && out[n - 1] == "and" && units.count(out[n - 2]) && numberOf(out[n - 3])) {
+        out[n - 3] = fmtNum(*numberOf(out[n - 3]) + 0.5);
+        out.pop_back();
+      } else {
+        out.push_back("0.5");
+      }
       i += 2;
       continue;
     }
@@ -523,8 +530,16 @@ struct Builder {
     add({{"skill", "fly_path"}, {"waypoints", wps}, {"loop", std::max(1, loops)}});
   }
 
+  /// The look round before a count or a detect, unless the step before was
+  /// one ("have a look around and count the people": one scan).
+  void scanFirst() {
+    if (!v.flying) return;
+    if (!steps.empty() && steps.back().value("skill", "") == "scan") return;
+    add({{"skill", "scan"}});
+  }
+
   void countAndReport(const std::string& where_text, const Landmark* near, bool scan_first) {
-    if (scan_first && v.flying) add({{"skill", "scan"}});
+    if (scan_first) scanFirst();
     const std::string name = counter++ == 0 ? "people" : "people" + std::to_string(counter);
     json c = {{"skill", "count"}, {"class", "person"}, {"as", name}};
     if (near) c["near"] = near->name;
@@ -747,7 +762,7 @@ bool Builder::clause(Tokens c, int& repeat) {
   }
   // Altitude: "climb to 2 m" (a take-off when landed).
   if (is("@ascend|@descend|@go to N m [up]") || is("@go|@hover at N m") ||
-      is("@go|@ascend|@descend @ascend|@descend to N m")) {
+      is("@go|@ascend|@descend @ascend|@descend to N m") || is("@go %up|%down to N m")) {
     climbTo(num(0));
     return true;
   }
@@ -818,7 +833,7 @@ bool Builder::clause(Tokens c, int& repeat) {
   }
   // Turns and headings.
   if (is("@turn %left|%right [by] [N] [deg]") || is("@turn to the %left|%right [by] [N] [deg]") ||
-      is("@turn [by] N deg [to] [the] [%left|%right]") ||
+      is("face|look %left|%right") || is("@turn [by] N deg [to] [the] [%left|%right]") ||
       is("@turn [by] N deg clockwise|counterclockwise|anticlockwise|counter-clockwise")) {
     // Captures: a direction name and/or a number, in either order.
     double d = 90.0;
@@ -942,7 +957,7 @@ bool Builder::clause(Tokens c, int& repeat) {
       return true;
     }
     if (kind == "what_see") {
-      if (v.flying && !was_past) add({{"skill", "scan"}});
+      if (!was_past) scanFirst();
       const std::string name = counter++ == 0 ? "seen" : "seen" + std::to_string(counter);
       json d = {{"skill", "detect"}, {"class", "person"}, {"as", name}};
       if (l) d["near"] = l->name;
@@ -953,7 +968,7 @@ bool Builder::clause(Tokens c, int& repeat) {
       return true;
     }
     if (kind == "anyone" && !l) {  // "is anyone there"
-      if (v.flying) add({{"skill", "scan"}});
+      scanFirst();
       add({{"skill", "detect"}, {"class", "person"}, {"as", "seen"}});
       add({{"skill", "report"}, {"text", "People seen: {seen}, at {seen.positions}."}});
       return true;
@@ -1093,8 +1108,11 @@ std::string normalizeRequest(std::string_view text) {
   t = replaceAll(t, unit_suffix, "$1 $2");
   std::vector<std::string> words = normalizeUnits(numbersToDigits(split(t)));
   // "your current altitude", "the present position": the only one there is.
+  // "put her down", "take her up": the vehicle, as "it".
+  static const std::set<std::string> handles = {"put", "set", "bring", "take", "get", "land"};
   for (std::size_t i = 1; i < words.size(); ++i) {
     const std::string& prev = words[i - 1];
+    if ((words[i] == "her" || words[i] == "him") && handles.count(prev)) words[i] = "it";
     if ((words[i] == "current" || words[i] == "present") &&
         (prev == "your" || prev == "the" || prev == "my" || prev == "its"))
       words.erase(words.begin() + static_cast<long>(i--));
