@@ -133,6 +133,7 @@ MissionOutcome runMission(const sim::Scenario& scene, const json& script,
   vo.seed = options.seed;
   vo.start_landed = true;
   vo.detector = options.detector;
+  vo.autopilot.look_around = options.look_around;
   vehicle::SimVehicle uav(scene, vo);
   skills::MissionExecutor exec(uav, options.executor);
   const auto v = skills::validateScript(script, exec.world(), exec.snapshot());

@@ -71,6 +71,8 @@ struct MissionRunOptions {
   std::uint64_t seed = 1;
   vehicle::SimDetectorKind detector = vehicle::SimDetectorKind::kSim;
   skills::ExecutorParams executor;
+  /// The autopilot turns its camera round while in place (AutopilotParams::look_around).
+  bool look_around = false;
 };
 
 /// Flies `script` (validated against the vehicle at the start) in `scene`

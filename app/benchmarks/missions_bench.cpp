@@ -73,6 +73,7 @@ int missionsBench(const Args& args) {
       .option("say", "FILE", "requests in plain English, one per line, cycled over the missions",
               "")
       .option("detector", "KIND", kDetectorHelp, "sim")
+      .flag("look-around", "turn the camera round while in place (docs/planner.md; off)")
       .flag("json", "print one JSON object on stdout");
   if (!p.parse(args, std::cout)) return 0;
   const int missions = static_cast<int>(p.getInt("missions"));
@@ -95,6 +96,7 @@ int missionsBench(const Args& args) {
                                                 : readRequests(paths::resolve(p.get("say")));
   bench::MissionRunOptions options;
   options.detector = detectorOption(p);
+  options.look_around = p.has("look-around");
 
   const auto wall0 = std::chrono::steady_clock::now();
   double sim_s = 0.0;
@@ -248,11 +250,14 @@ int missionsBench(const Args& args) {
                " count and detect said no fewer people than the camera measured for 0.5 s or\n"
                " more over their window and no more than it measured at all, measured: 150\n"
                " pixels or more of them with a depth in a frame)\n"
-               "detector: %s; sim_time / wall_time = %.1f\n",
+               "detector: %s; looking round in place: %s; sim_time / wall_time = %.1f\n",
                phases.empty() ? " none" : phases.c_str(), vehicle::to_string(options.detector),
-               sim_s / wall_s);
+               options.look_around ? "on" : "off", sim_s / wall_s);
   if (p.has("json"))
-    std::cout << nlohmann::json{{"scenes", jrows}, {"runs", runs}, {"sim_speedup", sim_s / wall_s}}
+    std::cout << nlohmann::json{{"scenes", jrows},
+                                {"runs", runs},
+                                {"look_around", options.look_around},
+                                {"sim_speedup", sim_s / wall_s}}
                      .dump(2)
               << "\n";
   return 0;
