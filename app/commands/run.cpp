@@ -49,6 +49,7 @@ int run(const Args& args) {
       .flag("vary",
             "vary the people's start phases and the UAV's start by the seed, as the benchmarks do")
       .flag("start-flying", "start hovering at the scenario's start instead of landed")
+      .flag("look-around", "turn the camera round while in place (docs/planner.md; off)")
       .flag("json", "print the events and the report as JSON lines on stdout");
   if (!p.parse(args, std::cout)) return 0;
   const bool has_script = !p.get("script").empty(), has_say = !p.get("say").empty();
@@ -60,6 +61,7 @@ int run(const Args& args) {
   vehicle::SimVehicleOptions vo;
   vo.seed = static_cast<std::uint64_t>(p.getInt("seed"));
   vo.start_landed = !p.has("start-flying");
+  vo.autopilot.look_around = p.has("look-around");
   vehicle::SimVehicle uav(scenario, vo);
   skills::ExecutorParams ep;
   if (p.has("estop-lands")) ep.estop_action = skills::EstopAction::kLand;
