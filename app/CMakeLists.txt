@@ -16,6 +16,7 @@ add_library(sf_app
   commands/serve.cpp
   commands/run.cpp
   commands/fly.cpp
+  commands/flight_log.cpp
   commands/map.cpp
   commands/eval_predictor.cpp
   commands/bench.cpp

@@ -4,6 +4,7 @@
 
 #include "app/cli.hpp"
 #include "app/commands/commands.hpp"
+#include "app/commands/flight_log.hpp"
 #include "app/detector_option.hpp"
 #include "app/paths.hpp"
 #include "bench/flight.hpp"
@@ -20,45 +21,6 @@
 namespace sf::app {
 
 using namespace sf::bench;
-
-namespace {
-
-nlohmann::json vec(const Eigen::Vector3d& v) {
-  return {v.x(), v.y(), v.z()};
-}
-nlohmann::json vec(const Eigen::Vector2d& v) {
-  return {v.x(), v.y()};
-}
-
-nlohmann::json curve(const geometry::UniformBspline& b) {
-  nlohmann::json cps = nlohmann::json::array();
-  for (const auto& q : b.controlPoints()) cps.push_back(vec(q));
-  return {
-      {"start_s", b.startTime()}, {"knot_interval_s", b.knotInterval()}, {"control_points", cps}};
-}
-
-std::string describe(const autopilot::Event& e) {
-  char buf[200];
-  switch (e.type) {
-    case autopilot::EventType::kPersonDetected:
-      std::snprintf(buf, sizeof buf, "person %d detected at (%.1f, %.1f), walking %.1f m/s",
-                    e.track_id, e.where.x(), e.where.y(), e.speed_mps);
-      break;
-    case autopilot::EventType::kCollisionPredicted:
-      std::snprintf(buf, sizeof buf, "collision predicted%s; replanning",
-                    e.track_id >= 0 ? " with a person" : "");
-      break;
-    case autopilot::EventType::kNoSafeTrajectory:
-      std::snprintf(buf, sizeof buf, "no safe trajectory: braking to a hover at (%.1f, %.1f, %.1f)",
-                    e.where.x(), e.where.y(), e.where.z());
-      break;
-    default:
-      std::snprintf(buf, sizeof buf, "%s", autopilot::to_string(e.type));
-  }
-  return buf;
-}
-
-}  // namespace
 
 int fly(const Args& args) {
   cli::ArgParser p(
@@ -103,85 +65,20 @@ int fly(const Args& args) {
   if (!p.get("record").empty()) record.emplace(p.get("record"));
   std::ostream* log_out = record ? &record->stream() : nullptr;
   if (log_out) {
-    std::ostream& log = *log_out;
-    nlohmann::json statics = nlohmann::json::array();
-    for (const auto& s : scenario.statics)
-      statics.push_back({{"name", s.name},
-                         {"kind", sim::to_string(s.cls)},
-                         {"min", vec(s.box.min)},
-                         {"max", vec(s.box.max)}});
-    log << nlohmann::json{{"format", "safeflight-flight-log/1"},
-                          {"scenario", scenario.name},
-                          {"seed", o.seed},
-                          {"planner", o.static_baseline ? "static" : "full"},
-                          {"detector", vehicle::to_string(o.detector)},
-                          {"goal", vec(o.goal.value_or(*scenario.goal_m))},
-                          {"geofence",
-                           {{"min", vec(scenario.geofence.min)},
-                            {"max", vec(scenario.geofence.max)}}},
-                          {"static", statics},
-                          {"camera",
-                           {{"hfov_deg", scenario.camera.hfov_deg},
-                            {"max_range_m", scenario.camera.max_range_m}}}}
-               .dump()
-        << "\n";
+    *log_out << flightLogHeader(scenario, o.seed, o.static_baseline ? "static" : "full",
+                                vehicle::to_string(o.detector), o.goal.value_or(*scenario.goal_m))
+                    .dump()
+             << "\n";
   }
   long frames = 0;
-  const FlightResult r =
-      fly(scenario, o,
-          [&](const sim::World& w, const autopilot::Autopilot& a,
-              const std::vector<autopilot::Event>& events) {
-            for (const auto& e : events) std::printf("[%6.2f s] %s\n", e.t_s, describe(e).c_str());
-            if (!log_out) return;
-            nlohmann::json frame;
-            frame["t"] = w.time();
-            frame["uav"] = {{"p", vec(w.uav().position_m)},
-                            {"v", vec(w.uav().velocity_mps)},
-                            {"yaw", w.uav().yaw_rad}};
-            frame["mode"] = autopilot::to_string(a.mode());
-            nlohmann::json people = nlohmann::json::array();
-            for (std::size_t i = 0; i < w.people().size(); ++i)
-              people.push_back({{"name", w.scenario().people[i].name},
-                                {"p", vec(w.people()[i].position_m)},
-                                {"v", vec(w.people()[i].velocity_mps)}});
-            frame["people"] = people;
-            nlohmann::json tracks = nlohmann::json::array();
-            for (const auto& t : a.perception().tracker().tracks())
-              tracks.push_back({{"id", t.id},
-                                {"status", perception::to_string(t.status)},
-                                {"motion", perception::to_string(t.motion)},
-                                {"p", vec(t.positionAt(w.time()))},
-                                {"v", vec(t.kf.velocity())},
-                                {"width", t.width_m},
-                                {"height", t.height_m}});
-            frame["tracks"] = tracks;
-            if (!a.trajectory().empty()) frame["trajectory"] = curve(a.trajectory());
-            if (a.lastTimings().planned && a.lastPlan().status != planning::PlanStatus::kNoPath)
-              frame["search"] = curve(a.lastPlan().search_trajectory);
-            if (!a.lastObstacles().empty())
-              frame["predictions"] = server::predictionsJson(a.lastObstacles());
-            if (a.route()) frame["route"] = server::pointsJson(a.route().points);
-            if (const auto points = a.wayOut(w.time()); !points.empty()) {
-              std::vector<Eigen::Vector3d> way_out;
-              for (const auto& q : points) way_out.push_back(q.p);
-              frame["way_out"] = server::pointsJson(way_out);
-            }
-            if (frames % 15 == 0) {  // the static map and possible unseen people twice a second
-              frame["map"] = server::occupiedCellsJson(a.perception().localMap());
-              if (!a.phantoms().empty())
-                frame["unseen"] = server::pointsJson(a.phantoms().sources());
-            }
-            ++frames;
-            if (!a.lastRefusal().empty()) frame["refusal"] = a.lastRefusal();
-            frame["clearance_m"] = w.clearance().to_people_m;
-            nlohmann::json ev = nlohmann::json::array();
-            for (const auto& e : events)
-              ev.push_back({{"type", autopilot::to_string(e.type)},
-                            {"track", e.track_id},
-                            {"text", describe(e)}});
-            frame["events"] = ev;
-            *log_out << frame.dump() << "\n";
-          });
+  const FlightResult r = fly(scenario, o,
+                             [&](const sim::World& w, const autopilot::Autopilot& a,
+                                 const std::vector<autopilot::Event>& events) {
+                               for (const auto& e : events)
+                                 std::printf("[%6.2f s] %s\n", e.t_s, describe(e).c_str());
+                               if (!log_out) return;
+                               *log_out << flightLogFrame(w, a, events, frames++).dump() << "\n";
+                             });
   char off[96];
   std::snprintf(off, sizeof off, "arrived by its estimate, %.2f m off in truth (odometry drift)",
                 r.goal_error_m);

@@ -3,8 +3,10 @@
 
 #include "app/cli.hpp"
 #include "app/commands/commands.hpp"
+#include "app/commands/flight_log.hpp"
 #include "app/paths.hpp"
 #include "bench/flight.hpp"
+#include "server/agent/atomic_file.hpp"
 #include "sim/scenario.hpp"
 #include "skills/executor.hpp"
 #include "skills/interpreter.hpp"
@@ -15,6 +17,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 namespace sf::app {
@@ -50,6 +53,8 @@ int run(const Args& args) {
             "vary the people's start phases and the UAV's start by the seed, as the benchmarks do")
       .flag("start-flying", "start hovering at the scenario's start instead of landed")
       .flag("look-around", "turn the camera round while in place (docs/planner.md; off)")
+      .option("record", "FILE",
+              "write the per-frame flight log here (as fly --record; the page replays it)", "")
       .flag("json", "print the events and the report as JSON lines on stdout");
   if (!p.parse(args, std::cout)) return 0;
   const bool has_script = !p.get("script").empty(), has_say = !p.get("say").empty();
@@ -102,6 +107,17 @@ int run(const Args& args) {
     return 1;
   }
   if (!json_out) std::printf("script: %s\n", script.dump().c_str());
+  // The log takes its name only when the mission is over (a page replaying it
+  // never reads half a log).
+  std::optional<server::AtomicFile> record;
+  if (!p.get("record").empty()) {
+    record.emplace(p.get("record"));
+    record->stream() << flightLogHeader(scenario, vo.seed, "full", vehicle::to_string(vo.detector),
+                                        std::nullopt)
+                            .dump()
+                     << "\n";
+  }
+  long frames = 0;
   exec.start("m-1", r.steps);
   const double estop_at = p.get("estop-after").empty() ? -1 : p.getDouble("estop-after");
   const double cancel_at = p.get("cancel-after").empty() ? -1 : p.getDouble("cancel-after");
@@ -127,7 +143,14 @@ int run(const Args& args) {
       settle_until = uav.time() + 3.0;
     }
     const bool collided_before = uav.collided();
-    print(exec.tick());
+    const auto events = exec.tick();
+    print(events);
+    if (record) {
+      nlohmann::json frame = flightLogFrame(uav.world(), uav.pilot(), uav.events(), frames++);
+      frame["activity"] = exec.activity();
+      for (const auto& e : events) frame["mission"].push_back(e.message);
+      record->stream() << frame.dump() << "\n";
+    }
     if (uav.collided() && !collided_before && !json_out) {
       const auto& q = uav.world().uav();
       std::printf("[%6.2f s] simulator: COLLISION at (%.2f, %.2f, %.2f)\n", uav.time(),
@@ -155,6 +178,10 @@ int run(const Args& args) {
                   uav.collided() ? "COLLISION" : "no collision", clearance);
     else
       std::printf("simulator: %s\n", uav.collided() ? "COLLISION" : "no collision");
+  }
+  if (record) {
+    record->commit();
+    if (!json_out) std::printf("log in %s\n", p.get("record").c_str());
   }
   if (uav.collided()) return 3;
   return rep.status == skills::MissionStatus::kSucceeded ? 0 : 1;

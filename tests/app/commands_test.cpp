@@ -16,6 +16,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <thread>
 
 namespace sf::app {
@@ -78,6 +79,42 @@ TEST(RenderCommand, SameSeedSameFiles) {
             io::readPng16((b / "depth.png").string()).data);
   fs::remove_all(a);
   fs::remove_all(b);
+}
+
+TEST(RunCommand, RecordsAMissionFrameByFrameForTheReplay) {
+  const fs::path dir = freshDir("run_record");
+  fs::create_directories(dir);
+  const std::string log = (dir / "mission.jsonl").string();
+  ASSERT_EQ(run({"--scenario", kSource + "/scenarios/corridor.json", "--say",
+                 "take off, go forward 1 meter and land", "--record", log}),
+            0);
+  std::ifstream in(log);
+  std::string line;
+  ASSERT_TRUE(std::getline(in, line));
+  const auto header = nlohmann::json::parse(line);
+  EXPECT_EQ(header["format"], "safeflight-flight-log/1");
+  EXPECT_EQ(header["scenario"], "corridor");
+  EXPECT_TRUE(header["goal"].is_null());  // a mission has no one goal
+  EXPECT_FALSE(header["static"].empty());
+  double last_t = -1.0, top = 0.0;
+  std::set<std::string> activities;
+  int frames = 0, said = 0;
+  while (std::getline(in, line)) {
+    const auto f = nlohmann::json::parse(line);
+    EXPECT_GT(f["t"].get<double>(), last_t);
+    last_t = f["t"].get<double>();
+    top = std::max(top, f["uav"]["p"][2].get<double>());
+    activities.insert(f["activity"].get<std::string>());
+    if (f.contains("mission")) said += static_cast<int>(f["mission"].size());
+    ++frames;
+  }
+  // Up to about the take-off's 1.2 m and back down, every phase logged, and
+  // the mission's words with the frame they were said in.
+  EXPECT_GT(frames, 100);
+  EXPECT_GT(top, 1.0);
+  EXPECT_TRUE(activities.count("takeoff") && activities.count("landing")) << activities.size();
+  EXPECT_GE(said, 4);
+  fs::remove_all(dir);
 }
 
 TEST(PngIo, SixteenBitRoundTrip) {
