@@ -83,7 +83,7 @@ target_compile_definitions(agent_server_tests PRIVATE SAFEFLIGHT_BINARY="$<TARGE
 # npm package are installed by scripts/install-deps.sh).
 add_test(NAME web_browser_tests
          COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/web-tests.sh ${PROJECT_BINARY_DIR})
-set_tests_properties(web_browser_tests PROPERTIES TIMEOUT 300 LABELS browser)
+set_tests_properties(web_browser_tests PROPERTIES TIMEOUT 900 LABELS browser)
 
 # Guards on the tree itself: no include points up the layers, and every C++
 # file is as clang-format writes it.

@@ -132,7 +132,24 @@ void Tracker::update(std::span<const Object3D> objects, double stamp_s) {
     startTrack(objects[j], stamp_s);
     last_assignment_[j] = tracks_.back().id;
   }
+  noteSeenTogether();
   mergeDuplicates(stamp_s);
+}
+
+void Tracker::noteSeenTogether() {
+  constexpr std::size_t kKept = 16;
+  for (Track& t : tracks_) {
+    if (std::find(last_assignment_.begin(), last_assignment_.end(), t.id) == last_assignment_.end())
+      continue;
+    for (const int other : last_assignment_) {
+      if (other < 0 || other == t.id) continue;
+      std::erase(t.seen_with, other);
+      t.seen_with.push_back(other);
+    }
+    if (t.seen_with.size() > kKept)
+      t.seen_with.erase(t.seen_with.begin(),
+                        t.seen_with.end() - static_cast<std::ptrdiff_t>(kKept));
+  }
 }
 
 void Tracker::mergeDuplicates(double stamp_s) {
@@ -147,6 +164,8 @@ void Tracker::mergeDuplicates(double stamp_s) {
       const bool b_live = b.last_update_s == stamp_s;
       if (b_live && b.hits > a.hits) continue;  // b is kept; a is dropped in b's turn
       if (b_live && b.hits == a.hits && b.id < a.id) continue;
+      if (!b_live && std::find(a.seen_with.begin(), a.seen_with.end(), b.id) != a.seen_with.end())
+        continue;  // measured apart together once: two people (a group walking abreast)
       const double near = b_live ? params_.duplicate_m : params_.duplicate_lost_m;
       if ((b.positionAt(stamp_s) - a.kf.position()).norm() >= near) continue;
       if ((b.kf.velocity() - a.kf.velocity()).norm() >= params_.duplicate_speed_mps &&

@@ -59,8 +59,12 @@ struct Track {
   int above_vd = 0, below_vd = 0;
   Eigen::Vector2d born_m = Eigen::Vector2d::Zero();  ///< first position (since the last reset)
   double travelled_m = 0.0;  ///< farthest the filtered position has been from born_m
-  double width_m = 0.5;      ///< smoothed horizontal extent of the body, m
-  double height_m = 1.7;     ///< smoothed top of the body above the floor, m
+  /// Tracks measured in the same frame as this one at some time (most recent
+  /// last, a few kept): two bodies seen at once are two people, never one
+  /// person under two ids, however close they walk.
+  std::vector<int> seen_with;
+  double width_m = 0.5;   ///< smoothed horizontal extent of the body, m
+  double height_m = 1.7;  ///< smoothed top of the body above the floor, m
 
   /// Position and velocity extrapolated to time t (no state change).
   Eigen::Vector2d positionAt(double t_s) const {
@@ -93,6 +97,7 @@ class Tracker {
   void startTrack(const Object3D& o, double stamp_s);
   void fuse(Track& t, const Object3D& o, double stamp_s);
   void mergeDuplicates(double stamp_s);
+  void noteSeenTogether();
 
   TrackerParams params_;
   std::vector<Track> tracks_;

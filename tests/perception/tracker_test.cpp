@@ -150,5 +150,31 @@ TEST(Tracker, OnePersonUnderTwoIdsBecomesOne) {
   }
 }
 
+TEST(Tracker, AGroupWalkingAbreastStaysThreePeopleWhenOneIsMissed) {
+  // Three people in step, 0.65 m apart (the group_of_three scene), seen
+  // together for a second; then for a few frames the camera misses the one on
+  // the left (the edge of the view, or hidden by the middle one). Their
+  // neighbour, measured, is nearer than a lost person's duplicate distance to
+  // where they would be, walking alike: still two people, since both were
+  // once measured in the same frame. Merging them lost the group's member.
+  Tracker tracker;
+  double t = 0.0;
+  auto group = [&](bool left_seen) {
+    std::vector<Object3D> o = {at(5.0 - 1.1 * t, 0.0), at(5.0 - 1.1 * t, -0.65)};
+    if (left_seen) o.push_back(at(5.0 - 1.1 * t, 0.65));
+    tracker.update(o, t);
+    t += kDt;
+  };
+  for (int k = 0; k < 30; ++k) group(true);
+  ASSERT_EQ(tracker.tracks().size(), 3u);
+  for (int k = 0; k < 6; ++k) {
+    group(false);
+    ASSERT_EQ(tracker.tracks().size(), 3u) << "frame " << k << " of the miss";
+  }
+  for (int k = 0; k < 10; ++k) group(true);
+  EXPECT_EQ(tracker.tracks().size(), 3u);
+  for (const Track& tr : tracker.tracks()) EXPECT_EQ(tr.status, TrackStatus::kConfirmed);
+}
+
 }  // namespace
 }  // namespace sf::perception

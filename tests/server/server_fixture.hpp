@@ -105,7 +105,8 @@ class TestServer {
   HttpApi& api() { return *api_; }
   httplib::Client client() const {
     httplib::Client c("127.0.0.1", port_);
-    c.set_read_timeout(30, 0);
+    // Long: on a busy machine a transcription alone can take tens of seconds.
+    c.set_read_timeout(120, 0);
     if (!config_.token.empty()) c.set_bearer_token_auth(config_.token.c_str());
     return c;
   }

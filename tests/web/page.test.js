@@ -12,6 +12,9 @@ import { chromium } from "playwright-core";
 
 const here = dirname(fileURLToPath(import.meta.url));
 const root = resolve(here, "../..");
+// Waits are for events, not deadlines: on a busy machine (two suites at once)
+// the server transcribes and flies several times slower than alone.
+const WAIT = 90000;
 const bin = process.env.SAFEFLIGHT_BIN || join(root, "build/safeflight");
 const artifacts = process.env.SAFEFLIGHT_ARTIFACTS || join(root, "build/web-artifacts");
 const browserPath = process.env.CHROMIUM || "/usr/bin/chromium";
@@ -61,7 +64,7 @@ async function openPage(viewport, extra = {}) {
   const errors = [];
   page.on("pageerror", (e) => errors.push(String(e)));
   await page.goto(base + "/");
-  await page.waitForSelector("#conn.on", { timeout: 10000 });
+  await page.waitForSelector("#conn.on", { timeout: WAIT });
   await page.waitForFunction(() => Number(document.querySelector("#map").dataset.draws || 0) > 3);
   return { page, context, foreign, errors };
 }
@@ -105,16 +108,16 @@ test("chat: the request streams feedback, the UAV moves on the map, STOP stops i
   // The conversation: the user's words, the reply, then the mission's feedback.
   await page.waitForSelector("#log li.ev-user >> text=take off and fly to the end of the corridor");
   await page.waitForSelector("#log li.ev-reply >> text=Taking off");
-  await page.waitForSelector("#log li.ev-step_finished >> text=Airborne", { timeout: 20000 });
+  await page.waitForSelector("#log li.ev-step_finished >> text=Airborne", { timeout: WAIT });
   await page.waitForSelector("#log li.ev-step_started >> text=Flying to the end of corridor");
   assert.match(await page.textContent("#mission-text"), /Mission m-\d+: step 2 of 2 \(goto\)/);
   // The simulated battery and the failsafes (none raised) from /api/v1/state.
   await page.waitForFunction(() => /^\d+ %$/.test(document.querySelector("#battery").textContent));
   assert.equal(await page.textContent("#failsafes"), "none");
   // The marker moves along the corridor.
-  await page.waitForFunction((x) => Number(document.querySelector("#map").dataset.uavX) > x + 3, x0, { timeout: 20000 });
+  await page.waitForFunction((x) => Number(document.querySelector("#map").dataset.uavX) > x + 3, x0, { timeout: WAIT });
   // Flying, the map draws the committed way out (along the plan, then braking).
-  await page.waitForFunction(() => Number(document.querySelector("#map").dataset.wayOut) > 2, null, { timeout: 20000 });
+  await page.waitForFunction(() => Number(document.querySelector("#map").dataset.wayOut) > 2, null, { timeout: WAIT });
   await page.screenshot({ path: join(artifacts, "desktop-flying.png") });
   // Emergency stop: the mission ends, the vehicle stays where it is.
   await page.click("#estop");
@@ -141,13 +144,13 @@ test("text from the user or the LLM is shown as text, never run as HTML", async 
     await page.fill("#text", a);
     await page.press("#text", "Enter");
     await page.waitForFunction((want) => [...document.querySelectorAll("#log li.ev-user")]
-      .some((e) => e.textContent.includes(want)), a, { timeout: 15000 });
+      .some((e) => e.textContent.includes(want)), a, { timeout: WAIT });
   }
   // (The page replays the stream from its start, so wait for these very texts.)
   await page.waitForFunction((want) => {
     const shown = [...document.querySelectorAll("#log li.ev-user")].map((e) => e.textContent);
     return want.every((a) => shown.some((t) => t.includes(a)));
-  }, attacks, { timeout: 10000 });
+  }, attacks, { timeout: WAIT });
   const users = await page.$$eval("#log li.ev-user", (els) => els.map((e) => e.textContent));
   for (const a of attacks) assert.ok(users.some((t) => t.includes(a)), `not shown as text: ${a}`);
   assert.equal(await page.$$eval("#log img, #log script, #log b", (els) => els.length), 0);
@@ -168,7 +171,7 @@ test("phone width: nothing scrolls sideways, STOP is in view, the map draws", as
   assert.ok(box && box.y >= 0 && box.x + box.width <= 390, "STOP is not on screen");
   await page.fill("#text", "take off to one metre");
   await page.tap("#send");
-  await page.waitForSelector("#log li.ev-step_finished >> text=Airborne", { timeout: 20000 });
+  await page.waitForSelector("#log li.ev-step_finished >> text=Airborne", { timeout: WAIT });
   await page.screenshot({ path: join(artifacts, "phone.png") });
   // STOP stays on screen when the page is scrolled to the chat.
   await page.evaluate(() => window.scrollTo(0, document.body.scrollHeight));
@@ -245,7 +248,7 @@ test("microphone: speech recorded in the browser is transcribed, shown, then flo
     await page.waitForTimeout(3500);
     await page.click("#mic");
     // The transcript first, marked as heard, then the reply and the flight.
-    const heard = await page.waitForSelector("#log li.ev-voice", { timeout: 15000 });
+    const heard = await page.waitForSelector("#log li.ev-voice", { timeout: WAIT });
     // "meters" and "metres" sound the same: the recognizer may spell either.
     assert.match(await heard.textContent(), /take off to one point five met(er|re)s/);
     await page.waitForSelector("#log li.ev-reply >> text=Taking off to 1.5 m");
@@ -297,14 +300,14 @@ test("confirmation: a motion heard unsurely shows Yes and No; Yes flies it", asy
                                                              headers: { "Content-Type": "audio/wav" } })).json();
     assert.ok(said.confirmation, JSON.stringify(said));
     assert.equal(said.mission, undefined);
-    const ask = await page.waitForSelector("#log li.ev-confirm", { timeout: 10000 });
+    const ask = await page.waitForSelector("#log li.ev-confirm", { timeout: WAIT });
     assert.match(await ask.textContent(), /I heard "take off".*Shall I\?/);
     await page.screenshot({ path: join(artifacts, "desktop-confirm.png") });
     const state = async () => (await fetch(url + "/api/v1/state")).json();
     assert.equal((await state()).mode, "landed");
     await page.click("#log li.ev-confirm button >> text=Yes");
-    await page.waitForSelector("#log li.ev-confirmation_answered", { timeout: 10000 });
-    await page.waitForSelector("#log li >> text=Taking off", { timeout: 10000 });
+    await page.waitForSelector("#log li.ev-confirmation_answered", { timeout: WAIT });
+    await page.waitForSelector("#log li >> text=Taking off", { timeout: WAIT });
     assert.ok(await page.$eval("#log li.ev-confirm button", (b) => b.disabled));
     assert.deepEqual(errors, []);
     await context.close();
