@@ -134,6 +134,7 @@ MissionOutcome runMission(const sim::Scenario& scene, const json& script,
   vo.start_landed = true;
   vo.detector = options.detector;
   vo.autopilot.look_around = options.look_around;
+  vo.autopilot.look_ahead_reach = options.look_ahead_reach;
   vehicle::SimVehicle uav(scene, vo);
   skills::MissionExecutor exec(uav, options.executor);
   const auto v = skills::validateScript(script, exec.world(), exec.snapshot());

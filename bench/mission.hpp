@@ -73,6 +73,9 @@ struct MissionRunOptions {
   skills::ExecutorParams executor;
   /// The autopilot turns its camera round while in place (AutopilotParams::look_around).
   bool look_around = false;
+  /// The way ahead counts as seen free only where no unseen person could have
+  /// walked since (AutopilotParams::look_ahead_reach).
+  bool look_ahead_reach = false;
 };
 
 /// Flies `script` (validated against the vehicle at the start) in `scene`

@@ -74,6 +74,9 @@ int missionsBench(const Args& args) {
               "")
       .option("detector", "KIND", kDetectorHelp, "sim")
       .flag("look-around", "turn the camera round while in place (docs/planner.md; off)")
+      .flag("look-ahead-reach",
+            "the way ahead is seen free only where no unseen person could have walked since "
+            "(docs/planner.md; off)")
       .flag("json", "print one JSON object on stdout");
   if (!p.parse(args, std::cout)) return 0;
   const int missions = static_cast<int>(p.getInt("missions"));
@@ -97,6 +100,7 @@ int missionsBench(const Args& args) {
   bench::MissionRunOptions options;
   options.detector = detectorOption(p);
   options.look_around = p.has("look-around");
+  options.look_ahead_reach = p.has("look-ahead-reach");
 
   const auto wall0 = std::chrono::steady_clock::now();
   double sim_s = 0.0;
@@ -250,13 +254,16 @@ int missionsBench(const Args& args) {
                " count and detect said no fewer people than the camera measured for 0.5 s or\n"
                " more over their window and no more than it measured at all, measured: 150\n"
                " pixels or more of them with a depth in a frame)\n"
-               "detector: %s; looking round in place: %s; sim_time / wall_time = %.1f\n",
+               "detector: %s; looking round in place: %s; the way ahead against unseen people: "
+               "%s; sim_time / wall_time = %.1f\n",
                phases.empty() ? " none" : phases.c_str(), vehicle::to_string(options.detector),
-               options.look_around ? "on" : "off", sim_s / wall_s);
+               options.look_around ? "on" : "off", options.look_ahead_reach ? "on" : "off",
+               sim_s / wall_s);
   if (p.has("json"))
     std::cout << nlohmann::json{{"scenes", jrows},
                                 {"runs", runs},
                                 {"look_around", options.look_around},
+                                {"look_ahead_reach", options.look_ahead_reach},
                                 {"sim_speedup", sim_s / wall_s}}
                      .dump(2)
               << "\n";

@@ -53,6 +53,9 @@ int run(const Args& args) {
             "vary the people's start phases and the UAV's start by the seed, as the benchmarks do")
       .flag("start-flying", "start hovering at the scenario's start instead of landed")
       .flag("look-around", "turn the camera round while in place (docs/planner.md; off)")
+      .flag("look-ahead-reach",
+            "the way ahead is seen free only where no unseen person could have walked since "
+            "(docs/planner.md; off)")
       .option("record", "FILE",
               "write the per-frame flight log here (as fly --record; the page replays it)", "")
       .flag("json", "print the events and the report as JSON lines on stdout");
@@ -67,6 +70,7 @@ int run(const Args& args) {
   vo.seed = static_cast<std::uint64_t>(p.getInt("seed"));
   vo.start_landed = !p.has("start-flying");
   vo.autopilot.look_around = p.has("look-around");
+  vo.autopilot.look_ahead_reach = p.has("look-ahead-reach");
   vehicle::SimVehicle uav(scenario, vo);
   skills::ExecutorParams ep;
   if (p.has("estop-lands")) ep.estop_action = skills::EstopAction::kLand;

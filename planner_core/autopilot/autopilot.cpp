@@ -351,7 +351,9 @@ std::vector<geometry::Aabb> Autopilot::trackedFootprints(double t) const {
 
 void Autopilot::updateReach(double t, const VehicleState& state) {
   const int every = std::max(1, params_.look_around_every_n_frames);
-  if (!params_.look_around || params_.static_baseline || frames_ % every != 0) return;
+  if (!(params_.look_around || params_.look_ahead_reach) || params_.static_baseline ||
+      frames_ % every != 0)
+    return;
   const auto t0 = Clock::now();
   reach_.update(perception_.localMap(), every, t, trackedFootprints(t), state.position_m.head<2>());
   timings_.reach_ms = msSince(t0);
@@ -530,7 +532,8 @@ double Autopilot::seenFreeAhead(double t, const VehicleState& state,
   auto unseen = [&](const Eigen::Vector3d& p) {
     // Unknown, an obstacle, or not seen lately (someone may have walked in).
     return !map.inWindow(p) || map.logOdds(p) >= 0.0f ||
-           map.framesSinceSeen(p) > params_.look_recent_frames;
+           map.framesSinceSeen(p) > params_.look_recent_frames ||
+           (params_.look_ahead_reach && !reach_.empty() && reach_.possible(p.head<2>()));
   };
   for (double tau = dt; tau <= params_.check_horizon_s + 1e-9; tau += dt) {
     const double at = std::min(t + tau, trajectory_.empty() ? 0.0 : trajectory_.endTime());

@@ -90,6 +90,11 @@ struct AutopilotParams {
   double look_margin_m = 0.5;
   double look_edge_rad = 0.17;
   int look_recent_frames = 150;  ///< "seen free" means within this many frames (5 s at 30 Hz)
+  /// "Seen free" also means that no person the camera has not seen could have
+  /// walked there since (planning/unseen_reach.hpp, kept for this even with
+  /// look_around off): a place seen 4 s ago with a corridor's unseen end 3 m
+  /// beyond it is not free now. Off by default (docs/planner.md).
+  bool look_ahead_reach = false;
   /// Turn before going: from a hover, toward a goal outside the field of view
   /// (look_edge_rad inside its edge), the vehicle holds where it is and turns
   /// to it first (the camera only sees ahead: backing into space seen seconds
@@ -214,7 +219,7 @@ class Autopilot {
   const planning::Route& route() const { return route_; }
   /// Possible unseen people (empty when off).
   const planning::PhantomField& phantoms() const { return phantoms_; }
-  /// Where a person could be by now (empty when look_around is off).
+  /// Where a person could be by now (empty unless look_around or look_ahead_reach).
   const planning::UnseenReach& unseenReach() const { return reach_; }
   /// Why a new trajectory was refused in the last step (empty: none was).
   const std::string& lastRefusal() const { return refusal_; }

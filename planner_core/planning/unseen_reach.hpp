@@ -15,7 +15,8 @@
 // as it would take someone to come from beyond what the look reached.
 //
 // The autopilot keeps it while looking round is on and, in place, looks round
-// along the directions its walls leave open (Autopilot, params.look_around).
+// along the directions its walls leave open (Autopilot, params.look_around);
+// with params.look_ahead_reach the way ahead is seen free only outside it.
 
 #include "planner_core/geometry/box.hpp"
 #include "planner_core/perception/local_map.hpp"
