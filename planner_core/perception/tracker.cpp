@@ -165,7 +165,7 @@ void Tracker::mergeDuplicates(double stamp_s) {
       if (b_live && b.hits > a.hits) continue;  // b is kept; a is dropped in b's turn
       if (b_live && b.hits == a.hits && b.id < a.id) continue;
       if (!b_live && std::find(a.seen_with.begin(), a.seen_with.end(), b.id) != a.seen_with.end())
-        continue;  // measured apart together once: two people (a group walking abreast)
+        continue;  // once measured in the same frame: two people (a group walking abreast)
       const double near = b_live ? params_.duplicate_m : params_.duplicate_lost_m;
       if ((b.positionAt(stamp_s) - a.kf.position()).norm() >= near) continue;
       if ((b.kf.velocity() - a.kf.velocity()).norm() >= params_.duplicate_speed_mps &&

@@ -60,8 +60,9 @@ struct Track {
   Eigen::Vector2d born_m = Eigen::Vector2d::Zero();  ///< first position (since the last reset)
   double travelled_m = 0.0;  ///< farthest the filtered position has been from born_m
   /// Tracks measured in the same frame as this one at some time (most recent
-  /// last, a few kept): two bodies seen at once are two people, never one
-  /// person under two ids, however close they walk.
+  /// last, 16 kept): two bodies seen at once are two people, and neither is
+  /// later dropped as a lost duplicate of the other, however close they walk.
+  /// (Two boxes nearer than duplicate_m in one frame are still one body.)
   std::vector<int> seen_with;
   double width_m = 0.5;   ///< smoothed horizontal extent of the body, m
   double height_m = 1.7;  ///< smoothed top of the body above the floor, m
@@ -97,6 +98,7 @@ class Tracker {
   void startTrack(const Object3D& o, double stamp_s);
   void fuse(Track& t, const Object3D& o, double stamp_s);
   void mergeDuplicates(double stamp_s);
+  /// Records, for each track measured in the last update, the others measured with it.
   void noteSeenTogether();
 
   TrackerParams params_;
