@@ -755,6 +755,11 @@ bool Builder::clause(Tokens c, int& repeat) {
     add({{"skill", "land"}});
     return true;
   }
+  // "bring it down to half a meter": down to a height, not to the ground.
+  if (is("@land to N m")) {
+    climbTo(num(0));
+    return true;
+  }
   if (is("@land at|on|by|near|beside|next|in +")) {
     if (!gotoPhrase(m.back())) return false;
     add({{"skill", "land"}});
@@ -1049,6 +1054,27 @@ std::vector<std::pair<Tokens, std::string>> ordered(const Tokens& all) {
   if (parts.back().tokens.empty()) parts.pop_back();
   static const std::regex ampersand(" & ");
   for (Part& p : parts) p.said = std::regex_replace(p.said, ampersand, " and ");
+  // "when you're done, bring it home", "once that's finished land": what comes
+  // after the rest, in the order said, not before the clause it follows.
+  static const std::set<std::string> done = {"done",     "finished",  "finish", "through",
+                                             "complete", "completed", "over"};
+  static const std::set<std::string> done_glue = {
+      "that", "that's", "thats",      "this",  "it",   "is",  "all",   "have", "has", "are",
+      "been", "with",   "everything", "we're", "were", "i'm", "there", "here", "up"};
+  for (Part& p : parts) {
+    if (p.mark != "after") continue;
+    std::size_t k = 0;
+    bool said_done = false;
+    while (k < p.tokens.size() && p.tokens[k].kind.empty() &&
+           (done.count(p.tokens[k].name) || done_glue.count(p.tokens[k].name)))
+      said_done |= done.count(p.tokens[k++].name) > 0;
+    if (!said_done) continue;
+    p.tokens.erase(p.tokens.begin(), p.tokens.begin() + static_cast<long>(k));
+    p.mark = "sequence";
+  }
+  parts.erase(
+      std::remove_if(parts.begin(), parts.end(), [](const Part& p) { return p.tokens.empty(); }),
+      parts.end());
   // "when you get there", "once you arrive": nothing to do.
   static const Pattern arrive("[@go|arrive|reach|are|at] [there|it|that|arrive]");
   std::vector<std::string> caps;
