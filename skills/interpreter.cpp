@@ -766,7 +766,7 @@ bool Builder::clause(Tokens c, int& repeat) {
     return true;
   }
   // Altitude: "climb to 2 m" (a take-off when landed).
-  if (is("@ascend|@descend|@go to N m [up]") || is("@go|@hover at N m") ||
+  if (is("@ascend|@descend|@go to N m [up]") || is("@go|@hover at N m") || is("@hover N m %up") ||
       is("@go|@ascend|@descend @ascend|@descend to N m") || is("@go %up|%down to N m")) {
     climbTo(num(0));
     return true;
@@ -833,6 +833,11 @@ bool Builder::clause(Tokens c, int& repeat) {
   }
   if (is("@go %") || is("@ascend") || is("@go [a] [little] [bit] %")) {
     const std::string dir = m.empty() ? "up" : m.back();
+    // "go up" on the ground: a take-off.
+    if (dir == "up" && !v.flying) {
+      add({{"skill", "takeoff"}});
+      return true;
+    }
     problem = "How far should I go " + dir + "? Say for example \"go " + dir + " 2 meters\".";
     return false;
   }
@@ -1136,9 +1141,17 @@ std::string normalizeRequest(std::string_view text) {
   // "your current altitude", "the present position": the only one there is.
   // "put her down", "take her up": the vehicle, as "it".
   static const std::set<std::string> handles = {"put", "set", "bring", "take", "get", "land"};
+  static const std::set<std::string> movers = {"get",   "move",  "fly",  "go",
+                                               "shift", "nudge", "steer"};
+  static const std::set<std::string> ways = {"up",     "down",  "forward", "forwards",
+                                             "ahead",  "back",  "left",    "right",
+                                             "higher", "lower", "upwards", "backwards"};
   for (std::size_t i = 1; i < words.size(); ++i) {
     const std::string& prev = words[i - 1];
     if ((words[i] == "her" || words[i] == "him") && handles.count(prev)) words[i] = "it";
+    // "get it up to 2 m", "move it forward": the vehicle is what moves anyway.
+    if (words[i] == "it" && movers.count(prev) && i + 1 < words.size() && ways.count(words[i + 1]))
+      words.erase(words.begin() + static_cast<long>(i--));
     if ((words[i] == "current" || words[i] == "present") &&
         (prev == "your" || prev == "the" || prev == "my" || prev == "its"))
       words.erase(words.begin() + static_cast<long>(i--));
