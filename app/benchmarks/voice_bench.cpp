@@ -31,10 +31,12 @@ struct Listener {
   server::VoiceConfig config;
   std::unique_ptr<server::Transcriber> transcriber;
   skills::VehicleSnapshot landed, flying;
-  Listener(const std::string& scenario_file, const std::string& decoder_options) {
+  Listener(const std::string& scenario_file, const std::string& decoder_options,
+           const std::string& confirm_below_snr) {
     const sim::Scenario scenario = sim::loadScenario(paths::resolve(scenario_file));
     world = skills::worldInfo(vehicle::siteOf(scenario));
     if (!decoder_options.empty()) config.pocketsphinx_options = decoder_options;
+    if (!confirm_below_snr.empty()) config.confirm_below_snr_db = std::stod(confirm_below_snr);
     transcriber = server::makePocketsphinx(config, world);
     landed.position_m = scenario.start.position_m;
     landed.position_m.z() = 0.0;
@@ -103,8 +105,12 @@ int variedVoiceBench(const Listener& l, bool as_json, const std::string& utteran
                                          {"heard", r.transcript},
                                          {"intended_script", r.intended},
                                          {"asks", r.doubt},
+                                         {"asks_in_quiet", r.doubt_in_quiet},
                                          {"wrong_motion", r.wrong_motion},
                                          {"heard_moves", r.heard_moves},
+                                         {"measured_snr_db", std::isfinite(r.snr_db)
+                                                                 ? nlohmann::json(r.snr_db)
+                                                                 : nlohmann::json()},
                                          {"alternatives", alternativesJson(r)}}
                               .dump()
                        << "\n";
@@ -184,6 +190,8 @@ int voiceBench(const Args& args) {
       .option("snr", "DB", "white noise at this signal-to-noise ratio (default none)", "")
       .option("decoder-options", "OPTIONS",
               "pocketsphinx options in place of voice.pocketsphinx_options (for tuning)", "")
+      .option("confirm-below-snr", "DB",
+              "in place of voice.confirm_below_snr_db (-100: never ask for the noise)", "")
       .flag("raw", "give the recognizer the audio as it is (no trimming, no level)")
       .flag("varied",
             "60 commands x 6 voices x 2 rates x clean, 20 dB and 10 dB: a table per condition")
@@ -191,7 +199,7 @@ int voiceBench(const Args& args) {
               "with --varied: every utterance (said, heard, asked, alternatives) as JSON lines", "")
       .flag("json", "print the result as one JSON object on stdout");
   if (!p.parse(args, std::cout)) return 0;
-  const Listener l(p.get("scenario"), p.get("decoder-options"));
+  const Listener l(p.get("scenario"), p.get("decoder-options"), p.get("confirm-below-snr"));
   if (p.has("varied")) return variedVoiceBench(l, p.has("json"), p.get("utterances"));
   const auto& [world, vc, transcriber, landed, flying] = l;
   server::SpeechCondition cond;

@@ -345,6 +345,7 @@ ApiReply Agent::voice(std::string_view wav) {
     // from where the vehicle is now.
     const auto snap = loop_.snapshot();
     heard = transcriber_->hear(audio, meaningChanges(loop_.world(), context(*snap).vehicle));
+    heard.snr_db = audio.snr_db;
     transcript = heard.text;
   } catch (const TranscriberError& e) {
     log(std::string("voice: ") + e.what());
@@ -370,6 +371,7 @@ ApiReply Agent::voice(std::string_view wav) {
   r.body["audio_s"] = audio.seconds();
   r.body["transcription_ms"] = ms;
   if (heard.confidence >= 0.0) r.body["confidence"] = heard.confidence;
+  if (std::isfinite(audio.snr_db)) r.body["snr_db"] = audio.snr_db;
   return r;
 }
 

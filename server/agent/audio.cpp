@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 
 namespace sf::server {
 
@@ -172,6 +173,18 @@ void trimAndNormalize(Audio& audio) {
       last = f;
     }
   if (first <= last) {
+    // The speech's level over the noise's: the mean of the frames above the
+    // threshold, less the floor (what of it is noise), over the floor.
+    double speech = 0.0;
+    int frames = 0;
+    for (std::size_t f = first; f <= last; ++f)
+      if (energy[f] > threshold) {
+        speech += energy[f];
+        ++frames;
+      }
+    speech /= frames;
+    audio.snr_db = floor > 0.0 ? 10.0 * std::log10(std::max(speech - floor, floor) / floor)
+                               : std::numeric_limits<double>::infinity();
     const std::size_t margin = 12;  // frames: 0.24 s
     const std::size_t from = (first > margin ? first - margin : 0) * frame;
     const std::size_t to = std::min(x.size(), (last + 1 + margin) * frame);

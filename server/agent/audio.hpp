@@ -4,6 +4,7 @@
 // resampled to 16 kHz for the recognizers; and writing it back.
 
 #include <cstdint>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -22,6 +23,10 @@ struct Audio {
   std::vector<std::int16_t> samples;  ///< mono
   int source_rate_hz = 0;
   int source_channels = 0;
+  /// The speech's level over the steady noise under it, in dB, as
+  /// trimAndNormalize() measured it before changing the level; infinity when
+  /// no noise was measured (exact silence between the words, or not measured).
+  double snr_db = std::numeric_limits<double>::infinity();
   double seconds() const { return rate_hz ? static_cast<double>(samples.size()) / rate_hz : 0.0; }
 };
 
@@ -36,6 +41,7 @@ std::vector<std::int16_t> resample(const std::vector<std::int16_t>& in, int from
 /// and after the words cut to 0.25 s, found from 20 ms frames' energy against
 /// the quietest tenth of the recording; then the level scaled so that the
 /// loudest 0.1 % of samples reach half of full scale (gain 0.1 to 30).
+/// Sets audio.snr_db: the mean energy of the speech frames over the floor's.
 void trimAndNormalize(Audio& audio);
 
 /// 16-bit PCM mono WAV bytes.

@@ -125,6 +125,7 @@ void applyConfigJson(ServerConfig& c, const json& j, const std::string& source) 
     q.num("max_audio_s", m.max_audio_s, 1.0, 600.0);
     q.num("max_audio_bytes", m.max_audio_bytes, 1024, 256.0 * 1024 * 1024);
     q.num("confirm_below", m.confirm_below, 0.0, 1.0);
+    q.num("confirm_below_snr_db", m.confirm_below_snr_db, -100.0, 100.0);
     q.num("sound_alike_edits", m.sound_alike_edits, 0.0, 1.0);
     q.num("alternative_margin", m.alternative_margin, -1000.0, 1000.0);
     q.num("confirm_timeout_s", m.confirm_timeout_s, 0.01, 3600.0);
@@ -264,6 +265,7 @@ json redacted(const ServerConfig& c) {
             {"max_audio_s", c.voice.max_audio_s},
             {"max_audio_bytes", c.voice.max_audio_bytes},
             {"confirm_below", c.voice.confirm_below},
+            {"confirm_below_snr_db", c.voice.confirm_below_snr_db},
             {"alternative_margin", c.voice.alternative_margin},
             {"confirm_timeout_s", c.voice.confirm_timeout_s}}},
           {"limits",

@@ -60,6 +60,10 @@ struct VoiceConfig {
   /// A motion heard with less confidence than this (when the transcriber
   /// gives one) is asked about before it flies.
   double confirm_below = 0.5;
+  /// A motion heard in audio whose speech is less than this many dB over the
+  /// noise under it (Audio::snr_db) is asked about: in noise, the
+  /// recognizer's mishearings fit the audio as well as the right words.
+  double confirm_below_snr_db = 15.0;
   double confirm_timeout_s = 20.0;  ///< a pending confirmation expires after this
 };
 

@@ -31,6 +31,12 @@ std::string doubtOf(const Transcript& heard, const json& script, const VoiceConf
                   heard.confidence);
     return buf;
   }
+  if (heard.snr_db < config.confirm_below_snr_db) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "it is noisy here (speech %.0f dB over the noise)",
+                  heard.snr_db);
+    return buf;
+  }
   const Alternative* a = closeAlternative(heard, config);
   if (!a) return "";
   // An alternative that is no sentence of the grammar ("go to the four") is

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include <cstdlib>
@@ -159,7 +160,9 @@ std::vector<SpokenResult> evaluateSpoken(Transcriber& transcriber, const skills:
     if (condition.prepare) trimAndNormalize(audio);
     const auto& v = cmd.flying ? flying : landed;
     const auto t0 = std::chrono::steady_clock::now();
-    const Transcript heard = transcriber.hear(audio, meaningChanges(world, v));
+    Transcript heard = transcriber.hear(audio, meaningChanges(world, v));
+    heard.snr_db = audio.snr_db;
+    r.snr_db = audio.snr_db;
     r.transcription_ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     r.transcript = heard.text;
@@ -168,7 +171,12 @@ std::vector<SpokenResult> evaluateSpoken(Transcriber& transcriber, const skills:
     const auto want = skills::interpret(cmd.text, world, v);
     const auto got = skills::interpret(r.transcript, world, v);
     r.intended = want.script && got.script && *want.script == *got.script;
-    if (got.script) r.doubt = doubtOf(heard, *got.script, voice);
+    if (got.script) {
+      r.doubt = doubtOf(heard, *got.script, voice);
+      Transcript quiet = heard;
+      quiet.snr_db = std::numeric_limits<double>::infinity();
+      r.doubt_in_quiet = doubtOf(quiet, *got.script, voice);
+    }
     // What would fly without a question, and is not what was said: a stop
     // heard for a motion only stops (safe), a refusal moves nothing.
     r.heard_moves = got.script && movesTheVehicle(*got.script);

@@ -48,13 +48,15 @@ std::string synthesizeSpeech(const std::string& text, const std::string& voice =
 struct SpokenResult {
   std::string reference, transcript;
   WordErrors errors;
-  bool intended = false;  ///< the transcript's script equals the reference's
-  std::string doubt;      ///< why the server would ask before flying it ("" = it would not)
+  bool intended = false;       ///< the transcript's script equals the reference's
+  std::string doubt;           ///< why the server would ask before flying it ("" = it would not)
+  std::string doubt_in_quiet;  ///< the same with the noise not measured (no ask for the noise)
   std::vector<Alternative> alternatives;  ///< the close ones the transcriber compared
   /// Flown without asking, and it moves the vehicle otherwise than what was said.
   bool wrong_motion = false;
   bool heard_moves = false;  ///< what was heard makes a script that moves the vehicle
   double audio_s = 0.0, transcription_ms = 0.0;
+  double snr_db = 0.0;  ///< the speech over the noise as measured (Audio::snr_db)
 };
 
 /// Synthesizes each command, transcribes it and interprets both texts for a

@@ -41,6 +41,8 @@ struct Transcript {
   std::string text;          ///< the words heard (lower case); empty when nothing was
   double confidence = -1.0;  ///< 0..1 (the transcriber's posterior); -1 when it gives none
   std::vector<Alternative> alternatives;  ///< the close ones, least margin first
+  /// The audio's speech over its noise (Audio::snr_db), as the caller measured it.
+  double snr_db = std::numeric_limits<double>::infinity();
 };
 
 /// Whether an alternative to the heard text would mean something else (a

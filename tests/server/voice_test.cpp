@@ -55,6 +55,32 @@ TEST(Audio, TrimmingKeepsTheWordsAndNormalizesTheLevel) {
   EXPECT_EQ(tiny.samples, before);
 }
 
+// A tone in steady noise, as words in a noisy room: the speech's level over
+// the noise is measured as it was made; over exact silence there is no noise.
+TEST(Audio, TheSpeechIsMeasuredOverTheNoiseUnderIt) {
+  for (const double snr : {5.0, 10.0, 20.0, 30.0}) {
+    const double amp = 0.1, rms = amp * 32767 / std::sqrt(2.0);
+    std::mt19937 rng(7);
+    std::normal_distribution<double> hiss(0.0, rms / std::pow(10.0, snr / 20.0));
+    Audio a;
+    a.rate_hz = 16000;
+    auto noisy = [&](std::int16_t s) {
+      return static_cast<std::int16_t>(std::clamp(s + hiss(rng), -32768.0, 32767.0));
+    };
+    for (int i = 0; i < 16000; ++i) a.samples.push_back(noisy(0));
+    for (const auto s : sine(300, 16000, 1.5, amp)) a.samples.push_back(noisy(s));
+    for (int i = 0; i < 16000; ++i) a.samples.push_back(noisy(0));
+    trimAndNormalize(a);
+    EXPECT_NEAR(a.snr_db, snr, 1.0) << snr;
+  }
+  Audio clean;
+  clean.samples.assign(16000, 0);
+  for (const auto s : sine(300, 16000, 1.0, 0.5)) clean.samples.push_back(s);
+  clean.samples.insert(clean.samples.end(), 16000, 0);
+  trimAndNormalize(clean);
+  EXPECT_TRUE(std::isinf(clean.snr_db));
+}
+
 // Digital silence (exact zeros, as a synthesizer or a muted input gives) gets
 // the faint noise floor every microphone has, the same for the same audio.
 TEST(Audio, DigitalSilenceGetsAFaintDeterministicNoiseFloor) {
@@ -686,8 +712,15 @@ TEST(Confirmation, ACloseAlternativeThatFliesOtherwiseIsAskedAbout) {
   heard.alternatives.pop_back();
   heard.alternatives[0].margin = config.alternative_margin + 1.0;
   EXPECT_EQ(doubtOf(heard, *script, config), "");
-  // What does not move is done however close its alternatives.
+  // Heard in noise, a motion is asked about whatever its alternatives ...
+  heard.snr_db = config.confirm_below_snr_db - 1.0;
+  EXPECT_NE(doubtOf(heard, *script, config).find("noisy"), std::string::npos)
+      << doubtOf(heard, *script, config);
+  heard.snr_db = config.confirm_below_snr_db + 1.0;
+  EXPECT_EQ(doubtOf(heard, *script, config), "");
+  // What does not move is done however close its alternatives or loud the noise.
   Transcript count{"how many people did you see", -1.0, {{"turn left", -5.0, "how", false}}};
+  count.snr_db = 0.0;
   const auto counting = skills::interpret(count.text, world, flying).script;
   ASSERT_TRUE(counting);
   EXPECT_EQ(doubtOf(count, *counting, config), "");
