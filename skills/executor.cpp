@@ -495,17 +495,13 @@ void MissionExecutor::chooseTouchdown() {
   q.geofence = world_.geofence;
   q.fence_margin_m = world_.geofence_margin_m;
   const TouchdownChoice c = skills::chooseTouchdown(
-      q, vehicle_.tracks(),
-      landing_.ignore_walkways ? std::vector<Walkway>{}
-                               : memory_.walkways(perception::kClassPerson, t - g.walkway_memory_s),
+      q, vehicle_.tracks(), landing_.ignore_walkways ? std::vector<Walkway>{} : walkwaysSeen(),
       vehicle_.localMap(), g);
   if (!c.point) {
     // Nowhere to land and someone coming here: wait where they are not coming.
     if (columnThreat(s.position_m.head<2>(), vehicle_.tracks(), t, 2.0, g))
       if (const auto away =
-              refuge(q, vehicle_.tracks(),
-                     memory_.walkways(perception::kClassPerson, t - g.walkway_memory_s),
-                     vehicle_.localMap(), 3.0, g)) {
+              refuge(q, vehicle_.tracks(), walkwaysSeen(), vehicle_.localMap(), 3.0, g)) {
         emit("evading",
              "A person is coming: waiting to land at (" + f1(away->x()) + ", " + f1(away->y()) +
                  "), out of their way.",
@@ -657,10 +653,17 @@ void MissionExecutor::startInPlace(const Step& st) {
   }
 }
 
+std::vector<Walkway> MissionExecutor::walkwaysSeen() const {
+  const GroundParams& g = params_.ground;
+  return extendToWalls(
+      memory_.walkways(perception::kClassPerson, vehicle_.time() - g.walkway_memory_s),
+      vehicle_.localMap(), world_.geofence, g.walkway_extend_max_m);
+}
+
 std::optional<Eigen::Vector3d> MissionExecutor::standAside(const Step& st) {
   const GroundParams& g = params_.ground;
   const double t = vehicle_.time();
-  const auto walkways = memory_.walkways(perception::kClassPerson, t - g.walkway_memory_s);
+  const auto walkways = walkwaysSeen();
   const auto s = vehicle_.state();
   if (walkways.empty() ||
       walkwayDistance(s.position_m.head<2>(), walkways, g.walkway_extend_m) >= g.walkway_clear_m)

@@ -161,6 +161,8 @@ class MissionExecutor {
   /// Where to move first before a step in place, off the ways people were seen
   /// walking (said); none when here is off them or nothing clearer is near.
   std::optional<Eigen::Vector3d> standAside(const Step& st);
+  /// Where people were seen walking lately, each way drawn on to the walls.
+  std::vector<Walkway> walkwaysSeen() const;
   bool updateTakeoffWait();
   bool updateGuard();
   /// A landing, by a step (`failsafe` false: it may give up) or a failsafe.

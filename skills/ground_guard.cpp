@@ -60,6 +60,16 @@ double peopleMargin(const Eigen::Vector2d& xy, const std::vector<perception::Tra
   return margin;
 }
 
+/// The first point at least 0.5 m back from an end of a polyline, else its other end.
+Eigen::Vector2d pointBack(const std::vector<Eigen::Vector2d>& pts, bool from_front) {
+  const Eigen::Vector2d& end = from_front ? pts.front() : pts.back();
+  for (std::size_t k = 1; k < pts.size(); ++k) {
+    const Eigen::Vector2d& q = from_front ? pts[k] : pts[pts.size() - 1 - k];
+    if ((q - end).norm() >= 0.5) return q;
+  }
+  return from_front ? pts.back() : pts.front();
+}
+
 }  // namespace
 
 std::optional<ColumnThreat> columnThreat(const Eigen::Vector2d& xy,
@@ -112,19 +122,42 @@ double walkwayDistance(const Eigen::Vector2d& xy, const std::vector<Walkway>& wa
       if (d.norm() > 0.1)
         best = std::min(best, segmentDistance(xy, end, end + extend * d.normalized()));
     };
-    auto pointBack = [&](bool from_front) {
-      // The first point at least 0.5 m from the end, else the far end.
-      const Eigen::Vector2d end = from_front ? pts.front() : pts.back();
-      for (std::size_t k = 1; k < pts.size(); ++k) {
-        const Eigen::Vector2d& q = from_front ? pts[k] : pts[pts.size() - 1 - k];
-        if ((q - end).norm() >= 0.5) return q;
-      }
-      return from_front ? pts.back() : pts.front();
-    };
-    onPast(pts.front(), pointBack(true));
-    onPast(pts.back(), pointBack(false));
+    onPast(pts.front(), pointBack(pts, true));
+    onPast(pts.back(), pointBack(pts, false));
   }
   return best;
+}
+
+std::vector<Walkway> extendToWalls(std::vector<Walkway> walkways, const perception::LocalMap& map,
+                                   const geometry::Aabb& fence, double max_m) {
+  const double step = map.params().resolution_m;
+  // Where the way goes on to: until a wall at a walker's knees or chest.
+  auto onTo = [&](const Eigen::Vector2d& end, const Eigen::Vector2d& before) {
+    const Eigen::Vector2d d = end - before;
+    if (d.norm() < 0.1) return end;
+    const Eigen::Vector2d u = d.normalized();
+    Eigen::Vector2d last = end;
+    for (double s = step; s <= max_m + 1e-9; s += step) {
+      const Eigen::Vector2d q = end + s * u;
+      if (q.x() < fence.min.x() || q.x() > fence.max.x() || q.y() < fence.min.y() ||
+          q.y() > fence.max.y())
+        break;
+      if (map.isOccupied(Eigen::Vector3d(q.x(), q.y(), 0.5)) ||
+          map.isOccupied(Eigen::Vector3d(q.x(), q.y(), 1.2)))
+        break;
+      last = q;
+    }
+    return last;
+  };
+  for (Walkway& w : walkways) {
+    auto& pts = w.points;
+    if (pts.size() < 2) continue;
+    const Eigen::Vector2d front = onTo(pts.front(), pointBack(pts, true));
+    const Eigen::Vector2d back = onTo(pts.back(), pointBack(pts, false));
+    if ((front - pts.front()).norm() > 1e-9) pts.insert(pts.begin(), front);
+    if ((back - pts.back()).norm() > 1e-9) pts.push_back(back);
+  }
+  return walkways;
 }
 
 TouchdownChoice chooseTouchdown(const TouchdownQuery& query,

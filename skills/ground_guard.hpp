@@ -45,8 +45,11 @@ struct GroundParams {
   double walkway_clear_m = 0.9;
   double walkway_memory_s = 60.0;
   /// A walkway goes on this far past both of its seen ends (a person's straight
-  /// way seldom ends where the camera stopped seeing it).
+  /// way seldom ends where the camera stopped seeing it) ...
   double walkway_extend_m = 1.5;
+  /// ... and, where the executor draws it on (extendToWalls), on to the first
+  /// wall seen or the geofence, up to this far.
+  double walkway_extend_max_m = 8.0;
   /// Before choosing where to land, the camera turns toward the nearest person
   /// seen in the last look_memory_s when they are outside its view (at most
   /// look_max_s): the descent is watched only where the camera looks.
@@ -136,5 +139,13 @@ std::optional<Eigen::Vector2d> refuge(const TouchdownQuery& q,
 /// where they were last seen); 1e9 when there are none.
 double walkwayDistance(const Eigen::Vector2d& xy, const std::vector<Walkway>& walkways,
                        double extend_m = 0.0);
+
+/// Each walkway drawn on past both of its seen ends, straight along the
+/// direction of its last half metre, to the first wall the map has seen at a
+/// walker's height or the geofence, at most `max_m` (a group seen walking
+/// down a hall goes on down it, past where the camera lost them). Walkways of
+/// one point, or whose ends do not point anywhere, are kept as they are.
+std::vector<Walkway> extendToWalls(std::vector<Walkway> walkways, const perception::LocalMap& map,
+                                   const geometry::Aabb& geofence, double max_m);
 
 }  // namespace sf::skills

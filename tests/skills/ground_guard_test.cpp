@@ -6,6 +6,7 @@
 
 #include "skills/ground_guard.hpp"
 #include "../vehicle/fake_vehicle.hpp"
+#include "planner_core/geometry/pose.hpp"
 #include "skills/executor.hpp"
 
 #include <gtest/gtest.h>
@@ -68,6 +69,43 @@ TEST(GroundGuard, AWalkwayGoesOnPastWhereItWasSeen) {
   EXPECT_NEAR(walkwayDistance({7, 0}, ways, 1.5), 1.5, 1e-12);     // beyond the extension
   EXPECT_NEAR(walkwayDistance({-1, 0.3}, ways, 1.5), 0.3, 1e-12);  // and before its start
   EXPECT_GT(walkwayDistance({0, 0}, {}), 1e8);
+}
+
+// The map seeing a wall 2 m ahead (+x) of a camera at the origin.
+perception::LocalMap mapWithAWallAt2m() {
+  perception::LocalMap map{perception::LocalMapParams{}};
+  sensor::RgbdFrame f;
+  f.intrinsics =
+      sensor::PinholeIntrinsics::fromFov(160, 120, geometry::deg2rad(87), geometry::deg2rad(58));
+  f.depth_mm = sensor::DepthImageMm(160, 120, 1, 2000);
+  f.T_world_camera = geometry::forwardCameraPose(Eigen::Vector3d(0, 0, 1.2), 0.0);
+  for (int k = 0; k < 3; ++k) map.integrate(f, {});
+  return map;
+}
+
+TEST(GroundGuard, AWalkwayIsDrawnOnToTheWallItLeadsTo) {
+  const perception::LocalMap map = mapWithAWallAt2m();
+  ASSERT_TRUE(map.isOccupied({2.05, 0, 1.2}));
+  const geometry::Aabb fence{Eigen::Vector3d(-6, -10, 0), Eigen::Vector3d(10, 10, 3)};
+  const std::vector<Walkway> seen = {{{{-3, 0}, {-2, 0}, {-1, 0}}, 0.0},
+                                     {{{0, 5}}, 0.0}};  // one point: no direction
+  const auto ways = extendToWalls(seen, map, fence, 8.0);
+  ASSERT_EQ(ways.size(), 2u);
+  const auto& w = ways[0].points;
+  // On toward +x until just before the wall, not through it ...
+  EXPECT_GT(w.back().x(), 1.7);
+  EXPECT_LT(w.back().x(), 2.0);
+  EXPECT_NEAR(w.back().y(), 0.0, 1e-9);
+  // ... and back toward -x to the geofence (nothing seen there), not beyond.
+  EXPECT_NEAR(w.front().x(), -6.0, 0.11);
+  EXPECT_GE(w.front().x(), -6.0);
+  EXPECT_LT(walkwayDistance({1.5, 0.2}, ways), 0.21);
+  EXPECT_GT(walkwayDistance({1.5, 0.2}, seen, 1.5), 1.0);  // past the 1.5 m a walkway always goes
+  EXPECT_EQ(ways[1].points.size(), 1u);
+  // At most max_m.
+  const auto short_ways = extendToWalls(seen, map, fence, 2.0);
+  EXPECT_NEAR(short_ways[0].points.back().x(), 1.0, 0.11);
+  EXPECT_NEAR(short_ways[0].points.front().x(), -5.0, 0.11);
 }
 
 TouchdownQuery queryAt(const Eigen::Vector2d& at, double t) {
