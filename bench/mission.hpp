@@ -76,6 +76,8 @@ struct MissionRunOptions {
   /// The way ahead counts as seen free only where no unseen person could have
   /// walked since (AutopilotParams::look_ahead_reach).
   bool look_ahead_reach = false;
+  /// In place of AutopilotParams::dynamic_margin_m when >= 0 (for tuning).
+  double dynamic_margin_m = -1.0;
 };
 
 /// Flies `script` (validated against the vehicle at the start) in `scene`

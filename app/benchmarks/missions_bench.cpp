@@ -77,6 +77,10 @@ int missionsBench(const Args& args) {
       .flag("look-ahead-reach",
             "the way ahead is seen free only where no unseen person could have walked since "
             "(docs/planner.md; off)")
+      .option("dynamic-margin", "M",
+              "clearance kept to people's predicted prisms beyond the radii, in place of the "
+              "autopilot's 0.1 m (for tuning)",
+              "")
       .flag("json", "print one JSON object on stdout");
   if (!p.parse(args, std::cout)) return 0;
   const int missions = static_cast<int>(p.getInt("missions"));
@@ -101,6 +105,11 @@ int missionsBench(const Args& args) {
   options.detector = detectorOption(p);
   options.look_around = p.has("look-around");
   options.look_ahead_reach = p.has("look-ahead-reach");
+  if (!p.get("dynamic-margin").empty()) {
+    options.dynamic_margin_m = p.getDouble("dynamic-margin");
+    if (options.dynamic_margin_m < 0.0 || options.dynamic_margin_m > 2.0)
+      throw cli::UsageError("--dynamic-margin must be in [0, 2] m");
+  }
 
   const auto wall0 = std::chrono::steady_clock::now();
   double sim_s = 0.0;
@@ -264,6 +273,9 @@ int missionsBench(const Args& args) {
                                 {"runs", runs},
                                 {"look_around", options.look_around},
                                 {"look_ahead_reach", options.look_ahead_reach},
+                                {"dynamic_margin_m", options.dynamic_margin_m >= 0.0
+                                                         ? nlohmann::json(options.dynamic_margin_m)
+                                                         : nlohmann::json()},
                                 {"sim_speedup", sim_s / wall_s}}
                      .dump(2)
               << "\n";

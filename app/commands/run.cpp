@@ -56,6 +56,10 @@ int run(const Args& args) {
       .flag("look-ahead-reach",
             "the way ahead is seen free only where no unseen person could have walked since "
             "(docs/planner.md; off)")
+      .option("dynamic-margin", "M",
+              "clearance kept to people's predicted prisms beyond the radii, in place of the "
+              "autopilot's 0.1 m (for tuning)",
+              "")
       .option("record", "FILE",
               "write the per-frame flight log here (as fly --record; the page replays it)", "")
       .flag("json", "print the events and the report as JSON lines on stdout");
@@ -71,6 +75,11 @@ int run(const Args& args) {
   vo.start_landed = !p.has("start-flying");
   vo.autopilot.look_around = p.has("look-around");
   vo.autopilot.look_ahead_reach = p.has("look-ahead-reach");
+  if (!p.get("dynamic-margin").empty()) {
+    vo.autopilot.dynamic_margin_m = p.getDouble("dynamic-margin");
+    if (vo.autopilot.dynamic_margin_m < 0.0 || vo.autopilot.dynamic_margin_m > 2.0)
+      throw cli::UsageError("--dynamic-margin must be in [0, 2] m");
+  }
   vehicle::SimVehicle uav(scenario, vo);
   skills::ExecutorParams ep;
   if (p.has("estop-lands")) ep.estop_action = skills::EstopAction::kLand;
