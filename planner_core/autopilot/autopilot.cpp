@@ -172,7 +172,7 @@ bool Autopilot::evade(double t, const VehicleState& state) {
     if (!inside.contains(p) || perception_.localMap().distance(p) < keep) continue;
     double c = 1e9;
     for (const perception::Track* tr : moving)
-      for (double tau = 0; tau <= 2.0; tau += 0.25)
+      for (double tau = 0; tau <= params_.evade_rank_horizon_s + 1e-9; tau += 0.25)
         c = std::min(c, (expectedPosition(*tr, t + tau) - p.head<2>()).norm());
     candidates.push_back({p, c});
   }
@@ -664,13 +664,20 @@ Eigen::Vector2d Autopilot::expectedPosition(const perception::Track& tr, double 
 bool Autopilot::trajectoryIsSafe(double t_now, int* track_hit) const {
   if (trajectory_.empty()) return false;
   const auto& lim = params_.planner.limits;
-  const double t_end = std::min(trajectory_.endTime(), t_now + params_.check_horizon_s);
+  // Past its end the vehicle holds where the trajectory ends: a trajectory
+  // that has ended (an escape flown, waiting to plan again) is checked there,
+  // not taken as safe for having no time left (a walker walked into a vehicle
+  // holding at the end of its escape; corridor, 'Take off. Fly forward 4 m.
+  // Land.', seed 20).
+  const double t_end = params_.check_past_end
+                           ? t_now + params_.check_horizon_s
+                           : std::min(trajectory_.endTime(), t_now + params_.check_horizon_s);
   const auto& map = perception_.localMap();
   const perception::Predictor& predictor = perception_.predictor();
   const auto moving = params_.static_baseline ? std::vector<const perception::Track*>{}
                                               : perception_.dynamicTracks();
   for (double t = t_now; t <= t_end + 1e-9; t += 0.05) {
-    const Eigen::Vector3d p = trajectory_.position(t);
+    const Eigen::Vector3d p = trajectory_.position(std::min(t, trajectory_.endTime()));
     if (map.distance(p) < lim.radius_m) return false;
     for (const perception::Track* tr : moving) {
       const auto pred = predictor.at(*tr, t);

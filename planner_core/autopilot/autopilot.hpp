@@ -119,6 +119,15 @@ struct AutopilotParams {
   double reversal_horizon_s = 1.5;
   double evade_radius_m =
       1.5;  ///< when no way to the goal is safe, try escape points this far away
+  /// Each frame the committed trajectory is checked against people's
+  /// predictions over check_horizon_s, past its end too, where the vehicle
+  /// holds (off: only up to its end, as before; for the test that shows why).
+  bool check_past_end = true;
+  /// Escape points are tried farthest first from where people are expected
+  /// over this long. 5 s (a point ahead of a walker on their own line ranks
+  /// below one off it) took the corridor's 4 m request's near misses from 3
+  /// to 2 of 20 but had the runner (seed 13) walked into: 2 s stays.
+  double evade_rank_horizon_s = 2.0;
   /// When no escape is safe with people's full uncertainty, try them again
   /// with it capped at dodge_max_sigma_m rather than hover in a person's way.
   bool last_resort_dodge = true;

@@ -128,6 +128,32 @@ TEST(Executor, TheCorridorRequestsThatLandedOnTheWalkerLandClearOfThem) {
     }
 }
 
+// The other request: the vehicle, moved out of the walker's way as
+// they turned round, held at the end of its escape trajectory, 0.5 m off
+// their line, while they walked into it (0.02 m): a trajectory that had
+// ended was taken as safe for having no time left to check. Checked where
+// the vehicle holds, the walker is seen coming and avoided. Both directions.
+TEST(Executor, AVehicleHoldingAtTheEndOfItsEscapeIsNotWalkedInto) {
+  const sim::Scenario s = corridor();
+  for (bool past_end : {true, false}) {
+    vehicle::SimVehicleOptions vo;
+    vo.seed = 10;
+    vo.autopilot.check_past_end = past_end;
+    vehicle::SimVehicle flight(s, vo);
+    MissionExecutor exec(flight);
+    const Interpretation in =
+        interpret("Take off. Fly forward 4 m. Land.", exec.world(), exec.snapshot());
+    ASSERT_TRUE(in.script);
+    ASSERT_TRUE(exec.start("m", stepsOf(*in.script, exec.world(), exec.snapshot())));
+    runMission(exec, flight, 120.0);
+    EXPECT_EQ(exec.status(), MissionStatus::kSucceeded) << exec.report().reason;
+    if (past_end)
+      EXPECT_GT(flight.minPersonClearance(), 0.3);
+    else
+      EXPECT_LT(flight.minPersonClearance(), 0.1);
+  }
+}
+
 sim::Scenario emptyCorridor() {
   sim::Scenario s = corridor();
   s.people.clear();
