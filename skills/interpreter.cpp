@@ -1061,8 +1061,8 @@ std::vector<std::pair<Tokens, std::string>> ordered(const Tokens& all) {
   for (Part& p : parts) p.said = std::regex_replace(p.said, ampersand, " and ");
   // "when you're done, bring it home", "once that's finished land": what comes
   // after the rest, in the order said, not before the clause it follows.
-  static const std::set<std::string> done = {"done",     "finished",  "finish", "through",
-                                             "complete", "completed", "over"};
+  // ("through" and "over" are left out: "once you're through the door, land".)
+  static const std::set<std::string> done = {"done", "finished", "finish", "complete", "completed"};
   static const std::set<std::string> done_glue = {
       "that", "that's", "thats",      "this",  "it",   "is",  "all",   "have", "has", "are",
       "been", "with",   "everything", "we're", "were", "i'm", "there", "here", "up"};
