@@ -98,6 +98,7 @@ MissionExecutor::MissionExecutor(vehicle::Vehicle& vehicle, const ExecutorParams
   landed_ = s.position_m.z() < 0.1;
   vehicle_.setArmed(!landed_);
   home_ = Eigen::Vector3d(s.position_m.x(), s.position_m.y(), 0.0);
+  frame_yaw_ = s.yaw_rad;
   if (landed_) {
     hold_point_ = s.position_m;
     hold_point_.z() = 0.0;
@@ -111,9 +112,15 @@ VehicleSnapshot MissionExecutor::snapshot() const {
   v.flying = !landed_;
   v.position_m = s.position_m;
   if (landed_) v.position_m.z() = 0.0;
-  v.yaw_rad = landed_ ? s.yaw_rad : vehicle_.facingYaw();
+  v.yaw_rad = landed_ ? s.yaw_rad : frame_yaw_;
   v.home_m = home_;
   v.battery_pct = vehicle_.battery().percent;
+  return v;
+}
+
+VehicleSnapshot MissionExecutor::planning() const {
+  VehicleSnapshot v = snapshot();
+  if (planned_) v.position_m = *planned_;
   return v;
 }
 
@@ -211,6 +218,7 @@ bool MissionExecutor::start(const std::string& id, const std::vector<Step>& step
   steps_ = steps;
   step_ = -1;
   scan_start_s_ = scan_end_s_ = -1.0;
+  planned_.reset();
   VehicleSnapshot v = snapshot();
   double expected = 0.0;
   for (const Step& s : steps_) expected += expectedDuration(s, world_, v);
@@ -627,6 +635,7 @@ bool MissionExecutor::updateLanding() {
   }
   if (!updateClimb()) return false;
   landed_ = true;
+  planned_.reset();
   vehicle_.setArmed(false);
   hoverHere();  // on the floor
   return true;
@@ -636,10 +645,10 @@ void MissionExecutor::startInPlace(const Step& st) {
   const json& a = st.args;
   const auto s = vehicle_.state();
   if (st.skill == "turn") {
-    // From the heading it faces (not a glance while looking round).
-    const double from = vehicle_.facingYaw();
-    const double end = a.contains("yaw_deg") ? from + a["yaw_deg"].get<double>() * kDeg
+    // From the heading "forward" means (not where it turned to look).
+    const double end = a.contains("yaw_deg") ? frame_yaw_ + a["yaw_deg"].get<double>() * kDeg
                                              : a["heading_deg"].get<double>() * kDeg;
+    frame_yaw_ = std::remainder(end, 2 * std::numbers::pi);
     startYaw(a.contains("yaw_deg") ? end - s.yaw_rad
                                    : std::remainder(end - s.yaw_rad, 2 * std::numbers::pi));
   } else if (st.skill == "hover") {
@@ -799,27 +808,31 @@ void MissionExecutor::startStep() {
   if (st.skill == "takeoff") {
     if (!landed_) return failStep("the vehicle is already flying");
     home_ = Eigen::Vector3d(s.position_m.x(), s.position_m.y(), 0.0);
+    frame_yaw_ = s.yaw_rad;
+    planned_ = Eigen::Vector3d(s.position_m.x(), s.position_m.y(), a["altitude_m"].get<double>());
     startTakeoff(a["altitude_m"].get<double>());
   } else if (st.skill == "land") {
     startLanding(/*failsafe=*/false);
   } else if (st.skill == "goto") {
-    const Eigen::Vector3d p = resolvePoint(a, world, v = snapshot());
+    const Eigen::Vector3d p = resolvePoint(a, world, v = planning());
     if (!checked(p)) return;
-    legs_ = {p};
+    legs_ = {planned_.emplace(p)};
   } else if (st.skill == "move") {
-    const Eigen::Vector3d p = moveTarget(a, snapshot());
+    // From where the steps before meant it to be, as the script was checked.
+    const Eigen::Vector3d p = moveTarget(a, planning());
     if (!checked(p)) return;
-    legs_ = {p};
+    legs_ = {planned_.emplace(p)};
   } else if (st.skill == "fly_path") {
-    VehicleSnapshot w = snapshot();
+    VehicleSnapshot w = planning();
     for (long long l = 0; l < a["loop"].get<long long>(); ++l)
       for (const auto& wp : a["waypoints"]) {
         w.position_m = resolvePoint(wp, world, w);
         if (!checked(w.position_m)) return;
         legs_.push_back(w.position_m);
       }
+    if (!legs_.empty()) planned_ = legs_.back();
   } else if (st.skill == "return_home") {
-    legs_ = {Eigen::Vector3d(home_.x(), home_.y(), s.position_m.z())};
+    legs_ = {Eigen::Vector3d(home_.x(), home_.y(), planning().position_m.z())};
     land_after_legs_ = true;
   } else if (st.skill == "turn" || st.skill == "hover" || st.skill == "scan") {
     // Busy in place, the camera looks where the step says: first out of the

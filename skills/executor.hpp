@@ -203,6 +203,16 @@ class MissionExecutor {
   Maneuver maneuver_ = Maneuver::kNone;
   std::string maneuver_why_;  ///< "after the emergency stop", "battery low", ...
   Eigen::Vector3d home_ = Eigen::Vector3d::Zero();
+  /// The heading "forward" means (snapshot().yaw_rad): the vehicle's at
+  /// take-off, turned by each turn step; not where the autopilot turned it to
+  /// look at someone or to fly, so that a script runs as it was validated.
+  double frame_yaw_ = 0.0;
+  /// Where the running mission's steps so far meant the vehicle to be: a
+  /// move goes from here, not from wherever getting out of people's way left
+  /// it. None before the first motion of a mission, and once landed.
+  std::optional<Eigen::Vector3d> planned_;
+  /// snapshot() with the position planned_ when there is one.
+  VehicleSnapshot planning() const;
 
   // The active step.
   Phase phase_ = Phase::kNone;

@@ -114,8 +114,9 @@ std::vector<SkillSpec> makeLibrary() {
   lib.push_back(
       {"move",
        "Move relative to the vehicle, avoiding obstacles: forward is heading_deg when given "
-       "(the heading the user meant, e.g. the one the vehicle had when asked), else where the "
-       "vehicle faces when the step starts.",
+       "(the heading the user meant, e.g. the one the vehicle had when asked), else the "
+       "vehicle's heading at take-off turned by the turn steps since (not where it turned to "
+       "look at someone); the distance is from where the steps before left it.",
        {text("direction", "which way", {"forward", "back", "left", "right", "up", "down"}, true),
         number("distance_m", "how far, m", 0.1, 50.0, std::nullopt, true),
         number("heading_deg", "the heading forward is taken in, degrees (0 = +x, 90 = +y)", -360,

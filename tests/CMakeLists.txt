@@ -56,7 +56,7 @@ safeflight_test(skills_tests
   skills/interpreter_test.cpp
   skills/executor_test.cpp
   skills/safety_test.cpp)
-target_link_libraries(skills_tests PRIVATE sf_skills sf_sim_vehicle)
+target_link_libraries(skills_tests PRIVATE sf_skills sf_sim_vehicle sf_bench)
 
 # The executor over FakeVehicle: skills and the vehicle interface, no simulator.
 safeflight_test(skills_sequencing_tests

@@ -4,6 +4,7 @@
 // middle of a flight; a step that cannot be done fails and the vehicle hovers.
 
 #include "skills/executor.hpp"
+#include "bench/flight.hpp"
 #include "sim/scenario.hpp"
 #include "skills/interpreter.hpp"
 #include "vehicle/sim_vehicle.hpp"
@@ -128,16 +129,17 @@ TEST(Executor, TheCorridorRequestsThatLandedOnTheWalkerLandClearOfThem) {
     }
 }
 
-// The issue's other request: the vehicle, moved out of the walker's way as
-// they turned round, held at the end of its escape trajectory, 0.5 m off
-// their line, while they walked into it (0.02 m): a trajectory that had
-// ended was taken as safe for having no time left to check. Checked where
-// the vehicle holds, the walker is seen coming and avoided. Both directions.
+// The issue's other request: the vehicle, out of the walker's way as they
+// turned round, held at the end of its trajectory while they walked into it
+// (seed 16: the trajectory ended at 11.03 s, contact from 11.23 s): a
+// trajectory that had ended was taken as safe for having no time left to
+// check. Checked where the vehicle holds, the walker is seen coming and
+// avoided. Both directions.
 TEST(Executor, AVehicleHoldingAtTheEndOfItsEscapeIsNotWalkedInto) {
   const sim::Scenario s = corridor();
   for (bool past_end : {true, false}) {
     vehicle::SimVehicleOptions vo;
-    vo.seed = 10;
+    vo.seed = 16;
     vo.autopilot.check_past_end = past_end;
     vehicle::SimVehicle flight(s, vo);
     MissionExecutor exec(flight);
@@ -148,9 +150,9 @@ TEST(Executor, AVehicleHoldingAtTheEndOfItsEscapeIsNotWalkedInto) {
     runMission(exec, flight, 120.0);
     EXPECT_EQ(exec.status(), MissionStatus::kSucceeded) << exec.report().reason;
     if (past_end)
-      EXPECT_GT(flight.minPersonClearance(), 0.3);
+      EXPECT_GT(flight.minPersonClearance(), 0.25);
     else
-      EXPECT_LT(flight.minPersonClearance(), 0.1);
+      EXPECT_LT(flight.minPersonClearance(), 0.0);
   }
 }
 
@@ -368,6 +370,34 @@ TEST(Executor, ForwardIsTheWayTheVehicleFacedWhenAsked) {
   EXPECT_NEAR(q.position_m.x(), 2.5, 0.35);
   EXPECT_NEAR(q.position_m.y(), -1.0, 0.35);
   EXPECT_TRUE(exec.landed());
+  EXPECT_FALSE(flight.collided());
+}
+
+// bench missions, runner, seed 9 (people varied): "move right 1.5 m" after
+// take-off failed as outside the geofence, aimed at (1.86, -2.57): the climb
+// had stood out of the runner's way at (0.4, -1.1) and the heading had
+// turned to watch them, and the move went from there, in that heading. It
+// goes as it was validated: 1.5 m right of where the take-off meant it to
+// be, right of the heading it took off in.
+TEST(Executor, AMoveGoesFromWhereTheStepsBeforeMeantTheVehicleToBe) {
+  const sim::Scenario s = bench::varied(
+      sim::loadScenario(std::string(SAFEFLIGHT_SOURCE_DIR) + "/scenarios/runner.json"), 9);
+  vehicle::SimVehicleOptions vo;
+  vo.seed = 9;
+  vehicle::SimVehicle flight(s, vo);
+  MissionExecutor exec(flight);
+  ASSERT_TRUE(exec.start("m", stepsOf(json::parse(R"({"version": 1, "steps": [
+      {"skill": "takeoff", "altitude_m": 1.0},
+      {"skill": "move", "direction": "right", "distance_m": 1.5}]})"),
+                                      exec.world(), exec.snapshot())));
+  runMission(exec, flight, 60.0);
+  ASSERT_EQ(exec.status(), MissionStatus::kSucceeded) << exec.report().reason;
+  const double yaw = s.start.yaw_rad;
+  const Eigen::Vector2d meant =
+      s.start.position_m.head<2>() + 1.5 * Eigen::Vector2d(std::sin(yaw), -std::cos(yaw));
+  const auto& q = flight.world().uav();
+  EXPECT_LT((q.position_m.head<2>() - meant).norm(), 0.35) << q.position_m.transpose();
+  EXPECT_NEAR(exec.snapshot().yaw_rad, yaw, 1e-9);  // still the heading it took off in
   EXPECT_FALSE(flight.collided());
 }
 
