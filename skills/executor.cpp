@@ -451,6 +451,10 @@ void MissionExecutor::startLanding(bool failsafe) {
   vehicle_.setManualReference(std::nullopt);
 }
 
+namespace {
+constexpr double kHalfView = 35.0 * kDeg;  // well inside the camera's field of view
+}  // namespace
+
 bool MissionExecutor::lookBeforeLanding() {
   const double t = vehicle_.time();
   const auto s = vehicle_.state();
@@ -475,18 +479,63 @@ bool MissionExecutor::lookBeforeLanding() {
     const Eigen::Vector2d p = o.position_m + o.velocity_mps * std::min(5.0, t - o.last_seen_s);
     if (!nearest || (p - here).norm() < (*nearest - here).norm()) nearest = p;
   }
-  if (!nearest) return false;
+  std::string text;
+  if (nearest) {
+    text = "toward where a person I saw would be now (" + f1(nearest->x()) + ", " +
+           f1(nearest->y()) + ")";
+  } else if ((nearest = unseenNearby())) {
+    text = "toward (" + f1(nearest->x()) + ", " + f1(nearest->y()) +
+           "), which I have not seen lately: someone could walk in from there";
+  } else {
+    return false;
+  }
   const Eigen::Vector2d d = *nearest - here;
   if (d.norm() < 0.3) return false;
   const double yaw = std::atan2(d.y(), d.x());
-  const double half_view = 35.0 * kDeg;  // inside the camera's field of view
-  if (std::abs(std::remainder(yaw - s.yaw_rad, 2 * std::numbers::pi)) < half_view) return false;
+  if (std::abs(std::remainder(yaw - s.yaw_rad, 2 * std::numbers::pi)) < kHalfView) return false;
   landing_.look_yaw_rad = yaw;
   landing_.look_until_s = t + g.look_max_s;
   vehicle_.setYawOverride(yaw);
-  emit("landing_looking", "Before landing, looking toward where a person I saw would be now (" +
-                              f1(nearest->x()) + ", " + f1(nearest->y()) + ").");
+  emit("landing_looking", "Before landing, looking " + text + ".",
+       {{"x_m", nearest->x()},
+        {"y_m", nearest->y()},
+        {"unseen", text.find("seen lately") != std::string::npos}});
   return true;
+}
+
+std::optional<Eigen::Vector2d> MissionExecutor::unseenNearby() const {
+  const GroundParams& g = params_.ground;
+  if (g.look_unseen_s <= 0.0) return std::nullopt;
+  const auto s = vehicle_.state();
+  const perception::LocalMap& map = vehicle_.localMap();
+  // At the camera's height a place in view is seen; a person's body spans it.
+  const double z = std::clamp(s.position_m.z(), 0.9, 1.5);
+  const double reach = g.look_walk_speed_mps * (descentTime(s.position_m.z()) + 1.0);
+  const int frames = static_cast<int>(std::ceil(g.look_unseen_s / vehicle_.period()));
+  const Eigen::Vector2d here = s.position_m.head<2>();
+  const double step = map.params().resolution_m;
+  std::optional<Eigen::Vector2d> best;
+  double best_d = reach;
+  constexpr int kBearings = 16;
+  for (int k = 0; k < kBearings; ++k) {
+    const double a = 2.0 * std::numbers::pi * k / kBearings;
+    // In view, the camera watches it already (and depth past its range never
+    // counts as seen).
+    if (std::abs(std::remainder(a - s.yaw_rad, 2 * std::numbers::pi)) < kHalfView) continue;
+    const Eigen::Vector2d dir(std::cos(a), std::sin(a));
+    for (double d = 1.0; d < best_d; d += step) {  // nearer, the camera cannot see
+      // Past the geofence too: it binds the vehicle, not people.
+      const Eigen::Vector2d q = here + d * dir;
+      const Eigen::Vector3d p(q.x(), q.y(), z);
+      if (map.isOccupied(p)) break;  // a wall: nobody comes through it
+      if (map.framesSinceSeen(p) > frames) {
+        best = q;
+        best_d = d;
+        break;
+      }
+    }
+  }
+  return best;
 }
 
 void MissionExecutor::chooseTouchdown() {

@@ -172,6 +172,10 @@ class MissionExecutor {
   /// Before choosing where to land: turns toward the nearest person seen
   /// lately when they are out of view; true while still turning.
   bool lookBeforeLanding();
+  /// The nearest place, open from here at the camera's height, that the camera
+  /// has not seen lately and someone could walk in from before the descent
+  /// ends (GroundParams::look_unseen_s); none when every such place was seen.
+  std::optional<Eigen::Vector2d> unseenNearby() const;
   double descentTime(double z) const { return std::max(0.0, z) / params_.climb_speed_mps; }
   /// While a person holds the vehicle (waiting, guarding, a landing chosen
   /// again), the step's deadline moves on with the clock.

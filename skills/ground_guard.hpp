@@ -55,6 +55,13 @@ struct GroundParams {
   /// look_max_s): the descent is watched only where the camera looks.
   double look_memory_s = 30.0;
   double look_max_s = 4.0;
+  /// With nobody to look for, it turns toward the nearest place the camera
+  /// has not seen in the last look_unseen_s, open from here at the camera's
+  /// height (no wall between) and near enough for someone walking in at
+  /// look_walk_speed_mps to reach before the descent ends (plus a second):
+  /// a doorway, the corridor behind. 0 turns this off.
+  double look_unseen_s = 2.0;
+  double look_walk_speed_mps = 1.5;
   double land_search_radius_m = 3.0;
   double land_search_step_m = 0.5;
   double approach_speed_mps = 0.8;  ///< the way to a point moved to is checked at this speed

@@ -401,6 +401,39 @@ TEST(Executor, AMoveGoesFromWhereTheStepsBeforeMeantTheVehicleToBe) {
   EXPECT_FALSE(flight.collided());
 }
 
+// bench missions, doorway, seed 28 (people varied): landing at the door,
+// the vehicle came down in the doorway, its camera along the corridor, as a
+// walker it had never seen stepped out through it (-0.20 m). Before landing
+// it now looks toward the nearest open place it has not seen lately (the
+// room beyond the door), sees them and lands out of their way. Both ways.
+TEST(Executor, BeforeLandingItLooksWhereSomeoneUnseenCouldWalkInFrom) {
+  const sim::Scenario s = bench::varied(
+      sim::loadScenario(std::string(SAFEFLIGHT_SOURCE_DIR) + "/scenarios/doorway.json"), 28);
+  for (bool look : {true, false}) {
+    vehicle::SimVehicleOptions vo;
+    vo.seed = 28;
+    vehicle::SimVehicle flight(s, vo);
+    ExecutorParams params;
+    if (!look) params.ground.look_unseen_s = 0.0;
+    MissionExecutor exec(flight, params);
+    ASSERT_TRUE(exec.start("m", stepsOf(json::parse(R"({"version": 1, "steps": [
+        {"skill": "takeoff", "altitude_m": 1.5},
+        {"skill": "scan", "sweep_deg": 180},
+        {"skill": "goto", "landmark": "door"},
+        {"skill": "land"}]})"),
+                                        exec.world(), exec.snapshot())));
+    const MissionRun run = runMission(exec, flight, 90.0);
+    EXPECT_EQ(exec.status(), MissionStatus::kSucceeded) << exec.report().reason;
+    if (look) {
+      EXPECT_TRUE(run.has("landing_looking"));
+      EXPECT_FALSE(flight.collided());
+      EXPECT_GT(flight.minPersonClearance(), 0.3);
+    } else {
+      EXPECT_TRUE(flight.collided());
+    }
+  }
+}
+
 TEST(Executor, SameSeedSameMission) {
   auto once = [](std::uint64_t seed) {
     vehicle::SimVehicleOptions o;
