@@ -445,12 +445,26 @@ struct Builder {
             {"z_m", round2(z)}};
   }
 
-  /// A target: coordinates, a landmark, where the request began, or home.
+  /// Where the vehicle took off (or takes off, landed), at a flying height:
+  /// "fly back to where you took off". Flown to, not landed at (that is
+  /// "return to the launch point", a return home).
+  json launchPoint() const {
+    const Eigen::Vector3d p = start.flying ? start.home_m : start.position_m;
+    const double z = start.flying ? start.position_m.z() : std::max(1.2, world.min_altitude_m);
+    return {{"x_m", round2(p.x())}, {"y_m", round2(p.y())}, {"z_m", round2(z)}};
+  }
+
+  /// A target: coordinates, a landmark, where the request began, where the
+  /// vehicle took off, or home.
   bool target(const std::string& phrase, json& step) {
     if (coordinates(phrase, step)) return true;
     const Tokens t = lexicon().tokens(split(phrase));
     if (std::any_of(t.begin(), t.end(), [](const Token& k) { return k.is("@", "origin"); })) {
       step.update(origin());
+      return true;
+    }
+    if (std::any_of(t.begin(), t.end(), [](const Token& k) { return k.is("@", "launch_point"); })) {
+      step.update(launchPoint());
       return true;
     }
     std::string said;
@@ -750,8 +764,8 @@ bool Builder::clause(Tokens c, int& repeat) {
     add(s);
     return true;
   }
-  if (is("@land [here|now|there|immediately]") || is("@descend") || is("@descend [and] @land") ||
-      is("@land on the ground") || is("@go @land")) {
+  if (is("@land [here|now|there|immediately|where]") || is("@descend") ||
+      is("@descend [and] @land") || is("@land on the ground") || is("@go @land")) {
     add({{"skill", "land"}});
     return true;
   }
@@ -805,6 +819,12 @@ bool Builder::clause(Tokens c, int& repeat) {
       is("%back [again]") || is("@go %back [again]")) {
     json s = {{"skill", "goto"}};
     s.update(origin());
+    add(s);
+    return true;
+  }
+  if (is("@back_verb|@go [to] @launch_point") || is("@back_verb|@go [back] to @launch_point")) {
+    json s = {{"skill", "goto"}};
+    s.update(launchPoint());
     add(s);
     return true;
   }
