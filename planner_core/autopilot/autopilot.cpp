@@ -608,7 +608,21 @@ void Autopilot::updateHeading(double t, const VehicleState& state) {
   const bool travelling = dir.norm() > 0.3;
   const double travel_yaw = travelling ? std::atan2(dir.y(), dir.x()) : yaw_;
   if (!threat) {
-    yaw_ = facing_yaw_ = travelling ? travel_yaw : facing_yaw_;
+    double want = travelling ? travel_yaw : facing_yaw_;
+    // Held short of its goal (an escape flown, braked, a plan refused): toward
+    // where it means to go, so that what stood in the way is seen again (not
+    // at the wall it escaped toward: narrow_passage, seed 20, held 55 s
+    // facing it while the passage it could not see stayed blocked in the map
+    // by a walker gone long since).
+    const bool held = !travelling && goal_ && (mode_ == Mode::kFlying || mode_ == Mode::kBraking);
+    if (!held) held_since_s_ = -1.0;
+    if (held && held_since_s_ < 0.0) held_since_s_ = t;
+    if (held && params_.look_toward_goal_after_s > 0.0 &&
+        t - held_since_s_ >= params_.look_toward_goal_after_s) {
+      const Eigen::Vector2d d = (localGoal(state.position_m) - state.position_m).head<2>();
+      if (d.norm() > 0.5) want = std::atan2(d.y(), d.x());
+    }
+    yaw_ = facing_yaw_ = want;
     // In place, with nobody to watch: toward where someone could be coming from.
     if (!travelling && params_.look_around && !reach_.empty() &&
         looked_s_.size() == static_cast<std::size_t>(params_.look_sectors)) {
@@ -630,6 +644,7 @@ void Autopilot::updateHeading(double t, const VehicleState& state) {
     }
     return;
   }
+  held_since_s_ = -1.0;  // watching someone: not a hold to look past
   const Eigen::Vector2d to = now(*threat) - state.position_m.head<2>();
   double want = std::atan2(to.y(), to.x());
   // Fly where you have looked: faster than it could stop within the space seen

@@ -123,6 +123,10 @@ struct AutopilotParams {
   /// predictions over check_horizon_s, past its end too, where the vehicle
   /// holds (off: only up to its end, as before; for the test that shows why).
   bool check_past_end = true;
+  /// Held short of its goal this long with nobody to watch, the heading turns
+  /// toward the way it means to go (0: it keeps the one it had). At once, it
+  /// changed short holds too and watched less around them (runner, pillar_hall).
+  double look_toward_goal_after_s = 5.0;
   /// Escape points are tried farthest first from where people are expected
   /// over this long. 5 s (a point ahead of a walker on their own line ranks
   /// below one off it) took the corridor's 4 m request's near misses from 3
@@ -312,8 +316,9 @@ class Autopilot {
   double last_plan_t_ = -1e9;
   double speed_limit_mps_ = 0.0;  ///< 0: the vehicle's limit
   double yaw_ = 0.0;
-  double facing_yaw_ = 0.0;  ///< yaw_ without looking around (facingYaw)
-  double hfov_rad_ = 0.0;    ///< the camera's, from the frames
+  double held_since_s_ = -1.0;  ///< not travelling, short of the goal, since
+  double facing_yaw_ = 0.0;     ///< yaw_ without looking around (facingYaw)
+  double hfov_rad_ = 0.0;       ///< the camera's, from the frames
   std::set<int> announced_tracks_;
   CycleTimings timings_;
   planning::RouteGrid route_grid_;

@@ -434,6 +434,34 @@ TEST(Executor, BeforeLandingItLooksWhereSomeoneUnseenCouldWalkInFrom) {
   }
 }
 
+// bench missions, narrow_passage, seed 20 (people varied): out of a walker's
+// way beside the start, the vehicle held 55 s facing the wall it had escaped
+// toward, the passage behind it blocked in its map by where the walker had
+// been; the goto timed out. Held short of its goal it now looks the way it
+// means to go, sees the passage clear and flies on. Both ways.
+TEST(Executor, HeldShortOfItsGoalItLooksTheWayItMeansToGo) {
+  const sim::Scenario s = bench::varied(
+      sim::loadScenario(std::string(SAFEFLIGHT_SOURCE_DIR) + "/scenarios/narrow_passage.json"), 20);
+  for (bool look : {true, false}) {
+    vehicle::SimVehicleOptions vo;
+    vo.seed = 20;
+    if (!look) vo.autopilot.look_toward_goal_after_s = 0.0;
+    vehicle::SimVehicle flight(s, vo);
+    MissionExecutor exec(flight);
+    ASSERT_TRUE(exec.start("m", stepsOf(json::parse(R"({"version": 1, "steps": [
+        {"skill": "takeoff", "altitude_m": 1.0},
+        {"skill": "goto", "landmark": "far_end"}]})"),
+                                        exec.world(), exec.snapshot())));
+    runMission(exec, flight, 120.0);
+    if (look)
+      EXPECT_EQ(exec.status(), MissionStatus::kSucceeded) << exec.report().reason;
+    else
+      EXPECT_NE(exec.report().reason.find("not done within"), std::string::npos)
+          << exec.report().reason;
+    EXPECT_FALSE(flight.collided());
+  }
+}
+
 TEST(Executor, SameSeedSameMission) {
   auto once = [](std::uint64_t seed) {
     vehicle::SimVehicleOptions o;
