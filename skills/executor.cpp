@@ -480,10 +480,12 @@ bool MissionExecutor::lookBeforeLanding() {
     if (!nearest || (p - here).norm() < (*nearest - here).norm()) nearest = p;
   }
   std::string text;
+  bool unseen = false;
   if (nearest) {
     text = "toward where a person I saw would be now (" + f1(nearest->x()) + ", " +
            f1(nearest->y()) + ")";
   } else if ((nearest = unseenNearby())) {
+    unseen = true;
     text = "toward (" + f1(nearest->x()) + ", " + f1(nearest->y()) +
            "), which I have not seen lately: someone could walk in from there";
   } else {
@@ -497,9 +499,7 @@ bool MissionExecutor::lookBeforeLanding() {
   landing_.look_until_s = t + g.look_max_s;
   vehicle_.setYawOverride(yaw);
   emit("landing_looking", "Before landing, looking " + text + ".",
-       {{"x_m", nearest->x()},
-        {"y_m", nearest->y()},
-        {"unseen", text.find("seen lately") != std::string::npos}});
+       {{"x_m", nearest->x()}, {"y_m", nearest->y()}, {"unseen", unseen}});
   return true;
 }
 

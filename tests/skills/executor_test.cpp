@@ -156,6 +156,13 @@ TEST(Executor, AVehicleHoldingAtTheEndOfItsEscapeIsNotWalkedInto) {
   }
 }
 
+/// A shipped scene with its people and start varied by the seed, as the
+/// benchmarks fly it (bench missions' failures are reproduced from these).
+sim::Scenario variedScene(const std::string& name, std::uint64_t seed) {
+  return bench::varied(
+      sim::loadScenario(std::string(SAFEFLIGHT_SOURCE_DIR) + "/scenarios/" + name + ".json"), seed);
+}
+
 sim::Scenario emptyCorridor() {
   sim::Scenario s = corridor();
   s.people.clear();
@@ -380,8 +387,7 @@ TEST(Executor, ForwardIsTheWayTheVehicleFacedWhenAsked) {
 // goes as it was validated: 1.5 m right of where the take-off meant it to
 // be, right of the heading it took off in.
 TEST(Executor, AMoveGoesFromWhereTheStepsBeforeMeantTheVehicleToBe) {
-  const sim::Scenario s = bench::varied(
-      sim::loadScenario(std::string(SAFEFLIGHT_SOURCE_DIR) + "/scenarios/runner.json"), 9);
+  const sim::Scenario s = variedScene("runner", 9);
   vehicle::SimVehicleOptions vo;
   vo.seed = 9;
   vehicle::SimVehicle flight(s, vo);
@@ -407,8 +413,7 @@ TEST(Executor, AMoveGoesFromWhereTheStepsBeforeMeantTheVehicleToBe) {
 // it now looks toward the nearest open place it has not seen lately (the
 // room beyond the door), sees them and lands out of their way. Both ways.
 TEST(Executor, BeforeLandingItLooksWhereSomeoneUnseenCouldWalkInFrom) {
-  const sim::Scenario s = bench::varied(
-      sim::loadScenario(std::string(SAFEFLIGHT_SOURCE_DIR) + "/scenarios/doorway.json"), 28);
+  const sim::Scenario s = variedScene("doorway", 28);
   for (bool look : {true, false}) {
     vehicle::SimVehicleOptions vo;
     vo.seed = 28;
@@ -440,8 +445,7 @@ TEST(Executor, BeforeLandingItLooksWhereSomeoneUnseenCouldWalkInFrom) {
 // been; the goto timed out. Held short of its goal it now looks the way it
 // means to go, sees the passage clear and flies on. Both ways.
 TEST(Executor, HeldShortOfItsGoalItLooksTheWayItMeansToGo) {
-  const sim::Scenario s = bench::varied(
-      sim::loadScenario(std::string(SAFEFLIGHT_SOURCE_DIR) + "/scenarios/narrow_passage.json"), 20);
+  const sim::Scenario s = variedScene("narrow_passage", 20);
   for (bool look : {true, false}) {
     vehicle::SimVehicleOptions vo;
     vo.seed = 20;
