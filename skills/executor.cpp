@@ -711,41 +711,6 @@ void MissionExecutor::startInPlace(const Step& st) {
   }
 }
 
-namespace {
-/// Whether a wall seen in the map comes within r of p (horizontally, at p's
-/// height give or take 0.2 m).
-bool wallWithin(const perception::LocalMap& map, const Eigen::Vector3d& p, double r) {
-  const double step = map.params().resolution_m;
-  for (double dz = -0.2; dz <= 0.2 + 1e-9; dz += 0.2)
-    for (double dx = -r; dx <= r + 1e-9; dx += step)
-      for (double dy = -r; dy <= r + 1e-9; dy += step)
-        if (dx * dx + dy * dy <= r * r && map.isOccupied(p + Eigen::Vector3d(dx, dy, dz)))
-          return true;
-  return false;
-}
-}  // namespace
-
-Eigen::Vector3d MissionExecutor::homeLeg(double z) {
-  const GroundParams& g = params_.ground;
-  const Eigen::Vector3d home(home_.x(), home_.y(), z);
-  const perception::LocalMap& map = vehicle_.localMap();
-  if (!map.inWindow(home) || !wallWithin(map, home, g.home_wall_clear_m)) return home;
-  // Taken off beside a wall: the planner does not come that near one.
-  for (double r = 0.1; r <= g.home_move_max_m + 1e-9; r += 0.1)
-    for (int k = 0; k < 16; ++k) {
-      const double a = 2.0 * std::numbers::pi * k / 16;
-      const Eigen::Vector3d p = home + r * Eigen::Vector3d(std::cos(a), std::sin(a), 0.0);
-      if (!world_.checkTarget(p).empty() || wallWithin(map, p, g.home_wall_clear_m)) continue;
-      emit("home_moved",
-           "Home (" + f1(home.x()) + ", " + f1(home.y()) +
-               ") is nearer a wall than I fly: coming back to (" + f1(p.x()) + ", " + f1(p.y()) +
-               "), " + f1(r) + " m from it.",
-           {{"x_m", p.x()}, {"y_m", p.y()}});
-      return p;
-    }
-  return home;
-}
-
 std::vector<Walkway> MissionExecutor::walkwaysSeen() const {
   const GroundParams& g = params_.ground;
   return extendToWalls(
@@ -916,7 +881,7 @@ void MissionExecutor::startStep() {
       }
     if (!legs_.empty()) planned_ = legs_.back();
   } else if (st.skill == "return_home") {
-    legs_ = {homeLeg(planning().position_m.z())};
+    legs_ = {Eigen::Vector3d(home_.x(), home_.y(), planning().position_m.z())};
     land_after_legs_ = true;
   } else if (st.skill == "turn" || st.skill == "hover" || st.skill == "scan") {
     // Busy in place, the camera looks where the step says: first out of the
@@ -1158,7 +1123,7 @@ void MissionExecutor::startManeuver(Maneuver m, const std::string& why) {
   }
   const auto s = vehicle_.state();
   const double z = std::max(s.position_m.z(), world_.min_altitude_m);
-  legs_ = {homeLeg(z)};
+  legs_ = {Eigen::Vector3d(home_.x(), home_.y(), z)};
   land_after_legs_ = true;
   leg_speed_ = 0.0;
   startFly(legs_.front(), leg_speed_);

@@ -161,10 +161,6 @@ class MissionExecutor {
   /// Where to move first before a step in place, off the ways people were seen
   /// walking (said); none when here is off them or nothing clearer is near.
   std::optional<Eigen::Vector3d> standAside(const Step& st);
-  /// Where a return home flies to at height z: home, or when a wall is nearer
-  /// it than GroundParams::home_wall_clear_m, the nearest point within
-  /// home_move_max_m that has none so near (said).
-  Eigen::Vector3d homeLeg(double z);
   /// Where people were seen walking lately, each way drawn on to the walls.
   std::vector<Walkway> walkwaysSeen() const;
   bool updateTakeoffWait();

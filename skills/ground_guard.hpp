@@ -78,11 +78,6 @@ struct GroundParams {
   double column_clear_m = 0.3;
   double static_clear_m = 0.8;
   double touch_height_m = 0.12;  ///< below this the vehicle is down: no abort
-  /// Home nearer a wall than this (the planner keeps its radius and a margin,
-  /// 0.35 m, from walls) is flown to at the nearest point within
-  /// home_move_max_m that is not, and landed at from there.
-  double home_wall_clear_m = 0.45;
-  double home_move_max_m = 1.0;
 };
 
 /// A person in or coming into a column.
