@@ -165,6 +165,9 @@ std::string autopilotEventText(const autopilot::Event& e, const autopilot::Vehic
       return "The way is clear again; continuing.";
     case EventType::kEvading:
       return "A person is coming my way; moving out of their way to " + pointText(e.where) + ".";
+    case EventType::kGoalMoved:
+      return "Going to " + pointText(e.where) +
+             " instead: the place asked for is too near a wall to fly to.";
     case EventType::kGoalSet:
     case EventType::kGoalReached:
       return "";

@@ -25,6 +25,8 @@ const char* to_string(EventType t) {
       return "goal_reached";
     case EventType::kEvading:
       return "evading";
+    case EventType::kGoalMoved:
+      return "goal_moved";
   }
   return "?";
 }
@@ -73,7 +75,8 @@ Autopilot::Autopilot(const AutopilotParams& params, std::unique_ptr<perception::
 }
 
 void Autopilot::setGoal(const Eigen::Vector3d& goal_m, double /*t_s*/, double max_speed_mps) {
-  goal_ = goal_m;
+  goal_ = asked_goal_ = goal_m;
+  goal_moved_said_ = false;
   route_ = {};
   route_stale_ = true;
   speed_limit_mps_ = std::max(0.0, max_speed_mps);
@@ -116,6 +119,7 @@ void Autopilot::setHeading(double yaw_rad) {
 
 void Autopilot::hold(const VehicleState& state, double t_now) {
   goal_.reset();
+  asked_goal_.reset();
   brake(state, t_now);
   mode_ = Mode::kIdle;
 }
@@ -467,6 +471,60 @@ Eigen::Vector3d Autopilot::localGoal(const Eigen::Vector3d& from) const {
     if (perception_.localMap().distance(p) >= clearance) return p;
   }
   return from + to * (params_.horizon_m / dist);
+}
+
+void Autopilot::relaxGoal(double t, std::vector<Event>* events) {
+  if (!asked_goal_ || params_.goal_relax_m <= 0.0 || params_.static_baseline) return;
+  const auto& map = perception_.localMap();
+  const Eigen::Vector3d asked = *asked_goal_;
+  if (!map.inWindow(asked)) return;
+  const auto& lim = params_.planner.limits;
+  const double need = lim.radius_m + lim.static_margin_m + 0.05;
+  const double res = map.params().resolution_m;
+  const double reach = need + params_.goal_relax_m;
+  // The occupied voxels' centres near the goal, as the distance field sees
+  // them (the floor left out).
+  std::vector<Eigen::Vector3d> walls;
+  const Eigen::Vector3i
+      lo = ((asked - Eigen::Vector3d(reach, reach, need)) / res).array().floor().cast<int>(),
+      hi = ((asked + Eigen::Vector3d(reach, reach, need)) / res).array().floor().cast<int>();
+  for (int i = lo.x(); i <= hi.x(); ++i)
+    for (int j = lo.y(); j <= hi.y(); ++j)
+      for (int k = lo.z(); k <= hi.z(); ++k) {
+        const Eigen::Vector3d c = (Eigen::Vector3d(i, j, k).array() + 0.5) * res;
+        if (c.z() >= map.sliceFloorM() && map.isOccupied(c)) walls.push_back(c);
+      }
+  auto clearance = [&](const Eigen::Vector3d& p) {
+    double d = 1e9;
+    for (const auto& w : walls) d = std::min(d, (p - w).norm());
+    return d;
+  };
+  Eigen::Vector3d flown = asked;
+  if (clearance(asked) < need) {
+    // The nearest ring around the goal with a point that keeps the clearance;
+    // on it, the point that keeps the most.
+    const double step = 0.05;
+    const int bearings = 32;
+    double best = -1.0;
+    for (double r = step; r <= params_.goal_relax_m + 1e-9 && best < 0.0; r += step)
+      for (int b = 0; b < bearings; ++b) {
+        const double a = 2.0 * std::numbers::pi * b / bearings;
+        const Eigen::Vector3d p = asked + r * Eigen::Vector3d(std::cos(a), std::sin(a), 0.0);
+        if (!geofence_.contains(p)) continue;
+        const double c = clearance(p);
+        if (c >= need && c > best) {
+          best = c;
+          flown = p;
+        }
+      }
+  }
+  if ((flown - *goal_).norm() < 1e-9) return;
+  goal_ = flown;
+  route_stale_ = true;
+  if ((flown - asked).norm() > 1e-9 && !goal_moved_said_) {
+    goal_moved_said_ = true;
+    events->push_back({EventType::kGoalMoved, t, -1, flown});
+  }
 }
 
 std::optional<perception::Track> Autopilot::turnedRound(const perception::Track& t,
@@ -824,6 +882,7 @@ std::vector<Event> Autopilot::step(const sensor::RgbdFrame& frame, const Vehicle
   if (last_frame_t_ >= 0.0 && t > last_frame_t_)
     frame_rate_hz_ = 0.9 * frame_rate_hz_ + 0.1 / (t - last_frame_t_);
   last_frame_t_ = t;
+  if (frames_ % 3 == 0) relaxGoal(t, &events);
   updateRoute(state);
   updatePhantoms(t, state);
   updateReach(t, state);

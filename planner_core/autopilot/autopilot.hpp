@@ -46,7 +46,8 @@ enum class EventType {
   kNoSafeTrajectory,    ///< nothing safe found: braking to a hover, still trying
   kResumed,             ///< a safe trajectory again after braking
   kGoalReached,
-  kEvading,  ///< hovering or holding at the goal, a person is coming: moving out of the way
+  kEvading,    ///< hovering or holding at the goal, a person is coming: moving out of the way
+  kGoalMoved,  ///< the goal is nearer a wall than the planner keeps: flying to `where` instead
 };
 const char* to_string(EventType t);
 
@@ -67,6 +68,10 @@ struct AutopilotParams {
   double replan_period_s = 0.1;  ///< routine replanning rate
   double horizon_m = 7.0;        ///< local goal distance
   double goal_tolerance_m = 0.3;
+  /// A goal nearer a wall seen in the local map than the planner's clearance
+  /// (radius, static margin and 5 cm) can never be reached: the nearest point
+  /// within this distance that keeps the clearance is flown to instead (0: never).
+  double goal_relax_m = 0.6;
   double check_horizon_s = 2.0;  ///< how far ahead the current trajectory is checked each frame
   double dynamic_margin_m =
       0.1;  ///< extra clearance to people's predicted prisms beyond the radius
@@ -219,6 +224,8 @@ class Autopilot {
   const planning::PlanResult& lastPlan() const { return last_plan_; }
   const geometry::UniformBspline& trajectory() const { return trajectory_; }
   const CycleTimings& lastTimings() const { return timings_; }
+  /// The goal flown to: the one set, or the nearest point to it that keeps
+  /// the planner's clearance to the walls seen (params.goal_relax_m).
   std::optional<Eigen::Vector3d> goal() const { return goal_; }
   const AutopilotParams& params() const { return params_; }
   /// The heading the vehicle faces as the autopilot means it: where it flies,
@@ -270,6 +277,8 @@ class Autopilot {
   bool reflex(double t_now, const VehicleState& state, bool over_escape = false);
   void brake(const VehicleState& state, double t_now);
   Eigen::Vector3d localGoal(const Eigen::Vector3d& from) const;
+  /// Moves goal_ off a wall seen too near the goal asked for (goal_relax_m).
+  void relaxGoal(double t, std::vector<Event>* events);
   void updateRoute(const VehicleState& state);
   void updatePhantoms(double t, const VehicleState& state);
   void updateReach(double t, const VehicleState& state);
@@ -306,6 +315,9 @@ class Autopilot {
   perception::PerceptionPipeline perception_;
   geometry::Aabb geofence_;
   std::optional<Eigen::Vector3d> goal_;
+  std::optional<Eigen::Vector3d>
+      asked_goal_;  ///< as setGoal had it (goal_ may be moved off a wall)
+  bool goal_moved_said_ = false;
   Mode mode_ = Mode::kIdle;
   bool evasion_enabled_ = true;
   geometry::UniformBspline trajectory_;

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 
 namespace sf::bench {
 namespace {
@@ -215,6 +216,38 @@ TEST(Autopilot, ReachesAGoalBehindALongWall) {
     const FlightResult r = fly(varied(s, seed), o);
     EXPECT_TRUE(r.success()) << "seed " << seed << ": collision " << r.collision << " freeze "
                              << r.freeze;
+  }
+}
+
+// A goal nearer a wall than the planner keeps (take-off points are set down
+// as near as 0.1 m from one, and home is where the vehicle took off) cannot be
+// planned to: the search finds no curve ending there, and the vehicle brakes
+// and holds where it is for good (bench missions, corridor_near_wall seed 2:
+// home 0.31 m from the end wall, the return timed out). Seeing the wall, the
+// autopilot flies to the nearest point that keeps its clearance instead, and
+// says so; here that is within the goal tolerance of the point asked for.
+TEST(Autopilot, AGoalTooNearAWallIsFlownToAsNearAsTheClearanceAllows) {
+  sim::Scenario s = load("corridor.json");
+  s.people.clear();
+  s.start.position_m = Eigen::Vector3d(6.0, 0.0, 1.2);
+  s.start.yaw_rad = std::numbers::pi;
+  const Eigen::Vector3d goal(0.3, 0.1, 1.2);  // 0.3 m from the start wall's face at x = 0
+  for (const bool relax : {true, false}) {
+    FlightOptions o;
+    o.goal = goal;
+    if (!relax) o.autopilot.goal_relax_m = 0.0;
+    const FlightResult r = fly(s, o);
+    EXPECT_FALSE(r.collision);
+    if (relax) {
+      EXPECT_TRUE(has(r, autopilot::EventType::kGoalMoved));
+      EXPECT_TRUE(r.success()) << "freeze " << r.freeze << ", " << r.goal_error_m
+                               << " m from the goal";
+      EXPECT_GT(r.min_static_clearance_m, 0.1);
+    } else {
+      EXPECT_FALSE(has(r, autopilot::EventType::kGoalMoved));
+      EXPECT_FALSE(r.reached) << "the goal asked for cannot be planned to";
+      EXPECT_GT(r.goal_error_m, 3.0) << "it never left";
+    }
   }
 }
 
