@@ -32,11 +32,16 @@ struct Listener {
   std::unique_ptr<server::Transcriber> transcriber;
   skills::VehicleSnapshot landed, flying;
   Listener(const std::string& scenario_file, const std::string& decoder_options,
-           const std::string& confirm_below_snr) {
+           const std::string& confirm_below_snr, const std::string& warps) {
     const sim::Scenario scenario = sim::loadScenario(paths::resolve(scenario_file));
     world = skills::worldInfo(vehicle::siteOf(scenario));
     if (!decoder_options.empty()) config.pocketsphinx_options = decoder_options;
     if (!confirm_below_snr.empty()) config.confirm_below_snr_db = std::stod(confirm_below_snr);
+    if (!warps.empty()) {
+      config.vtln_warps.clear();
+      std::istringstream in(warps);
+      for (std::string w; std::getline(in, w, ',');) config.vtln_warps.push_back(std::stod(w));
+    }
     transcriber = server::makePocketsphinx(config, world);
     landed.position_m = scenario.start.position_m;
     landed.position_m.z() = 0.0;
@@ -192,6 +197,7 @@ int voiceBench(const Args& args) {
               "pocketsphinx options in place of voice.pocketsphinx_options (for tuning)", "")
       .option("confirm-below-snr", "DB",
               "in place of voice.confirm_below_snr_db (-100: never ask for the noise)", "")
+      .option("warps", "W1,W2,...", "in place of voice.vtln_warps (for tuning)", "")
       .flag("raw", "give the recognizer the audio as it is (no trimming, no level)")
       .flag("varied",
             "60 commands x 6 voices x 2 rates x clean, 20 dB and 10 dB: a table per condition")
@@ -199,7 +205,8 @@ int voiceBench(const Args& args) {
               "with --varied: every utterance (said, heard, asked, alternatives) as JSON lines", "")
       .flag("json", "print the result as one JSON object on stdout");
   if (!p.parse(args, std::cout)) return 0;
-  const Listener l(p.get("scenario"), p.get("decoder-options"), p.get("confirm-below-snr"));
+  const Listener l(p.get("scenario"), p.get("decoder-options"), p.get("confirm-below-snr"),
+                   p.get("warps"));
   if (p.has("varied")) return variedVoiceBench(l, p.has("json"), p.get("utterances"));
   const auto& [world, vc, transcriber, landed, flying] = l;
   server::SpeechCondition cond;

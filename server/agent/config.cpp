@@ -51,6 +51,25 @@ class Reader {
     out = static_cast<T>(d);
   }
 
+  /// A non-empty array of numbers, each in [lo, hi].
+  void nums(const char* key, std::vector<double>& out, double lo, double hi) {
+    const json* v = take(key);
+    if (!v) return;
+    if (!v->is_array() || v->empty()) fail(key, "must be a non-empty array of numbers");
+    std::vector<double> got;
+    for (const auto& e : *v) {
+      if (!e.is_number()) fail(key, "must be a non-empty array of numbers");
+      const double d = e.get<double>();
+      if (!(d >= lo && d <= hi)) {
+        std::ostringstream m;
+        m << "values must be in [" << lo << ", " << hi << "] (got " << d << ")";
+        fail(key, m.str());
+      }
+      got.push_back(d);
+    }
+    out = std::move(got);
+  }
+
   const json* object(const char* key) { return take(key); }
 
   /// Every key not read is unknown: a typo the user should hear about.
@@ -122,6 +141,7 @@ void applyConfigJson(ServerConfig& c, const json& j, const std::string& source) 
     q.str("model_dir", m.model_dir);
     q.str("dictionary", m.dictionary);
     q.str("pocketsphinx_options", m.pocketsphinx_options);
+    q.nums("vtln_warps", m.vtln_warps, 0.7, 1.5);
     q.num("max_audio_s", m.max_audio_s, 1.0, 600.0);
     q.num("max_audio_bytes", m.max_audio_bytes, 1024, 256.0 * 1024 * 1024);
     q.num("confirm_below", m.confirm_below, 0.0, 1.0);

@@ -49,6 +49,9 @@ struct VoiceConfig {
   /// The close alternatives' decoder takes the same and scores every senone.
   std::string pocketsphinx_options =
       "-beam 1e-60 -wbeam 1e-50 -pbeam 1e-60 -remove_noise no -wip 0.1";
+  /// Frequency warps (vocal tract length) the grammar is decoded with; the
+  /// one whose sentence fits the audio best is taken (docs/voice.md).
+  std::vector<double> vtln_warps = {1.0};
   /// Words of the grammar within this many phone edits per phone of each
   /// other are close alternatives, decoded again in each other's place.
   double sound_alike_edits = 0.5;

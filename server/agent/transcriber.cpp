@@ -259,26 +259,46 @@ class Pocketsphinx final : public Transcriber {
     sound_alikes_ = soundAlikes(grammarWords(grammar_), pronunciations, c.sound_alike_edits);
     classes_ = wordClasses(grammar_);
     // The decoder's options: the model, the dictionary, then voice.pocketsphinx_options
-    // (docs/voice.md says why the defaults are what they are).
-    ps_.reset(decoder(c, c.pocketsphinx_options));
-    // Every senone scored: a decoder normalizes each frame's scores by the best
-    // it computed, so two decodes compare only when both compute all.
-    check_.reset(decoder(c, c.pocketsphinx_options + " -compallsen yes"));
-    for (const auto& [word, phones] : fullEndings(grammarWords(grammar_), pronunciations))
-      for (ps_decoder_t* ps : {ps_.get(), check_.get()})
-        if (ps_add_word(ps, word.c_str(), phones.c_str(), FALSE) < 0)
-          throw TranscriberError("pocketsphinx refused the pronunciation " + word);
-    if (ps_set_jsgf_string(ps_.get(), "commands", grammar_.c_str()) < 0 ||
-        ps_set_search(ps_.get(), "commands") < 0)
-      throw TranscriberError("pocketsphinx refused the command grammar");
-    sentences_ = ps_get_fsg(ps_.get(), "commands");
+    // (docs/voice.md says why the defaults are what they are); one pair of
+    // decoders for each of voice.vtln_warps, the spectrum stretched by that
+    // factor (vocal tracts differ in length: a warp of 1.2 brought a female
+    // synthetic voice's commands from 12 to 15 of 24 intended).
+    if (c.vtln_warps.empty()) throw TranscriberError("voice.vtln_warps is empty");
+    for (const double warp : c.vtln_warps) {
+      const std::string options =
+          c.pocketsphinx_options +
+          (warp == 1.0 ? "" : " -warp_type inverse_linear -warp_params " + std::to_string(warp));
+      Warped w;
+      w.ps.reset(decoder(c, options));
+      // Every senone scored: a decoder normalizes each frame's scores by the
+      // best it computed, so two decodes compare only when both compute all.
+      w.check.reset(decoder(c, options + " -compallsen yes"));
+      for (const auto& [word, phones] : fullEndings(grammarWords(grammar_), pronunciations))
+        for (ps_decoder_t* ps : {w.ps.get(), w.check.get()})
+          if (ps_add_word(ps, word.c_str(), phones.c_str(), FALSE) < 0)
+            throw TranscriberError("pocketsphinx refused the pronunciation " + word);
+      if (ps_set_jsgf_string(w.ps.get(), "commands", grammar_.c_str()) < 0 ||
+          ps_set_search(w.ps.get(), "commands") < 0)
+        throw TranscriberError("pocketsphinx refused the command grammar");
+      warped_.push_back(std::move(w));
+    }
+    sentences_ = ps_get_fsg(warped_.front().ps.get(), "commands");
   }
   std::string name() const override { return "pocketsphinx"; }
   Transcript hear(const Audio& audio) override { return hear(audio, {}); }
   Transcript hear(const Audio& audio, const AlternativeFilter& matters) override {
     std::lock_guard lock(m_);  // one decoder, one utterance at a time
     Transcript t;
-    const auto heard = decode(ps_.get(), audio.samples);
+    // The warp under which the grammar's best sentence fits the audio best
+    // (the usual maximum-likelihood choice of a speaker's warp).
+    std::optional<Decoded> heard;
+    for (auto& w : warped_) {
+      auto d = decode(w.ps.get(), audio.samples);
+      if (d && (!heard || d->score > heard->score)) {
+        heard = std::move(d);
+        check_ = w.check.get();
+      }
+    }
     if (!heard) return t;
     t.text = heard->text;
     // No posterior: decoding with a grammar, this pocketsphinx's lattice
@@ -372,6 +392,7 @@ class Pocketsphinx final : public Transcriber {
     std::string text;
     std::vector<Word> words;    ///< the words heard, fillers and silences left out
     std::int64_t acoustic = 0;  ///< the path's acoustic score, silences included
+    std::int32_t score = 0;     ///< the path's whole score (higher is better)
   };
 
   static ps_decoder_t* decoder(const VoiceConfig& c, const std::string& options) {
@@ -399,6 +420,7 @@ class Pocketsphinx final : public Transcriber {
     if (!hyp || !*hyp) return std::nullopt;
     Decoded d;
     d.text = hyp;
+    d.score = score;
     for (ps_seg_t* seg = ps_seg_iter(ps); seg; seg = ps_seg_next(seg)) {
       int32 ascr = 0, lscr = 0, lback = 0;
       ps_seg_prob(seg, &ascr, &lscr, &lback);
@@ -417,11 +439,11 @@ class Pocketsphinx final : public Transcriber {
                                     const std::string& rule) {
     const std::string g = "#JSGF V1.0;\ngrammar check;\n" + rule + "\n";
     const std::string name = "check" + std::to_string(++checks_);
-    if (ps_set_jsgf_string(check_.get(), name.c_str(), g.c_str()) < 0 ||
-        ps_set_search(check_.get(), name.c_str()) < 0)
+    if (ps_set_jsgf_string(check_, name.c_str(), g.c_str()) < 0 ||
+        ps_set_search(check_, name.c_str()) < 0)
       throw TranscriberError("pocketsphinx refused a check grammar");
-    auto d = decode(check_.get(), samples);
-    ps_unset_search(check_.get(), name.c_str());
+    auto d = decode(check_, samples);
+    ps_unset_search(check_, name.c_str());
     return d;
   }
 
@@ -482,9 +504,13 @@ class Pocketsphinx final : public Transcriber {
     void operator()(ps_decoder_t* ps) const { ps_free(ps); }
   };
   // Owned, so that a constructor that throws half way frees what it made.
-  std::unique_ptr<ps_decoder_t, Free> ps_;
-  fsg_model_t* sentences_ = nullptr;  ///< the grammar as the decoder reads it (ps_ owns it)
-  std::unique_ptr<ps_decoder_t, Free> check_;  ///< the close alternatives' decoder
+  struct Warped {
+    std::unique_ptr<ps_decoder_t, Free> ps;     ///< the grammar's decoder
+    std::unique_ptr<ps_decoder_t, Free> check;  ///< the close alternatives' decoder
+  };
+  std::vector<Warped> warped_;        ///< one for each of voice.vtln_warps
+  fsg_model_t* sentences_ = nullptr;  ///< the grammar as the decoder reads it (warped_ owns it)
+  ps_decoder_t* check_ = nullptr;     ///< the utterance's warp's alternatives decoder
   std::uint64_t checks_ = 0;
   std::mutex m_;
 };
