@@ -551,17 +551,25 @@ void MissionExecutor::chooseTouchdown() {
   q.descent_s = descentTime(s.position_m.z());
   q.geofence = world_.geofence;
   q.fence_margin_m = world_.geofence_margin_m;
+  const std::vector<Walkway> walkways = walkwaysSeen();
   const TouchdownChoice c = skills::chooseTouchdown(
-      q, vehicle_.tracks(), landing_.ignore_walkways ? std::vector<Walkway>{} : walkwaysSeen(),
+      q, vehicle_.tracks(), landing_.ignore_walkways ? std::vector<Walkway>{} : walkways,
       vehicle_.localMap(), g);
   if (!c.point) {
-    // Nowhere to land and someone coming here: wait where they are not coming.
-    if (columnThreat(s.position_m.head<2>(), vehicle_.tracks(), t, 2.0, g))
-      if (const auto away =
-              refuge(q, vehicle_.tracks(), walkwaysSeen(), vehicle_.localMap(), 3.0, g)) {
+    // Nowhere to land, and someone coming here or the vehicle where people
+    // were seen walking: wait where they are not coming. (Waiting on a
+    // walkway, the camera on a wall, the runner it no longer tracked ran into
+    // it: runner, seed 6.)
+    const Eigen::Vector2d here = s.position_m.head<2>();
+    const bool coming = columnThreat(here, vehicle_.tracks(), t, 2.0, g).has_value();
+    if (coming || (g.wait_off_walkways &&
+                   walkwayDistance(here, walkways, g.walkway_extend_m) < g.walkway_clear_m))
+      if (const auto away = refuge(q, vehicle_.tracks(), walkways, vehicle_.localMap(), 3.0, g,
+                                   coming ? 0.5 : 0.3)) {
         emit("evading",
-             "A person is coming: waiting to land at (" + f1(away->x()) + ", " + f1(away->y()) +
-                 "), out of their way.",
+             (coming ? "A person is coming: waiting to land at (" : "Waiting to land at (") +
+                 f1(away->x()) + ", " + f1(away->y()) +
+                 (coming ? "), out of their way." : "), out of the way people walk."),
              {{"x_m", away->x()}, {"y_m", away->y()}});
         vehicle_.setGoal(Eigen::Vector3d(away->x(), away->y(), s.position_m.z()));
         landing_.touchdown = *away;

@@ -243,7 +243,7 @@ std::optional<Eigen::Vector2d> refuge(const TouchdownQuery& q,
                                       const std::vector<perception::Track>& tracks,
                                       const std::vector<Walkway>& walkways,
                                       const perception::LocalMap& map, double horizon,
-                                      const GroundParams& p) {
+                                      const GroundParams& p, double min_gain_m) {
   const Eigen::Vector2d from = q.here.head<2>();
   const double fm = std::max(q.fence_margin_m, p.static_clear_m);
   auto margin = [&](const Eigen::Vector2d& xy) {
@@ -252,7 +252,7 @@ std::optional<Eigen::Vector2d> refuge(const TouchdownQuery& q,
   };
   const double here = margin(from);
   std::optional<Eigen::Vector2d> best;
-  double best_margin = here + 0.5;
+  double best_margin = here + min_gain_m;
   for (double r = p.land_search_step_m; r <= p.land_search_radius_m + 1e-9;
        r += p.land_search_step_m) {
     const int n = std::max(8, static_cast<int>(std::ceil(2 * std::numbers::pi * r / 0.3)));

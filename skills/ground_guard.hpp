@@ -67,6 +67,9 @@ struct GroundParams {
   double approach_speed_mps = 0.8;  ///< the way to a point moved to is checked at this speed
   double land_wait_s =
       30.0;  ///< no clear point this long: a landing step fails (a failsafe keeps trying)
+  /// Waiting for a clear point where people were seen walking, the vehicle
+  /// moves off their way (refuge) even with nobody tracked coming.
+  bool wait_off_walkways = true;
   /// Descending: a person predicted at the point within the rest of the descent
   /// plus this aborts it: back up to abort_height_m, out of the way, and again.
   double descent_watch_s = 2.0;
@@ -130,16 +133,17 @@ TouchdownChoice chooseTouchdown(const TouchdownQuery& q,
                                 const std::vector<Walkway>& walkways,
                                 const perception::LocalMap& map, const GroundParams& p);
 
-/// Where to wait when no point is clear to land and a person is coming: the
-/// point within the search radius of `q.here` (walls and the geofence kept as
-/// for a moved touchdown) that people's predictions over `horizon_s` and the
-/// ways they walk miss by the most, when that is at least 0.5 m more than
-/// here; none otherwise.
+/// Where to wait when no point is clear to land and a person is coming (or
+/// the vehicle waits where people walk): the point within the search radius of
+/// `q.here` (walls and the geofence kept as for a moved touchdown) that
+/// people's predictions over `horizon_s` and the ways they walk miss by the
+/// most, less 0.2 m per metre away, when that is at least `min_gain_m` more
+/// than here; none otherwise.
 std::optional<Eigen::Vector2d> refuge(const TouchdownQuery& q,
                                       const std::vector<perception::Track>& tracks,
                                       const std::vector<Walkway>& walkways,
                                       const perception::LocalMap& map, double horizon_s,
-                                      const GroundParams& p);
+                                      const GroundParams& p, double min_gain_m = 0.5);
 
 /// Distance from `xy` to the nearest walkway's polyline, each extended by
 /// `extend_m` beyond its ends along its end directions (people walk on past

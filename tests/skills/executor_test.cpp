@@ -191,7 +191,10 @@ TEST(Executor, ALandedVehicleDoesNotEvade) {
   for (double t0 = flight.time(); flight.time() - t0 < 25.0;)
     for (const auto& e : exec.tick()) after.push_back(e.type);
   EXPECT_EQ(std::count(after.begin(), after.end(), "evading"), 0);
-  EXPECT_LT((flight.world().uav().position_m - landed_at).norm(), 0.05);
+  // The simulated vehicle on the floor still holds its setpoint in its
+  // odometry's frame, which drifts (6 cm in these 25 s); moving out of the
+  // way would be a metre.
+  EXPECT_LT((flight.world().uav().position_m - landed_at).norm(), 0.15);
   EXPECT_LT(flight.world().uav().position_m.z(), 0.05);
 }
 
@@ -433,6 +436,39 @@ TEST(Executor, BeforeLandingItLooksWhereSomeoneUnseenCouldWalkInFrom) {
       EXPECT_TRUE(run.has("landing_looking"));
       EXPECT_FALSE(flight.collided());
       EXPECT_GT(flight.minPersonClearance(), 0.3);
+    } else {
+      EXPECT_TRUE(flight.collided());
+    }
+  }
+}
+
+// bench missions, runner, seed 6 (people varied): at the corridor's end, with
+// no clear place to land, the vehicle waited where it was, on the runner's way
+// and facing the side wall; the runner, no longer tracked, ran into it at the
+// end of their lap. Waiting, it now moves off the ways people were seen
+// walking. Both ways.
+TEST(Executor, WaitingToLandItKeepsOffTheWayPeopleWalk) {
+  const sim::Scenario s = variedScene("runner", 6);
+  for (bool off : {true, false}) {
+    vehicle::SimVehicleOptions vo;
+    vo.seed = 6;
+    vehicle::SimVehicle flight(s, vo);
+    ExecutorParams params;
+    params.ground.wait_off_walkways = off;
+    MissionExecutor exec(flight, params);
+    ASSERT_TRUE(exec.start("m", stepsOf(json::parse(R"({"version": 1, "steps": [
+        {"skill": "takeoff", "altitude_m": 1.5},
+        {"skill": "scan", "sweep_deg": 360},
+        {"skill": "goto", "landmark": "end_of_corridor"},
+        {"skill": "land"}]})"),
+                                        exec.world(), exec.snapshot())));
+    const MissionRun run = runMission(exec, flight, 70.0);
+    const bool moved_off = std::any_of(run.events.begin(), run.events.end(), [](const auto& e) {
+      return e.message.find("out of the way people walk") != std::string::npos;
+    });
+    EXPECT_EQ(moved_off, off);
+    if (off) {
+      EXPECT_FALSE(flight.collided());
     } else {
       EXPECT_TRUE(flight.collided());
     }
