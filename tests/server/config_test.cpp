@@ -59,6 +59,17 @@ TEST(ServerConfig, MistakesNameTheKeyAndTheProblem) {
   EXPECT_EQ(errorOf({{"limits", {{"max_sse_clients", 2.5}}}}),
             "test.json: /limits/max_sse_clients must be a whole number");
   EXPECT_EQ(errorOf(json::array()), "test.json: must be an object");
+  EXPECT_EQ(errorOf({{"voice", {{"vtln_warps", json::array()}}}}),
+            "test.json: /voice/vtln_warps must be a non-empty array of numbers");
+  EXPECT_EQ(errorOf({{"voice", {{"vtln_warps", {1.0, "x"}}}}}),
+            "test.json: /voice/vtln_warps must be a non-empty array of numbers");
+  EXPECT_EQ(errorOf({{"voice", {{"vtln_warps", {1.0, 2.0}}}}}),
+            "test.json: /voice/vtln_warps values must be in [0.7, 1.5] (got 2)");
+  {
+    ServerConfig w;
+    applyConfigJson(w, {{"voice", {{"vtln_warps", {1.0, 1.3}}}}}, "test.json");
+    EXPECT_EQ(w.voice.vtln_warps, (std::vector<double>{1.0, 1.3}));
+  }
   ServerConfig c;
   EXPECT_THROW(applyConfigFile(c, "/nonexistent/safeflight.json"), ConfigError);
 }
