@@ -167,7 +167,7 @@ std::string autopilotEventText(const autopilot::Event& e, const autopilot::Vehic
       return "A person is coming my way; moving out of their way to " + pointText(e.where) + ".";
     case EventType::kGoalMoved:
       return "Going to " + pointText(e.where) +
-             " instead: the place asked for is too near a wall to fly to.";
+             " instead: the place asked for is too near a wall or an obstacle to fly to.";
     case EventType::kGoalSet:
     case EventType::kGoalReached:
       return "";

@@ -521,7 +521,8 @@ void Autopilot::relaxGoal(double t, std::vector<Event>* events) {
   if ((flown - *goal_).norm() < 1e-9) return;
   goal_ = flown;
   route_stale_ = true;
-  if ((flown - asked).norm() > 1e-9 && !goal_moved_said_) {
+  // Said once, when it is news: a few centimetres are within the tolerance.
+  if ((flown - asked).norm() > 0.15 && !goal_moved_said_) {
     goal_moved_said_ = true;
     events->push_back({EventType::kGoalMoved, t, -1, flown});
   }
