@@ -12,12 +12,15 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
 #include <limits>
 #include <map>
+#include <set>
+#include <sstream>
 
 namespace sf::app {
 
@@ -62,7 +65,14 @@ nlohmann::json alternativesJson(const server::SpokenResult& r) {
   return out;
 }
 
-int variedVoiceBench(const Listener& l, bool as_json, const std::string& utterances_file) {
+int variedVoiceBench(const Listener& l, bool as_json, const std::string& utterances_file,
+                     const std::string& only_voices) {
+  std::set<std::string> only;  // empty: all
+  {
+    std::istringstream in(only_voices);
+    for (std::string v; std::getline(in, v, ',');)
+      if (!v.empty()) only.insert(v);
+  }
   std::ofstream utterances;
   if (!utterances_file.empty()) {
     utterances.open(utterances_file);
@@ -70,6 +80,9 @@ int variedVoiceBench(const Listener& l, bool as_json, const std::string& utteran
   }
   const auto& [world, vc, transcriber, landed, flying] = l;
   const char* voices[] = {"en-us+klatt", "en-us", "en-gb", "en-gb-x-rp", "en+m3", "en+f3"};
+  for (const std::string& v : only)
+    if (std::none_of(std::begin(voices), std::end(voices), [&](const char* x) { return v == x; }))
+      throw std::runtime_error("--voices: " + v + " is not one of the varied set's voices");
   const int rates[] = {130, 175};
   const double snrs[] = {std::numeric_limits<double>::infinity(), 20.0, 10.0};
   const auto& commands = server::variedSpokenCommands();
@@ -87,7 +100,9 @@ int variedVoiceBench(const Listener& l, bool as_json, const std::string& utteran
   for (const char* voice : voices)
     for (int rate : rates)
       for (double snr : snrs) {
+        // The same seed for a condition whichever voices are run.
         server::SpeechCondition c{voice, rate, snr, seed++};
+        if (!only.empty() && !only.count(voice)) continue;
         const auto res =
             server::evaluateSpoken(*transcriber, world, landed, flying, commands, c, vc);
         Sum s;
@@ -201,13 +216,16 @@ int voiceBench(const Args& args) {
       .flag("raw", "give the recognizer the audio as it is (no trimming, no level)")
       .flag("varied",
             "60 commands x 6 voices x 2 rates x clean, 20 dB and 10 dB: a table per condition")
+      .option("voices", "V1,V2,...", "with --varied: only these of its voices (default all six)",
+              "")
       .option("utterances", "FILE",
               "with --varied: every utterance (said, heard, asked, alternatives) as JSON lines", "")
       .flag("json", "print the result as one JSON object on stdout");
   if (!p.parse(args, std::cout)) return 0;
   const Listener l(p.get("scenario"), p.get("decoder-options"), p.get("confirm-below-snr"),
                    p.get("warps"));
-  if (p.has("varied")) return variedVoiceBench(l, p.has("json"), p.get("utterances"));
+  if (p.has("varied"))
+    return variedVoiceBench(l, p.has("json"), p.get("utterances"), p.get("voices"));
   const auto& [world, vc, transcriber, landed, flying] = l;
   server::SpeechCondition cond;
   cond.voice = p.get("voice");
