@@ -318,8 +318,10 @@ struct Builder {
       notes.push_back("I am already flying, at " + fmtNum(round2(v.position_m.z())) + " m");
       return;
     }
-    // "come back and land": return_home lands.
-    if (skill == "land" && !steps.empty() && steps.back().value("skill", "") == "return_home")
+    // "come back and land": return_home lands; so does "come back and land
+    // where you started" (home said twice is one return).
+    if ((skill == "land" || skill == "return_home") && !steps.empty() &&
+        steps.back().value("skill", "") == "return_home")
       return;
     if (skill == "land" && !v.flying) {
       notes.push_back("I am already on the ground");
