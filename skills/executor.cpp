@@ -639,7 +639,8 @@ bool MissionExecutor::updateLanding() {
     case LandStage::kApproach:
     case LandStage::kRetreat:
       if (landing_.stage == LandStage::kRetreat) extendDeadline();
-      if (vehicle_.mode() != autopilot::Mode::kArrived) {
+      if (vehicle_.mode() != autopilot::Mode::kArrived &&
+          !(landing_.stage == LandStage::kRetreat && t > landing_.retreat_until_s)) {
         // The planner may settle short of a point near a wall: near it and
         // still is as good as there (the choice is checked again from here).
         const auto s = vehicle_.state();
@@ -687,6 +688,7 @@ bool MissionExecutor::updateLanding() {
       vehicle_.setManualReference(std::nullopt);
       vehicle_.setGoal(Eigen::Vector3d(s.position_m.x(), s.position_m.y(), up));
       landing_.stage = LandStage::kRetreat;
+      landing_.retreat_until_s = t + g.retreat_s;
       return false;
     }
   }

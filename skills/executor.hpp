@@ -243,6 +243,7 @@ class MissionExecutor {
     double next_choice_s = 0.0;
     double still_since_s = -1.0;    ///< approaching: slow and near since
     double approach_until_s = 0.0;  ///< approaching: given up after this
+    double retreat_until_s = 0.0;   ///< going back up: chosen again after this
     bool ignore_walkways = false;   ///< a point off them could not be reached
     bool looked = false;            ///< turned toward where people were
     double look_until_s = -1.0;     ///< turning toward them until the heading is reached or then

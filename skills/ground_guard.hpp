@@ -74,6 +74,10 @@ struct GroundParams {
   /// plus this aborts it: back up to abort_height_m, out of the way, and again.
   double descent_watch_s = 2.0;
   double abort_height_m = 1.0;
+  /// Going back up after an abort: not there in this long (the planner
+  /// holding the vehicle out of someone's way), the landing is chosen again
+  /// from where it is.
+  double retreat_s = 20.0;
   int land_attempts = 3;  ///< aborted descents before a landing step fails
   /// Walls and objects this far from the descent's column, up to the flight
   /// height; a point moved to keeps static_clear_m from them and from the

@@ -164,10 +164,16 @@ bool Autopilot::evade(double t, const VehicleState& state) {
     double clearance;
   };
   std::vector<Candidate> candidates;
+  // At the vehicle's height, or into the altitude band from below it (a
+  // landing aborted low: fleeing along the floor is no way out).
+  const Eigen::Vector3d from(state.position_m.x(), state.position_m.y(),
+                             state.position_m.z() < lim.min_altitude_m
+                                 ? lim.min_altitude_m + 0.1
+                                 : std::min(state.position_m.z(), lim.max_altitude_m));
   for (int k = 0; k < 8; ++k) {
     const double a = k * std::numbers::pi / 4;
     const Eigen::Vector3d p =
-        state.position_m + params_.evade_radius_m * Eigen::Vector3d(std::cos(a), std::sin(a), 0);
+        from + params_.evade_radius_m * Eigen::Vector3d(std::cos(a), std::sin(a), 0);
     // The geofence's edge is often a wall not seen yet (escapes go sideways and
     // back, out of the view): an escape keeps the wall clearance from it too.
     const double keep = lim.radius_m + lim.static_margin_m;

@@ -63,9 +63,24 @@ std::vector<Eigen::Vector3d> chain(const std::vector<Node>& nodes, int i) {
 }
 
 bool inBounds(const Eigen::Vector3d& p, const PlanningProblem& pr, const VehicleLimits& lim) {
-  return p.z() >= lim.min_altitude_m && p.z() <= lim.max_altitude_m &&
-         p.x() >= pr.bounds.min.x() + lim.radius_m && p.x() <= pr.bounds.max.x() - lim.radius_m &&
-         p.y() >= pr.bounds.min.y() + lim.radius_m && p.y() <= pr.bounds.max.y() - lim.radius_m;
+  return p.z() <= lim.max_altitude_m && p.x() >= pr.bounds.min.x() + lim.radius_m &&
+         p.x() <= pr.bounds.max.x() - lim.radius_m && p.y() >= pr.bounds.min.y() + lim.radius_m &&
+         p.y() <= pr.bounds.max.y() - lim.radius_m;
+}
+
+/// Climbing speed at which a control point below the altitude band counts as
+/// on its way up even when it no longer speeds up.
+constexpr double kClimbMps = 0.2;
+
+/// Below the minimum altitude a curve may only be on its way up into the band
+/// (from a start down there: an aborted landing, a take-off handed over
+/// low): no lower than `floor_z` and climbing faster than the control point
+/// before, or at kClimbMps. It never flies along down there (it once skimmed
+/// the floor for minutes, fleeing a walker from an aborted landing).
+bool altitudeOk(const Eigen::Vector3d& q, double vz, double vz_before, double floor_z,
+                const VehicleLimits& lim) {
+  if (q.z() >= lim.min_altitude_m) return true;
+  return q.z() >= floor_z && (vz > vz_before + 1e-9 || vz >= kClimbMps);
 }
 
 }  // namespace
@@ -88,6 +103,12 @@ SearchResult searchControlPoints(const PlanningProblem& pr, const VehicleLimits&
     n.depth = i;
     nodes.push_back(n);
   }
+  // The lowest a curve from this start may go: where a descent it starts with
+  // is braked at the search's vertical acceleration (on the floor at worst).
+  double floor_z = lim.min_altitude_m;
+  for (const Eigen::Vector3d& q : pr.start_control_points) floor_z = std::min(floor_z, q.z());
+  const double sink = std::max(0.0, -nodes[2].v.z());
+  floor_z = std::max(0.0, floor_z - sink * sink / amax);
   // Accelerations to try.
   std::vector<Eigen::Vector3d> accels;
   for (int iz = -P.vertical_levels; iz <= P.vertical_levels; ++iz) {
@@ -150,7 +171,9 @@ SearchResult searchControlPoints(const PlanningProblem& pr, const VehicleLimits&
             (q[static_cast<std::size_t>(j + 1)] - q[static_cast<std::size_t>(j)]) / dt;
         const Eigen::Vector3d v_prev =
             (q[static_cast<std::size_t>(j)] - q[static_cast<std::size_t>(j - 1)]) / dt;
-        ok = v.norm() <= vmax + 1e-9 && (v - v_prev).norm() / dt <= amax + 1e-9;
+        ok = v.norm() <= vmax + 1e-9 && (v - v_prev).norm() / dt <= amax + 1e-9 &&
+             q[static_cast<std::size_t>(j + 1)].z() <= lim.max_altitude_m &&
+             altitudeOk(q[static_cast<std::size_t>(j + 1)], v.z(), v_prev.z(), floor_z, lim);
       }
       for (int j = std::max(0, first - 2); ok && j + 3 < static_cast<int>(q.size()); ++j) {
         const Eigen::Vector3d* seg = q.data() + j;
@@ -196,7 +219,8 @@ SearchResult searchControlPoints(const PlanningProblem& pr, const VehicleLimits&
       next.v = n.v + acc * dt;
       if (next.v.norm() > vmax + 1e-9) continue;
       next.q = n.q + next.v * dt;
-      if (!inBounds(next.q, pr, lim)) continue;
+      if (!inBounds(next.q, pr, lim) || !altitudeOk(next.q, next.v.z(), n.v.z(), floor_z, lim))
+        continue;
       next.parent = cur;
       next.depth = n.depth + 1;
       // A cell already expanded is not pushed again: checked first, since it

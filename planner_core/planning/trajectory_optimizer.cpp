@@ -303,6 +303,11 @@ OptimizeResult optimizeTrajectory(const PlanningProblem& problem, const VehicleL
   bool ok = res > 0 && r.max_violation <= 10 * params.constraint_tolerance;
   for (int j = 0; ok && j + 3 < static_cast<int>(q.size()); ++j)
     ok = segmentIsSafe(q, j, problem, limits);
+  // The altitudes too (the cost has no term for them): no control point lower
+  // than the band, or than the search put it where it climbs into the band.
+  for (std::size_t j = 0; ok && j < q.size() && j < initial.size(); ++j)
+    ok = q[j].z() <= limits.max_altitude_m + 1e-3 &&
+         q[j].z() >= std::min(limits.min_altitude_m, initial[j].z()) - 1e-3;
   if (ok) {
     r.control_points = std::move(q);
     r.status = (res == nlopt::MAXEVAL_REACHED || res == nlopt::MAXTIME_REACHED)

@@ -149,6 +149,45 @@ TEST(ControlPointSearch, ReportsNoPathWhenWalledIn) {
   EXPECT_FALSE(static_cast<bool>(r));
 }
 
+// A start below the altitude band (a landing aborted at 0.16 m, still sinking
+// at 0.4 m/s): the curve brakes the descent above the floor, climbs into the
+// band and stays there; it never flies along below it. A goal down there (an
+// escape at the vehicle's height) is not flown to at all. Checked on the
+// dense curve, not on the search's own rules.
+TEST(ControlPointSearch, AStartBelowTheAltitudeBandClimbsIntoItAndNeverFliesAlongTheFloor) {
+  const PillarMap map({});
+  const VehicleLimits lim;
+  for (const double goal_z : {1.0, 0.5}) {
+    PlanningProblem pr = problem(map, {0, 0, 0.16}, {3, 0, goal_z});
+    pr.start_control_points = geometry::UniformBspline::startControlPoints(
+        {0, 0, 0.16}, {0, 0, -0.4}, Eigen::Vector3d::Zero(), 0.25);
+    const PlanResult r = plan(pr, PlannerParams{});
+    ASSERT_TRUE(r.trajectory.duration() > 0.0) << goal_z << ": " << to_string(r.status);
+    const geometry::UniformBspline& b = r.trajectory;
+    bool in_band = false;
+    double lowest = 9.0, along_low = 0.0;
+    for (double t = b.startTime(); t <= b.endTime(); t += 0.01) {
+      const Eigen::Vector3d p = b.position(t), v = b.velocity(t);
+      lowest = std::min(lowest, p.z());
+      if (p.z() >= lim.min_altitude_m) in_band = true;
+      if (in_band) {
+        EXPECT_GE(p.z(), lim.min_altitude_m - 0.02) << goal_z << " t=" << t;
+      } else if (v.z() <= 0.0 && t > b.startTime() + 0.5) {
+        along_low += 0.01;  // below the band and not on the way up once the descent is braked
+      }
+    }
+    EXPECT_GE(lowest, 0.0) << goal_z;
+    EXPECT_TRUE(in_band) << goal_z;
+    EXPECT_LT(along_low, 0.05) << goal_z;
+    EXPECT_NEAR((b.position(b.endTime()) - pr.goal_m).norm(), 0.0, 1e-9);
+  }
+  // The goal below the band: no curve.
+  PlanningProblem low = problem(map, {0, 0, 0.16}, {1.5, 0, 0.16});
+  low.start_control_points = geometry::UniformBspline::startControlPoints(
+      {0, 0, 0.16}, {0, 0, -0.4}, Eigen::Vector3d::Zero(), 0.25);
+  EXPECT_FALSE(static_cast<bool>(searchControlPoints(low, lim)));
+}
+
 // The evasion's last resort plans again with people's uncertainty capped
 // small, but skips an escape whose first search no person's prism refused, or
 // whose prisms are the same capped on every segment it checked: that search

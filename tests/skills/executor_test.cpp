@@ -475,12 +475,15 @@ TEST(Executor, WaitingToLandItKeepsOffTheWayPeopleWalk) {
   }
 }
 
-// bench missions, narrow_passage, seed 20 (people varied): out of a walker's
-// way beside the start, the vehicle held 55 s facing the wall it had escaped
+// bench missions, narrow_passage, seed 20 (people varied): a walker beside the
+// start stopped the climb at 0.1 m. The escape was planned at that height,
+// along the floor; the vehicle then held 55 s facing the wall it had escaped
 // toward, the passage behind it blocked in its map by where the walker had
-// been; the goto timed out. Held short of its goal it now looks the way it
-// means to go, sees the passage clear and flies on. Both ways.
-TEST(Executor, HeldShortOfItsGoalItLooksTheWayItMeansToGo) {
+// been, and the goto timed out. Held short of its goal it looks the way it
+// means to go (look_toward_goal_after_s). Since escapes from below the
+// altitude band climb into it, this flight no longer holds short at all: it
+// flies on with the look and without it.
+TEST(Executor, AClimbStoppedLowEscapesUpAndFliesOnThroughTheNarrowPassage) {
   const sim::Scenario s = variedScene("narrow_passage", 20);
   for (bool look : {true, false}) {
     vehicle::SimVehicleOptions vo;
@@ -492,12 +495,9 @@ TEST(Executor, HeldShortOfItsGoalItLooksTheWayItMeansToGo) {
         {"skill": "takeoff", "altitude_m": 1.0},
         {"skill": "goto", "landmark": "far_end"}]})"),
                                         exec.world(), exec.snapshot())));
-    runMission(exec, flight, 120.0);
-    if (look)
-      EXPECT_EQ(exec.status(), MissionStatus::kSucceeded) << exec.report().reason;
-    else
-      EXPECT_NE(exec.report().reason.find("not done within"), std::string::npos)
-          << exec.report().reason;
+    const MissionRun run = runMission(exec, flight, 120.0);
+    EXPECT_TRUE(run.has("climb_stopped")) << look;
+    EXPECT_EQ(exec.status(), MissionStatus::kSucceeded) << look << ": " << exec.report().reason;
     EXPECT_FALSE(flight.collided());
   }
 }

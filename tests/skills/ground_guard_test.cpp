@@ -335,6 +335,34 @@ TEST(GroundPhases, ADescentIsAbortedWhenAPersonComesAndTriedAgainAfterThey) {
   EXPECT_TRUE(exec.landed());
 }
 
+TEST(GroundPhases, AnAbortedDescentThatCannotGetBackUpIsChosenAgainInGoodTime) {
+  // Aborted low down (a walker from 3 m once the vehicle is below 0.35 m), and
+  // then the planner does not fly it back up for a minute (flying, no
+  // progress, as it held a vehicle on the floor for minutes): the landing is chosen
+  // again after retreat_s from where the vehicle is, not waited on for ever.
+  FakeVehicle v(site(), {0, 0, 1.2});
+  MissionExecutor exec(v);
+  ASSERT_TRUE(exec.start("m", stepsOf(R"({"version": 1, "steps": [{"skill": "land"}]})", exec)));
+  double walker_from = -1.0, aborted_at = -1.0;
+  const Flown r = fly(exec, v, 200.0, [&](double t) {
+    if (walker_from < 0.0 && v.state().position_m.z() < 0.35) walker_from = t;
+    const double since = walker_from < 0.0 ? -1.0 : t - walker_from;
+    if (since >= 0.0 && since < 5.0)
+      v.setTracks({person(1, {3.0 - 1.2 * since, 0.0}, {-1.2, 0}, v.time())});
+    else
+      v.setTracks({});
+    if (aborted_at < 0.0 && v.manual() == false && walker_from >= 0.0) aborted_at = t;
+    v.setStalled(aborted_at >= 0.0 && t - aborted_at < 60.0);
+  });
+  const MissionEvent* abort = r.find("landing_aborted");
+  ASSERT_NE(abort, nullptr);
+  EXPECT_LT(abort->data.value("z_m", 9.0), 0.4);
+  ASSERT_GE(aborted_at, 0.0);
+  EXPECT_EQ(exec.status(), MissionStatus::kSucceeded) << exec.report().reason;
+  EXPECT_TRUE(exec.landed());
+  EXPECT_LT(v.time() - aborted_at, GroundParams{}.retreat_s + 15.0);
+}
+
 TEST(GroundPhases, ALandingStepGivesUpAfterItsAttemptsHoveringHigh) {
   // A walker comes at the point every few seconds, each time from where the
   // vehicle is: every descent is aborted.

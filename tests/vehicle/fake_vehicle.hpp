@@ -34,6 +34,8 @@ class FakeVehicle final : public Vehicle {
     if (manual_) {
       state_.position_m = manual_->position_m;
       state_.yaw_rad = manual_->yaw_rad;
+    } else if (goal_ && stalled_) {
+      mode_ = autopilot::Mode::kFlying;  // a plan that holds where it is: flying, no progress
     } else if (goal_ && !blocked_) {
       const Eigen::Vector3d to = *goal_ - state_.position_m;
       const double speed = goal_speed_mps_ > 0 ? goal_speed_mps_ : site_.max_speed_mps;
@@ -109,6 +111,7 @@ class FakeVehicle final : public Vehicle {
   // --- what a test sets ---
   /// The way to the goal is blocked: the autopilot brakes and gets no nearer.
   void setBlocked(bool on) { blocked_ = on; }
+  void setStalled(bool on) { stalled_ = on; }
   void setCameraDropout(bool on) { camera_dropout_ = on; }
   void setBatteryPercent(double p) { battery_percent_ = p; }
   /// Charge used per second while armed.
@@ -137,7 +140,7 @@ class FakeVehicle final : public Vehicle {
   double heading_rad_ = 0.0;
   std::optional<autopilot::Reference> manual_;
   std::optional<double> yaw_override_;
-  bool armed_ = false, blocked_ = false, camera_dropout_ = false;
+  bool armed_ = false, blocked_ = false, stalled_ = false, camera_dropout_ = false;
   double last_frame_s_ = 0.0, distance_m_ = 0.0;
   double battery_percent_ = 100.0, drain_percent_per_s_ = 0.0;
   std::vector<autopilot::Event> events_, next_events_;
