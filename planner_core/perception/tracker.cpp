@@ -60,12 +60,19 @@ void Tracker::fuse(Track& t, const Object3D& o, double stamp_s) {
   t.last_update_s = stamp_s;
   if (t.kf.mahalanobis2(z) > params_.reset_mahalanobis2) {
     // A tracking error (paper §3.2): forget the history and start again here.
+    // A moving person found again far from where walking on would have put
+    // them turned round or stopped unseen: the filter starts again, but they
+    // stay a person known to be here, walking (confirmed, moving; a walker
+    // who turned round at the end of their way and was tentative again was
+    // passed over by the heading and walked into the vehicle: corridor,
+    // seed 18). Anything else is tentative again.
+    const bool walker = t.motion == MotionState::kMoving && t.status != TrackStatus::kTentative;
     t.kf = ConstantVelocityKF(params_.kf, z);
     t.born_m = z;
     t.travelled_m = 0.0;
-    t.status = TrackStatus::kTentative;
-    t.motion = MotionState::kUnknown;
-    t.hits = 1;
+    t.status = walker ? TrackStatus::kConfirmed : TrackStatus::kTentative;
+    if (!walker) t.motion = MotionState::kUnknown;
+    t.hits = walker ? params_.confirm_hits : 1;
     t.structure_hits = o.through_structure ? 1 : 0;
     t.above_vd = t.below_vd = 0;
     ++t.resets;

@@ -100,6 +100,37 @@ TEST(Tracker, LargeInnovationResetsTheTrack) {
   EXPECT_NEAR(t->kf.position().x(), 2.8, 1e-9);  // restarted at the measurement
 }
 
+// A walker who turns round while the camera misses them (corridor, seed 18:
+// lost beside the vehicle at the end of their walk, then walking after it):
+// found again within the gate but far from where walking on would have put
+// them. A moving person's filter starts again, and they stay a person known
+// to be here: confirmed and moving at every frame, never a tentative track
+// the heading and the planner's caution pass over; their new way is
+// measured within half a second. (Something still that jumps is
+// LargeInnovationResetsTheTrack: tentative again.)
+TEST(Tracker, AWalkerWhoTurnsRoundUnseenStaysConfirmed) {
+  Tracker tracker;
+  double t = 0.0;
+  for (int k = 0; k < 60; ++k, t += kDt)  // 2 s walking +x at 1.2 m/s
+    tracker.update(std::vector<Object3D>{at(1.2 * t, 0)}, t);
+  ASSERT_EQ(tracker.tracks().size(), 1u);
+  const int id = tracker.tracks()[0].id;
+  ASSERT_TRUE(find(tracker, id)->isMoving());
+  const double turn_at = t + 0.3, x_turn = 1.2 * turn_at;
+  for (int k = 0; k < 18; ++k, t += kDt) tracker.update({}, t);  // unseen 0.6 s; turns at 0.3 s
+  auto x_of = [&](double at_s) { return x_turn - 1.2 * (at_s - turn_at); };
+  for (int k = 0; k < 15; ++k, t += kDt) {
+    tracker.update(std::vector<Object3D>{at(x_of(t), 0)}, t);
+    ASSERT_EQ(tracker.lastAssignment()[0], id) << "frame " << k;
+    const Track* tr = find(tracker, id);
+    EXPECT_EQ(tr->status, TrackStatus::kConfirmed) << "frame " << k;
+    EXPECT_TRUE(tr->isMoving()) << "frame " << k;
+  }
+  const Track* tr = find(tracker, id);
+  EXPECT_EQ(tr->resets, 1);
+  EXPECT_LT(tr->kf.velocity().x(), -0.6);
+}
+
 TEST(Tracker, BeyondTheGateStartsANewTrack) {
   Tracker tracker;
   tracker.update(std::vector<Object3D>{at(0, 0)}, 0.0);

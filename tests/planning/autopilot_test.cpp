@@ -348,7 +348,8 @@ TEST(Autopilot, AWalkerAheadWhoTurnsRoundIsNotRunInto) {
   }
 }
 
-// The reflex: in the pillar hall (seed 2 of the suite) walkers close in where
+// The reflex: in the pillar hall (seed 30 of the suite; seed 2 until the
+// tracker kept walkers who turn round confirmed) walkers close in where
 // no plan and no escape is found; the motion primitive that keeps the most
 // clearance gets the vehicle out of the way, where braking would leave it in
 // their path. Both directions asserted. (Flights are chaotic: the seed is
@@ -356,9 +357,9 @@ TEST(Autopilot, AWalkerAheadWhoTurnsRoundIsNotRunInto) {
 TEST(Autopilot, TheReflexStepsAsideWhenNothingElseIsFound) {
   for (bool reflex : {true, false}) {
     FlightOptions o;
-    o.seed = 2;
+    o.seed = 30;
     o.autopilot.use_reflex = reflex;
-    const FlightResult r = fly(varied(load("pillar_hall.json"), 2), o);
+    const FlightResult r = fly(varied(load("pillar_hall.json"), 30), o);
     EXPECT_EQ(r.collision, !reflex) << (reflex ? "with" : "without")
                                     << " the reflex, min clearance " << r.min_person_clearance_m;
     if (reflex) {

@@ -134,12 +134,14 @@ TEST(Executor, TheCorridorRequestsThatLandedOnTheWalkerLandClearOfThem) {
 // (seed 16: the trajectory ended at 11.03 s, contact from 11.23 s): a
 // trajectory that had ended was taken as safe for having no time left to
 // check. Checked where the vehicle holds, the walker is seen coming and
-// avoided. Both directions.
+// avoided. Both directions. (Seed 11 since the tracker keeps a walker who
+// turns round confirmed: seed 16 no longer meets them without the check; 11
+// is the first of seeds 1-40 that keeps clear with it and meets them without.)
 TEST(Executor, AVehicleHoldingAtTheEndOfItsEscapeIsNotWalkedInto) {
   const sim::Scenario s = corridor();
   for (bool past_end : {true, false}) {
     vehicle::SimVehicleOptions vo;
-    vo.seed = 16;
+    vo.seed = 11;
     vo.autopilot.check_past_end = past_end;
     vehicle::SimVehicle flight(s, vo);
     MissionExecutor exec(flight);
