@@ -78,6 +78,8 @@ struct MissionRunOptions {
   bool look_ahead_reach = false;
   /// In place of AutopilotParams::dynamic_margin_m when >= 0 (for tuning).
   double dynamic_margin_m = -1.0;
+  /// AutopilotParams::use_reflex (for comparing the layer's worth).
+  bool use_reflex = true;
 };
 
 /// Flies `script` (validated against the vehicle at the start) in `scene`

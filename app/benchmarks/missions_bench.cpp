@@ -81,6 +81,9 @@ int missionsBench(const Args& args) {
               "clearance kept to people's predicted prisms beyond the radii, in place of the "
               "autopilot's 0.1 m (for tuning)",
               "")
+      .flag("no-reflex",
+            "fly without the reflex (the motion primitive that steps aside when no plan and no "
+            "escape is found; docs/planner.md), to compare")
       .flag("json", "print one JSON object on stdout");
   if (!p.parse(args, std::cout)) return 0;
   const int missions = static_cast<int>(p.getInt("missions"));
@@ -105,6 +108,7 @@ int missionsBench(const Args& args) {
   options.detector = detectorOption(p);
   options.look_around = p.has("look-around");
   options.look_ahead_reach = p.has("look-ahead-reach");
+  options.use_reflex = !p.has("no-reflex");
   if (!p.get("dynamic-margin").empty()) {
     options.dynamic_margin_m = p.getDouble("dynamic-margin");
     if (options.dynamic_margin_m < 0.0 || options.dynamic_margin_m > 2.0)
@@ -273,6 +277,7 @@ int missionsBench(const Args& args) {
                                 {"runs", runs},
                                 {"look_around", options.look_around},
                                 {"look_ahead_reach", options.look_ahead_reach},
+                                {"reflex", options.use_reflex},
                                 {"dynamic_margin_m", options.dynamic_margin_m >= 0.0
                                                          ? nlohmann::json(options.dynamic_margin_m)
                                                          : nlohmann::json()},
