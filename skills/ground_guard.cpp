@@ -172,11 +172,12 @@ TouchdownChoice chooseTouchdown(const TouchdownQuery& query,
   // vehicle would be above it. A point moved to keeps farther from walls, and
   // from the geofence's edge (often a wall not seen yet).
   auto problem = [&](const Eigen::Vector2d& xy, double arrive_s, bool moved) -> std::string {
-    const double fm =
-        moved ? std::max(query.fence_margin_m, p.static_clear_m) : query.fence_margin_m;
+    const double fm = std::max(query.fence_margin_m, moved ? p.static_clear_m : p.fence_clear_m);
     if (xy.x() < fence.min.x() + fm || xy.x() > fence.max.x() - fm || xy.y() < fence.min.y() + fm ||
         xy.y() > fence.max.y() - fm)
-      return "it is outside the geofence";
+      return fence.contains(Eigen::Vector3d(xy.x(), xy.y(), 0.5 * (fence.min.z() + fence.max.z())))
+                 ? "it is too close to the edge of the geofence"
+                 : "it is outside the geofence";
     if (const auto threat =
             columnThreat(xy, tracks, t, arrive_s + query.descent_s + p.land_watch_s, p))
       return threat->in_s < 0.05

@@ -83,6 +83,11 @@ struct GroundParams {
   /// height; a point moved to keeps static_clear_m from them and from the
   /// geofence (the planner comes to a point much nearer a wall only slowly).
   double column_clear_m = 0.3;
+  /// The geofence's edge, often a wall the camera has not seen, this far from
+  /// the column: a 0.2 m body and 0.2 m for the drift of the position estimate
+  /// and the hover's error (0.09 m in one take-off's climb; a home 0.11 m from
+  /// an unseen wall was touched on the way down).
+  double fence_clear_m = 0.4;
   double static_clear_m = 0.8;
   double touch_height_m = 0.12;  ///< below this the vehicle is down: no abort
 };

@@ -153,6 +153,28 @@ TEST(GroundGuard, TheTouchdownIsTheNearestPointOffEveryonesWayAndAgreesWithBrute
   EXPECT_EQ(*here.point, Eigen::Vector2d(0, 5));
 }
 
+TEST(GroundGuard, AHomeBesideTheGeofencesEdgeIsMovedInward) {
+  // The geofence's edge is often a wall the camera never saw (behind a vehicle
+  // that took off facing away from it): a home 0.11 m from one, as a varied
+  // start put it in the doorway, was touched on the way down after the
+  // estimate drifted 0.09 m in the climb. Nobody about, nothing mapped.
+  const GroundParams p;
+  const perception::LocalMap map{perception::LocalMapParams{}};
+  const double edge = -10.0;  // queryAt's fence: x from -10
+  const TouchdownChoice near_edge = chooseTouchdown(queryAt({edge + 0.31, 0}, 0.0), {}, {}, map, p);
+  ASSERT_TRUE(near_edge.point.has_value());
+  EXPECT_EQ(near_edge.why_not_wanted, "it is too close to the edge of the geofence");
+  EXPECT_GE(near_edge.point->x(), edge + p.static_clear_m - 1e-9);
+  EXPECT_LT((*near_edge.point - Eigen::Vector2d(edge + 0.31, 0)).norm(), 0.75);
+  // Past the fence's clearance it is taken as asked ...
+  const TouchdownChoice clear = chooseTouchdown(queryAt({edge + 0.5, 0}, 0.0), {}, {}, map, p);
+  ASSERT_TRUE(clear.point.has_value());
+  EXPECT_TRUE(clear.why_not_wanted.empty()) << clear.why_not_wanted;
+  // ... and outside it is named for what it is.
+  EXPECT_EQ(chooseTouchdown(queryAt({edge - 0.5, 0}, 0.0), {}, {}, map, p).why_not_wanted,
+            "it is outside the geofence");
+}
+
 TEST(GroundGuard, NoTouchdownWhenEveryPointWithinTheRadiusIsSomeonesWay) {
   GroundParams p;
   const perception::LocalMap map{perception::LocalMapParams{}};
