@@ -80,6 +80,8 @@ struct MissionRunOptions {
   double dynamic_margin_m = -1.0;
   /// AutopilotParams::use_reflex (for comparing the layer's worth).
   bool use_reflex = true;
+  /// AutopilotParams::look_speed_cap (to compare).
+  bool look_speed_cap = false;
 };
 
 /// Flies `script` (validated against the vehicle at the start) in `scene`

@@ -84,6 +84,9 @@ int missionsBench(const Args& args) {
       .flag("no-reflex",
             "fly without the reflex (the motion primitive that steps aside when no plan and no "
             "escape is found; docs/planner.md), to compare")
+      .flag("look-speed-cap",
+            "cap the speed toward space never seen that the camera does not face "
+            "(AutopilotParams::look_speed_cap, off; docs/planner.md), to compare")
       .flag("json", "print one JSON object on stdout");
   if (!p.parse(args, std::cout)) return 0;
   const int missions = static_cast<int>(p.getInt("missions"));
@@ -109,6 +112,7 @@ int missionsBench(const Args& args) {
   options.look_around = p.has("look-around");
   options.look_ahead_reach = p.has("look-ahead-reach");
   options.use_reflex = !p.has("no-reflex");
+  options.look_speed_cap = p.has("look-speed-cap");
   if (!p.get("dynamic-margin").empty()) {
     options.dynamic_margin_m = p.getDouble("dynamic-margin");
     if (options.dynamic_margin_m < 0.0 || options.dynamic_margin_m > 2.0)
@@ -278,6 +282,7 @@ int missionsBench(const Args& args) {
                                 {"look_around", options.look_around},
                                 {"look_ahead_reach", options.look_ahead_reach},
                                 {"reflex", options.use_reflex},
+                                {"look_speed_cap", options.look_speed_cap},
                                 {"dynamic_margin_m", options.dynamic_margin_m >= 0.0
                                                          ? nlohmann::json(options.dynamic_margin_m)
                                                          : nlohmann::json()},

@@ -582,24 +582,27 @@ std::vector<planning::MovingObstacle> Autopilot::forecast(double t0, int segment
   return out;
 }
 
-double Autopilot::seenFreeAhead(double t, const VehicleState& state,
-                                Eigen::Vector3d* first_unseen) const {
+bool Autopilot::notSeenFree(const Eigen::Vector3d& p, bool lately) const {
+  // Unknown or an obstacle; `lately`: or not seen lately (someone may have
+  // walked in).
+  const auto& map = perception_.localMap();
+  if (!map.inWindow(p) || map.logOdds(p) >= 0.0f) return true;
+  return lately && (map.framesSinceSeen(p) > params_.look_recent_frames ||
+                    (params_.look_ahead_reach && !reach_.empty() && reach_.possible(p.head<2>())));
+}
+
+double Autopilot::seenFreeAhead(double t, const VehicleState& state, Eigen::Vector3d* first_unseen,
+                                bool lately) const {
   // Along the committed trajectory (else straight along the velocity), the
   // length of path whose voxels the camera has seen free lately, up to the
   // first one it has not. The vehicle's width counts: beside the path, a
   // radius out on either side, must have been seen free too (a pillar's face
   // alongside the path is as hard as one across it).
-  const auto& map = perception_.localMap();
   const double side = params_.planner.limits.radius_m;
   Eigen::Vector3d prev = state.position_m;
   double length = 0.0;
   const double dt = 0.05;
-  auto unseen = [&](const Eigen::Vector3d& p) {
-    // Unknown, an obstacle, or not seen lately (someone may have walked in).
-    return !map.inWindow(p) || map.logOdds(p) >= 0.0f ||
-           map.framesSinceSeen(p) > params_.look_recent_frames ||
-           (params_.look_ahead_reach && !reach_.empty() && reach_.possible(p.head<2>()));
-  };
+  auto unseen = [&](const Eigen::Vector3d& p) { return notSeenFree(p, lately); };
   for (double tau = dt; tau <= params_.check_horizon_s + 1e-9; tau += dt) {
     const double at = std::min(t + tau, trajectory_.empty() ? 0.0 : trajectory_.endTime());
     const Eigen::Vector3d p = trajectory_.empty() ? state.position_m + state.velocity_mps * tau
@@ -619,6 +622,52 @@ double Autopilot::seenFreeAhead(double t, const VehicleState& state,
     prev = p;
   }
   return 1e9;  // seen free over the whole horizon
+}
+
+double Autopilot::unseenSpeedCap(double t, const VehicleState& state) const {
+  if (!params_.look_speed_cap || hfov_rad_ <= 0.0 || params_.static_baseline || !goal_) return 1e9;
+  // Where the next plan goes: on along the trajectory while it moves, else
+  // (from a hover, or held at a trajectory's end) toward the local goal.
+  const Eigen::Vector3d& at = state.position_m;
+  const bool moving =
+      !trajectory_.empty() && t < trajectory_.endTime() &&
+      trajectory_.velocity(std::min(t + 0.3, trajectory_.endTime())).head<2>().norm() > 0.3;
+  const Eigen::Vector3d ahead = moving
+                                    ? trajectory_.velocity(std::min(t + 0.3, trajectory_.endTime()))
+                                    : Eigen::Vector3d(localGoal(at) - at);
+  Eigen::Vector2d dir = ahead.head<2>();
+  if (dir.norm() < 0.3) return 1e9;
+  dir.normalize();
+  Eigen::Vector3d unseen = at;
+  double free_m = 1e9;
+  if (moving) {
+    free_m = seenFreeAhead(t, state, &unseen, /*lately=*/false);
+  } else {
+    const Eigen::Vector3d along(dir.x(), dir.y(), 0.0), across(-dir.y(), dir.x(), 0.0);
+    const double side = params_.planner.limits.radius_m;
+    for (double s = 0.0; s <= 3.0 && free_m > 1e8; s += 0.05)
+      for (const double k : {0.0, 1.0, -1.0})
+        if (notSeenFree(at + s * along + k * side * across, /*lately=*/false)) {
+          free_m = s;
+          unseen = at + s * along;
+          break;
+        }
+  }
+  if (free_m > 1e8) return 1e9;
+  // How far the camera must turn before that place is in view (right beside
+  // the vehicle: the way it goes).
+  const Eigen::Vector2d to = (unseen - at).head<2>();
+  const double bearing =
+      to.norm() >= 0.3 ? std::atan2(to.y(), to.x()) : std::atan2(dir.y(), dir.x());
+  const double half = std::max(0.0, 0.5 * hfov_rad_ - params_.look_edge_rad);
+  const double off = std::abs(std::remainder(bearing - state.yaw_rad, 2.0 * M_PI)) - half;
+  if (off <= 0.0) return 1e9;
+  // v T + v^2 / 2a = room, T the turn and the latency: stopped short of it.
+  const double a = params_.planner.limits.max_accel_mps2;
+  const double T = off / params_.look_yaw_rate_radps + params_.look_latency_s;
+  const double room = std::max(0.0, free_m - params_.planner.limits.radius_m);
+  const double v = a * (-T + std::sqrt(T * T + 2.0 * room / a));
+  return std::max(v, params_.look_min_speed_mps);
 }
 
 void Autopilot::updateHeading(double t, const VehicleState& state) {
@@ -839,6 +888,13 @@ bool Autopilot::replan(double t_now, const VehicleState& state,
         std::min(P.limits.max_speed_mps, std::max(safe, params_.min_phantom_speed_mps));
     for (int k = 0; k < 3; ++k)
       v[k] = std::clamp(v[k], -P.limits.max_speed_mps, P.limits.max_speed_mps);
+  }
+  if (!escape) {
+    const double cap = unseenSpeedCap(t_now, state);
+    if (cap < P.limits.max_speed_mps) {
+      P.limits.max_speed_mps = cap;
+      for (int k = 0; k < 3; ++k) v[k] = std::clamp(v[k], -cap, cap);
+    }
   }
   pr.start_control_points = geometry::UniformBspline::startControlPoints(p, v, a, dt);
   pr.goal_m = escape ? *escape : localGoal(p);

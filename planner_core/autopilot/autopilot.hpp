@@ -94,6 +94,17 @@ struct AutopilotParams {
   double look_latency_s = 0.2;
   double look_margin_m = 0.5;
   double look_edge_rad = 0.17;
+  /// ... and in speed (off: measured no better): toward a place never seen
+  /// (or occupied) that the camera does not face, a plan is no faster than
+  /// the vehicle could stop short of that place after turning the camera to
+  /// it at look_yaw_rate_radps (and look_latency_s), never below
+  /// look_min_speed_mps. The heading turns while the vehicle flies on, and a
+  /// wall never looked at is met at the speed the plan had (Scene II, seed
+  /// 19, people varied: 1.2 m/s into the wall before the goal, the camera 110
+  /// degrees off on a walker behind).
+  bool look_speed_cap = false;
+  double look_yaw_rate_radps = 2.0;
+  double look_min_speed_mps = 0.3;
   int look_recent_frames = 150;  ///< "seen free" means within this many frames (5 s at 30 Hz)
   /// "Seen free" also means that no person the camera has not seen could have
   /// walked there since (planning/unseen_reach.hpp, kept for this even with
@@ -304,9 +315,16 @@ class Autopilot {
   void updateHeading(double t, const VehicleState& state);
   /// Whether the vehicle holds and turns to a new goal before going (turn_first).
   bool turningFirst(double t, const VehicleState& state);
-  /// Path length ahead (along the trajectory) the camera has seen free.
-  double seenFreeAhead(double t, const VehicleState& state,
-                       Eigen::Vector3d* first_unseen = nullptr) const;
+  /// The speed a plan may have toward space never seen that the camera does
+  /// not face (AutopilotParams::look_speed_cap); 1e9 when none.
+  double unseenSpeedCap(double t, const VehicleState& state) const;
+  /// Whether `p` is not known free (never seen, or occupied); `lately`: or
+  /// not seen within look_recent_frames.
+  bool notSeenFree(const Eigen::Vector3d& p, bool lately) const;
+  /// Path length ahead (along the trajectory) the camera has seen free
+  /// (`lately`, see notSeenFree).
+  double seenFreeAhead(double t, const VehicleState& state, Eigen::Vector3d* first_unseen = nullptr,
+                       bool lately = true) const;
   /// Where a tracked person is expected at time t: their prediction, or for the
   /// static baseline where they were last seen.
   Eigen::Vector2d expectedPosition(const perception::Track& tr, double t) const;

@@ -5,6 +5,7 @@
 
 #include "skills/executor.hpp"
 #include "bench/flight.hpp"
+#include "planner_core/geometry/box.hpp"
 #include "sim/scenario.hpp"
 #include "skills/interpreter.hpp"
 #include "vehicle/sim_vehicle.hpp"
@@ -410,6 +411,41 @@ TEST(Executor, AMoveGoesFromWhereTheStepsBeforeMeantTheVehicleToBe) {
   EXPECT_LT((q.position_m.head<2>() - meant).norm(), 0.35) << q.position_m.transpose();
   EXPECT_NEAR(exec.snapshot().yaw_rad, yaw, 1e-9);  // still the heading it took off in
   EXPECT_FALSE(flight.collided());
+}
+
+// bench missions, scene2, seed 19 (people varied): going to the far end, the
+// vehicle rounded the wall before the goal at 1.2 m/s on a plan through the
+// part of the wall it had never seen, its camera 110 degrees off on a walker
+// behind; it turned to the way ahead too late. With look_speed_cap (off by
+// default: over bench missions it measured no better, docs/planner.md), a plan
+// toward space never seen that the camera does not face is no faster than the
+// vehicle could stop short of it after turning to it. Both ways.
+TEST(Executor, ItFliesNoFasterIntoSpaceNeverSeenThanItCouldStopAfterLookingThere) {
+  const sim::Scenario s = variedScene("scene2", 19);
+  for (bool cap : {true, false}) {
+    vehicle::SimVehicleOptions vo;
+    vo.seed = 19;
+    vo.autopilot.look_speed_cap = cap;
+    vehicle::SimVehicle flight(s, vo);
+    MissionExecutor exec(flight);
+    ASSERT_TRUE(exec.start("m", stepsOf(json::parse(R"({"version": 1, "steps": [
+        {"skill": "takeoff", "altitude_m": 1.2},
+        {"skill": "goto", "landmark": "far_end"}]})"),
+                                        exec.world(), exec.snapshot())));
+    double to_walls = 1e9;
+    runMission(exec, flight, 60.0, [&](double) {
+      const auto& q = flight.world().uav().position_m;
+      for (const auto& o : flight.world().scenario().statics)
+        to_walls = std::min(to_walls, geometry::distance(o.box, q) - s.vehicle.radius_m);
+    });
+    if (cap) {
+      EXPECT_EQ(exec.status(), MissionStatus::kSucceeded) << exec.report().reason;
+      EXPECT_GT(to_walls, 0.05);
+      EXPECT_FALSE(flight.collided());
+    } else {
+      EXPECT_LT(to_walls, 0.0) << "the flight no longer shows the cap's worth";
+    }
+  }
 }
 
 // bench missions, doorway, seed 28 (people varied): landing at the door,
