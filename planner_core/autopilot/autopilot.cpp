@@ -552,6 +552,21 @@ std::optional<perception::Track> Autopilot::turnedRound(const perception::Track&
   return back;
 }
 
+std::optional<double> Autopilot::meetsWall(const perception::Track& t, double until_s) const {
+  const auto& map = perception_.localMap();
+  const double body = 0.5 * t.width_m;
+  const double z = std::min(1.0, 0.5 * t.height_m);
+  for (double at = t.last_update_s; at <= until_s + 1e-9; at += 0.1) {
+    const Eigen::Vector2d q = t.positionAt(at);
+    if (q.x() < geofence_.min.x() + body || q.x() > geofence_.max.x() - body ||
+        q.y() < geofence_.min.y() + body || q.y() > geofence_.max.y() - body)
+      return at;
+    const Eigen::Vector3d c(q.x(), q.y(), z);
+    if (map.inWindow(c) && map.distance(c) < body) return at;
+  }
+  return std::nullopt;
+}
+
 std::vector<planning::MovingObstacle> Autopilot::forecast(double t0, int segments,
                                                           const Eigen::Vector2d& from) const {
   std::vector<planning::MovingObstacle> out;
@@ -568,6 +583,24 @@ std::vector<planning::MovingObstacle> Autopilot::forecast(double t0, int segment
     for (int j = 0; j < segments; ++j)
       o.segment_hulls.push_back(predictor.hull(*t, t0 + j * dt, t0 + (j + 1) * dt));
     out.push_back(std::move(o));
+    // The same person turned round where their way meets a wall.
+    if (params_.wall_turn_hypothesis && t->isMoving() && t->kf.velocity().norm() >= 0.4) {
+      const double end = t0 + segments * dt;
+      if (const auto hit = meetsWall(*t, end)) {
+        perception::Track back = *t;
+        perception::ConstantVelocityKF::Vec4 x = t->kf.state();
+        x.head<2>() += 2.0 * (*hit - t->last_update_s) * x.tail<2>();
+        x.tail<2>() = -x.tail<2>();
+        back.kf = perception::ConstantVelocityKF::withState(t->kf, x);
+        planning::MovingObstacle w;
+        w.track_id = t->id;
+        for (int j = 0; j < segments; ++j) {
+          w.segment_hulls.push_back(predictor.hull(back, t0 + j * dt, t0 + (j + 1) * dt));
+          if (t0 + (j + 1) * dt < *hit) w.segment_hulls.back().footprint.clear();
+        }
+        out.push_back(std::move(w));
+      }
+    }
     // The same person turned round, when near ahead and walking away.
     const auto back = turnedRound(*t, from, t0);
     if (!back) continue;

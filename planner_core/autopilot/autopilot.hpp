@@ -133,6 +133,13 @@ struct AutopilotParams {
   /// ... over the plan's segments within this long (the time to stop or step
   /// aside); over the whole prediction horizon flights were slower for no gain.
   double reversal_horizon_s = 1.5;
+  /// Nobody walks through a wall: where a moving person's prediction meets a
+  /// wall the map has seen or the geofence's edge, they are also planned
+  /// around as turned round there, walking back the way they came (two_crossing,
+  /// seed 9, people varied: a walker lost as they went out of view toward the
+  /// north wall was predicted on through it, turned there unseen, and came back
+  /// into the vehicle while the camera watched the walker from the south).
+  bool wall_turn_hypothesis = true;
   double evade_radius_m =
       1.5;  ///< when no way to the goal is safe, try escape points this far away
   /// Each frame the committed trajectory is checked against people's
@@ -301,6 +308,10 @@ class Autopilot {
   /// judged near ahead), or nothing.
   std::optional<perception::Track> turnedRound(const perception::Track& t,
                                                const Eigen::Vector2d& from, double at_s) const;
+  /// When the constant-velocity prediction of `t`, from its last measurement
+  /// on, first meets a wall the map has seen or the geofence's edge (its body
+  /// there), up to `until_s`; none when it does not.
+  std::optional<double> meetsWall(const perception::Track& t, double until_s) const;
   std::vector<planning::MovingObstacle> forecast(double t0, int segments,
                                                  const Eigen::Vector2d& from) const;
   int forecastSegments() const;  ///< the prisms' segments: the prediction horizon's

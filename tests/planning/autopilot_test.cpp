@@ -341,6 +341,9 @@ TEST(Autopilot, AWalkerAheadWhoTurnsRoundIsNotRunInto) {
     FlightOptions o;
     o.seed = 4;
     o.autopilot.reversal_hypothesis = hypothesis;
+    // The group turns at the room's end wall, where the wall-turn hypothesis
+    // alone keeps this flight clear too: this asserts the reversal's own worth.
+    o.autopilot.wall_turn_hypothesis = false;
     const FlightResult r = fly(varied(load("group_of_three.json"), 4), o);
     EXPECT_EQ(r.collision, !hypothesis)
         << (hypothesis ? "with" : "without") << " the hypothesis, min clearance "

@@ -426,6 +426,7 @@ TEST(Executor, ItFliesNoFasterIntoSpaceNeverSeenThanItCouldStopAfterLookingThere
     vehicle::SimVehicleOptions vo;
     vo.seed = 19;
     vo.autopilot.look_speed_cap = cap;
+    vo.autopilot.wall_turn_hypothesis = false;  // the flight as it was found
     vehicle::SimVehicle flight(s, vo);
     MissionExecutor exec(flight);
     ASSERT_TRUE(exec.start("m", stepsOf(json::parse(R"({"version": 1, "steps": [
@@ -444,6 +445,36 @@ TEST(Executor, ItFliesNoFasterIntoSpaceNeverSeenThanItCouldStopAfterLookingThere
       EXPECT_FALSE(flight.collided());
     } else {
       EXPECT_LT(to_walls, 0.0) << "the flight no longer shows the cap's worth";
+    }
+  }
+}
+
+// bench missions, two_crossing, seed 9 (people varied): two walkers cross the
+// hall from north and south at once. The one from the north went out of view
+// toward the north wall and was predicted on through it; they turned there,
+// unseen, and walked back into the vehicle while its camera watched the one
+// from the south. Where a prediction meets a wall the person is now also
+// planned around as turned round there. Both ways.
+TEST(Executor, AWalkerPredictedIntoAWallIsPlannedAroundAsTurnedRoundThere) {
+  const sim::Scenario s = variedScene("two_crossing", 9);
+  for (bool turn : {true, false}) {
+    vehicle::SimVehicleOptions vo;
+    vo.seed = 9;
+    vo.autopilot.wall_turn_hypothesis = turn;
+    vehicle::SimVehicle flight(s, vo);
+    MissionExecutor exec(flight);
+    ASSERT_TRUE(exec.start("m", stepsOf(json::parse(R"({"version": 1, "steps": [
+        {"skill": "takeoff", "altitude_m": 1.0},
+        {"skill": "goto", "landmark": "crossing"},
+        {"skill": "hover", "duration_s": 3}]})"),
+                                        exec.world(), exec.snapshot())));
+    runMission(exec, flight, 40.0);
+    if (turn) {
+      EXPECT_EQ(exec.status(), MissionStatus::kSucceeded) << exec.report().reason;
+      EXPECT_FALSE(flight.collided());
+      EXPECT_GT(flight.minPersonClearance(), 0.1);
+    } else {
+      EXPECT_TRUE(flight.collided()) << "the flight no longer shows the hypothesis's worth";
     }
   }
 }
