@@ -1174,6 +1174,11 @@ std::string normalizeRequest(std::string_view text) {
     // "get it up to 2 m", "move it forward": the vehicle is what moves anyway.
     if (words[i] == "it" && movers.count(prev) && i + 1 < words.size() && ways.count(words[i + 1]))
       words.erase(words.begin() + static_cast<long>(i--));
+    // "come back to land", "return to land": to land is what the return is
+    // for, as "come back and land".
+    if (words[i] == "to" && i + 1 < words.size() && words[i + 1] == "land" &&
+        (prev == "back" || prev == "return" || prev == "home"))
+      words[i] = "and";
     if ((words[i] == "current" || words[i] == "present") &&
         (prev == "your" || prev == "the" || prev == "my" || prev == "its"))
       words.erase(words.begin() + static_cast<long>(i--));
