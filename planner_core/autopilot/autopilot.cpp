@@ -534,6 +534,21 @@ void Autopilot::relaxGoal(double t, std::vector<Event>* events) {
   }
 }
 
+namespace {
+
+/// `t` turned round at time `turn_s` (on its constant-velocity way): from
+/// there on walking back at the same speed, its uncertainty as it is.
+perception::Track walkingBack(const perception::Track& t, double turn_s) {
+  perception::Track back = t;
+  perception::ConstantVelocityKF::Vec4 x = t.kf.state();
+  x.head<2>() += 2.0 * (turn_s - t.last_update_s) * x.tail<2>();
+  x.tail<2>() = -x.tail<2>();
+  back.kf = perception::ConstantVelocityKF::withState(t.kf, x);
+  return back;
+}
+
+}  // namespace
+
 std::optional<perception::Track> Autopilot::turnedRound(const perception::Track& t,
                                                         const Eigen::Vector2d& from,
                                                         double at_s) const {
@@ -545,11 +560,7 @@ std::optional<perception::Track> Autopilot::turnedRound(const perception::Track&
       !t.isMoving() || rel.norm() > params_.reversal_range_m || v.norm() < 0.4 ||
       v.dot(rel) < 0.5 * v.norm() * rel.norm())
     return std::nullopt;
-  perception::Track back = t;
-  perception::ConstantVelocityKF::Vec4 x = t.kf.state();
-  x.tail<2>() = -x.tail<2>();
-  back.kf = perception::ConstantVelocityKF::withState(t.kf, x);
-  return back;
+  return walkingBack(t, t.last_update_s);
 }
 
 std::optional<double> Autopilot::meetsWall(const perception::Track& t, double until_s) const {
@@ -587,11 +598,7 @@ std::vector<planning::MovingObstacle> Autopilot::forecast(double t0, int segment
     if (params_.wall_turn_hypothesis && t->isMoving() && t->kf.velocity().norm() >= 0.4) {
       const double end = t0 + segments * dt;
       if (const auto hit = meetsWall(*t, end)) {
-        perception::Track back = *t;
-        perception::ConstantVelocityKF::Vec4 x = t->kf.state();
-        x.head<2>() += 2.0 * (*hit - t->last_update_s) * x.tail<2>();
-        x.tail<2>() = -x.tail<2>();
-        back.kf = perception::ConstantVelocityKF::withState(t->kf, x);
+        const perception::Track back = walkingBack(*t, *hit);
         planning::MovingObstacle w;
         w.track_id = t->id;
         for (int j = 0; j < segments; ++j) {
@@ -662,13 +669,11 @@ double Autopilot::unseenSpeedCap(double t, const VehicleState& state) const {
   // Where the next plan goes: on along the trajectory while it moves, else
   // (from a hover, or held at a trajectory's end) toward the local goal.
   const Eigen::Vector3d& at = state.position_m;
-  const bool moving =
-      !trajectory_.empty() && t < trajectory_.endTime() &&
-      trajectory_.velocity(std::min(t + 0.3, trajectory_.endTime())).head<2>().norm() > 0.3;
-  const Eigen::Vector3d ahead = moving
-                                    ? trajectory_.velocity(std::min(t + 0.3, trajectory_.endTime()))
-                                    : Eigen::Vector3d(localGoal(at) - at);
-  Eigen::Vector2d dir = ahead.head<2>();
+  Eigen::Vector2d flying = Eigen::Vector2d::Zero();
+  if (!trajectory_.empty() && t < trajectory_.endTime())
+    flying = trajectory_.velocity(std::min(t + 0.3, trajectory_.endTime())).head<2>();
+  const bool moving = flying.norm() > 0.3;
+  Eigen::Vector2d dir = moving ? flying : Eigen::Vector2d((localGoal(at) - at).head<2>());
   if (dir.norm() < 0.3) return 1e9;
   dir.normalize();
   Eigen::Vector3d unseen = at;
