@@ -138,7 +138,6 @@ MissionOutcome runMission(const sim::Scenario& scene, const json& script,
   if (options.dynamic_margin_m >= 0.0) vo.autopilot.dynamic_margin_m = options.dynamic_margin_m;
   vo.autopilot.use_reflex = options.use_reflex;
   vo.autopilot.look_speed_cap = options.look_speed_cap;
-  vo.autopilot.share_heading = options.share_heading;
   vehicle::SimVehicle uav(scene, vo);
   skills::MissionExecutor exec(uav, options.executor);
   const auto v = skills::validateScript(script, exec.world(), exec.snapshot());

@@ -82,8 +82,6 @@ struct MissionRunOptions {
   bool use_reflex = true;
   /// AutopilotParams::look_speed_cap (to compare).
   bool look_speed_cap = false;
-  /// AutopilotParams::share_heading (to compare).
-  bool share_heading = false;
 };
 
 /// Flies `script` (validated against the vehicle at the start) in `scene`

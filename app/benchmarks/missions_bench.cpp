@@ -87,9 +87,6 @@ int missionsBench(const Args& args) {
       .flag("look-speed-cap",
             "cap the speed toward space never seen that the camera does not face "
             "(AutopilotParams::look_speed_cap, off; docs/planner.md), to compare")
-      .flag("share-heading",
-            "the heading shares the camera among every threat, seen or lately lost "
-            "(AutopilotParams::share_heading, off; docs/planner.md), to compare")
       .flag("json", "print one JSON object on stdout");
   if (!p.parse(args, std::cout)) return 0;
   const int missions = static_cast<int>(p.getInt("missions"));
@@ -116,7 +113,6 @@ int missionsBench(const Args& args) {
   options.look_ahead_reach = p.has("look-ahead-reach");
   options.use_reflex = !p.has("no-reflex");
   options.look_speed_cap = p.has("look-speed-cap");
-  options.share_heading = p.has("share-heading");
   if (!p.get("dynamic-margin").empty()) {
     options.dynamic_margin_m = p.getDouble("dynamic-margin");
     if (options.dynamic_margin_m < 0.0 || options.dynamic_margin_m > 2.0)
@@ -287,7 +283,6 @@ int missionsBench(const Args& args) {
                                 {"look_ahead_reach", options.look_ahead_reach},
                                 {"reflex", options.use_reflex},
                                 {"look_speed_cap", options.look_speed_cap},
-                                {"share_heading", options.share_heading},
                                 {"dynamic_margin_m", options.dynamic_margin_m >= 0.0
                                                          ? nlohmann::json(options.dynamic_margin_m)
                                                          : nlohmann::json()},

@@ -56,9 +56,6 @@ int run(const Args& args) {
       .flag("look-ahead-reach",
             "the way ahead is seen free only where no unseen person could have walked since "
             "(docs/planner.md; off)")
-      .flag("share-heading",
-            "the heading shares the camera among every threat, seen or lately lost "
-            "(docs/planner.md; off)")
       .option("dynamic-margin", "M",
               "clearance kept to people's predicted prisms beyond the radii, in place of the "
               "autopilot's 0.1 m (for tuning)",
@@ -78,7 +75,6 @@ int run(const Args& args) {
   vo.start_landed = !p.has("start-flying");
   vo.autopilot.look_around = p.has("look-around");
   vo.autopilot.look_ahead_reach = p.has("look-ahead-reach");
-  vo.autopilot.share_heading = p.has("share-heading");
   if (!p.get("dynamic-margin").empty()) {
     vo.autopilot.dynamic_margin_m = p.getDouble("dynamic-margin");
     if (vo.autopilot.dynamic_margin_m < 0.0 || vo.autopilot.dynamic_margin_m > 2.0)

@@ -708,104 +708,6 @@ double Autopilot::unseenSpeedCap(double t, const VehicleState& state) const {
   return std::max(v, params_.look_min_speed_mps);
 }
 
-std::optional<double> Autopilot::sharedLook(double t, const VehicleState& state) {
-  const double dt = last_heading_t_ < 0.0 ? 0.0 : std::clamp(t - last_heading_t_, 0.0, 0.1);
-  last_heading_t_ = t;
-  const double half = std::max(0.05, 0.5 * hfov_rad_ - params_.look_edge_rad);
-  const Eigen::Vector2d here = state.position_m.head<2>();
-  struct Need {
-    int id;
-    double bearing;
-    double need;
-    double age_s;
-  };
-  std::vector<Need> threats;
-  std::map<int, double> in_view;
-  for (const perception::Track* tr : perception_.dynamicTracks()) {
-    if (tr->status == perception::TrackStatus::kTentative || tr->mostlyThroughStructure()) continue;
-    const bool lost = tr->status == perception::TrackStatus::kLost;
-    const double age = std::max(0.0, t - tr->last_update_s);
-    if (lost && age > params_.share_lost_s) continue;
-    const Eigen::Vector2d at = lost ? expectedPosition(*tr, t) : tr->positionAt(t);
-    const Eigen::Vector2d to = at - here;
-    const double bearing = std::atan2(to.y(), to.x());
-    if (lost) {
-      // Looked for where it should be and not found: no more.
-      double& seen = in_view[tr->id];
-      const auto it = lost_in_view_s_.find(tr->id);
-      seen = it == lost_in_view_s_.end() ? 0.0 : it->second;
-      if (to.norm() < params_.share_checked_range_m &&
-          std::abs(std::remainder(bearing - state.yaw_rad, 2.0 * M_PI)) < half)
-        seen += dt;
-      if (seen >= params_.share_checked_s) continue;
-    }
-    double closest = 1e9;
-    for (double tau = 0.0; tau <= params_.check_horizon_s + 1e-9; tau += 0.1) {
-      const Eigen::Vector3d me =
-          trajectory_.empty() ? state.position_m : trajectory_.position(t + tau);
-      closest = std::min(closest, (expectedPosition(*tr, t + tau) - me.head<2>()).norm());
-    }
-    if (closest >= params_.threat_distance_m) continue;
-    threats.push_back(
-        {tr->id, bearing, (age + params_.share_base_s) / std::max(closest, 0.3), age});
-  }
-  lost_in_view_s_ = std::move(in_view);
-  if (threats.empty()) {
-    focus_id_ = -1;
-    return std::nullopt;
-  }
-  const auto covers = [&](double centre, const Need& n) {
-    return std::abs(std::remainder(n.bearing - centre, 2.0 * M_PI)) <= half + 1e-9;
-  };
-  // The one looked at keeps the camera until it has been seen again for a
-  // while, or could not be found.
-  const Need* focus = nullptr;
-  for (const Need& n : threats)
-    if (n.id == focus_id_) focus = &n;
-  bool keep = false;
-  if (focus) {
-    const bool seen_now = focus->age_s < 0.1;
-    if (seen_now && focus_seen_s_ < 0.0) focus_seen_s_ = t;
-    keep = focus_seen_s_ >= 0.0 ? t - focus_seen_s_ < params_.share_dwell_s
-                                : t - focus_chosen_s_ < params_.share_acquire_s;
-  }
-  // Windows: each threat at the centre or at either edge; the most need covered
-  // wins, the nearest turn among equals.
-  double best_score = -1.0, best_centre = state.yaw_rad, best_turn = 1e9;
-  for (const Need& n : threats)
-    for (const double centre : {n.bearing, n.bearing + half, n.bearing - half}) {
-      if (keep && !covers(centre, *focus)) continue;
-      double score = 0.0;
-      for (const Need& m : threats)
-        if (covers(centre, m)) score += m.need;
-      const double turn = std::abs(std::remainder(centre - state.yaw_rad, 2.0 * M_PI));
-      if (score > best_score + 1e-9 || (score > best_score - 1e-9 && turn < best_turn)) {
-        best_score = score;
-        best_centre = centre;
-        best_turn = turn;
-      }
-    }
-  // Centred on what it covers; the neediest of it is the focus.
-  double lo = 0.0, hi = 0.0, top = -1.0;
-  int top_id = -1;
-  for (const Need& m : threats) {
-    if (!covers(best_centre, m)) continue;
-    const double off = std::remainder(m.bearing - best_centre, 2.0 * M_PI);
-    lo = std::min(lo, off);
-    hi = std::max(hi, off);
-    if (m.need > top) {
-      top = m.need;
-      top_id = m.id;
-    }
-  }
-  if (!keep && top_id != focus_id_) {
-    focus_id_ = top_id;
-    focus_chosen_s_ = t;
-    focus_seen_s_ = -1.0;
-  }
-  return best_centre + 0.5 * (lo + hi);
-}
-
 void Autopilot::updateHeading(double t, const VehicleState& state) {
   // What the camera looks at now (the look sectors' record).
   if (params_.look_sectors > 0 && hfov_rad_ > 0.0) {
@@ -821,14 +723,10 @@ void Autopilot::updateHeading(double t, const VehicleState& state) {
   // tracked person whose predicted path comes closest to the UAV's over the
   // next seconds, when that is close; otherwise where the UAV flies.
   // The static baseline ranks by where people were seen, as it plans.
-  // Sharing: among every threat, seen or lately lost.
-  const std::optional<double> shared =
-      params_.share_heading && !params_.static_baseline && hfov_rad_ > 0.0 ? sharedLook(t, state)
-                                                                           : std::nullopt;
   const perception::Track* threat = nullptr;
   double threat_d = params_.threat_distance_m;
   for (const perception::Track* tr : perception_.dynamicTracks()) {
-    if (shared || tr->status != perception::TrackStatus::kConfirmed) continue;
+    if (tr->status != perception::TrackStatus::kConfirmed) continue;
     for (double tau = 0.0; tau <= params_.check_horizon_s + 1e-9; tau += 0.1) {
       const Eigen::Vector3d me =
           trajectory_.empty() ? state.position_m : trajectory_.position(t + tau);
@@ -852,16 +750,16 @@ void Autopilot::updateHeading(double t, const VehicleState& state) {
   auto now = [&](const perception::Track& tr) -> Eigen::Vector2d {
     return params_.static_baseline ? tr.kf.position() : tr.positionAt(t);
   };
-  if (!shared && !threat && known.size() == 1 &&
+  if (!threat && known.size() == 1 &&
       (now(*known[0]) - state.position_m.head<2>()).norm() < params_.watch_distance_m)
     threat = known[0];
-  watching_ = shared || threat != nullptr;
+  watching_ = threat != nullptr;
 
   Eigen::Vector2d dir = state.velocity_mps.head<2>();
   if (!trajectory_.empty()) dir = trajectory_.velocity(t + 0.3).head<2>();
   const bool travelling = dir.norm() > 0.3;
   const double travel_yaw = travelling ? std::atan2(dir.y(), dir.x()) : yaw_;
-  if (!watching_) {
+  if (!threat) {
     double want = travelling ? travel_yaw : facing_yaw_;
     // Held short of its goal (an escape flown, braked, a plan refused): toward
     // where it means to go, so that what stood in the way is seen again (not
@@ -899,13 +797,8 @@ void Autopilot::updateHeading(double t, const VehicleState& state) {
     return;
   }
   held_since_s_ = -1.0;  // watching someone: not a hold to look past
-  double want = 0.0;
-  if (shared) {
-    want = *shared;
-  } else {
-    const Eigen::Vector2d to = now(*threat) - state.position_m.head<2>();
-    want = std::atan2(to.y(), to.x());
-  }
+  const Eigen::Vector2d to = now(*threat) - state.position_m.head<2>();
+  double want = std::atan2(to.y(), to.x());
   // Fly where you have looked: faster than it could stop within the space seen
   // free ahead, the direction of travel stays in view; the threat is watched
   // with what is left of the field of view.

@@ -16,7 +16,6 @@
 
 #include <Eigen/Core>
 
-#include <map>
 #include <memory>
 #include <optional>
 #include <set>
@@ -88,23 +87,6 @@ struct AutopilotParams {
   double threat_distance_m = 2.0;  ///< heading: look at a person predicted to come this close
   double watch_distance_m = 6.0;   ///< heading: the only person known is watched while this near
   double watch_lost_s = 1.0;       ///< ... a lost track only this long after it was last seen
-  /// Watching more than one person: the heading chooses among every threat
-  /// (a confirmed track, or one lost at most share_lost_s, predicted to come
-  /// within threat_distance_m) the direction whose field of view covers the
-  /// most need, a track's need its time unseen (plus share_base_s) over its
-  /// closest predicted approach (at least 0.3 m). The one looked at keeps the
-  /// camera share_dwell_s once seen again (share_acquire_s at most to find
-  /// it); a lost track whose predicted place has been in view (within
-  /// share_checked_range_m) for share_checked_s without being found is looked
-  /// for no more. Off: the closest threat only (the others, out of view, are
-  /// lost and then forgotten by the heading; the planner still avoids them).
-  bool share_heading = false;
-  double share_lost_s = 2.0;
-  double share_base_s = 0.3;
-  double share_dwell_s = 0.5;
-  double share_acquire_s = 2.0;
-  double share_checked_s = 0.3;
-  double share_checked_range_m = 5.0;
   /// Fly where you have looked: when the space seen free ahead (lately; on the
   /// path and a radius to either side) is shorter than the stopping distance
   /// (v^2 / 2a + v * look_latency_s + radius + look_margin_m), the first place
@@ -342,9 +324,6 @@ class Autopilot {
                         const std::vector<planning::MovingObstacle>& prisms,
                         const std::vector<planning::MovingObstacle>& smaller);
   void updateHeading(double t, const VehicleState& state);
-  /// The bearing to look at among several threats (params.share_heading), or
-  /// none when there is no threat.
-  std::optional<double> sharedLook(double t, const VehicleState& state);
   /// Whether the vehicle holds and turns to a new goal before going (turn_first).
   bool turningFirst(double t, const VehicleState& state);
   /// The speed a plan may have toward space never seen that the camera does
@@ -400,14 +379,6 @@ class Autopilot {
   double turning_since_s_ = -1.0;
   bool turn_pending_ = false;  ///< a new goal: see at the next step whether to turn first
   bool watching_ = false;      ///< the heading watches a person (updateHeading)
-  /// sharedLook: the track the camera is kept on, since when it was chosen and
-  /// since when it is seen again (< 0: not yet); per lost track, how long its
-  /// predicted place has been in view.
-  int focus_id_ = -1;
-  double focus_chosen_s_ = -1.0;
-  double focus_seen_s_ = -1.0;
-  double last_heading_t_ = -1.0;
-  std::map<int, double> lost_in_view_s_;
 };
 
 }  // namespace sf::autopilot
