@@ -75,6 +75,18 @@ std::optional<Object3D> liftDetection(const Detection& det, const sensor::RgbdFr
   if (!chosen || chosen->count < params.min_points) return std::nullopt;
   const double z_lo = chosen->first * params.bin_m, z_hi = (chosen->last + 1) * params.bin_m;
 
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  double zmin = 1e9, zmax = -1e9;
+  std::vector<const Sample*> kept;
+  kept.reserve(static_cast<std::size_t>(chosen->count));
+  for (const auto& s : samples) {
+    if (s.z < z_lo || s.z >= z_hi) continue;
+    kept.push_back(&s);
+    sum += s.p_world.head<2>();
+    zmin = std::min(zmin, s.p_world.z());
+    zmax = std::max(zmax, s.p_world.z());
+  }
+
   // The box bounds its object: what the cluster is must end near the box's top
   // and bottom. A cluster that goes on through both, in half its columns, is
   // a pillar or a wall caught at the box's edge (the person beside it too far
@@ -99,27 +111,24 @@ std::optional<Object3D> liftDetection(const Detection& det, const sensor::RgbdFr
     for (int k = 0; k < 3; ++k) in += inCluster(u, v_edge + step * (beyond + k), params.bin_m);
     return in >= 2;
   };
+  // Or, from a camera near the floor (a climb, a descent), where the check
+  // below the box cannot tell a pillar's foot from the floor: it goes on above
+  // the top while what of it the box holds ends lower than any grown person's
+  // head, so the box's own object is farther. (A box cut by the image's bottom
+  // holds only part of anyone.)
+  const bool cut_bottom = v1 >= K.height - 1 - params.border_px;
+  const bool short_of_a_person =
+      !cut_bottom && t.z() < params.low_camera_m && zmax < params.min_person_height_m;
   int columns = 0, through = 0;
   for (int u = u0; u <= u1; u += params.pixel_stride) {
     bool has = false;
     for (int v = v0; v <= v1 && !has; v += params.pixel_stride) has = inCluster(u, v, 0.0);
     if (!has) continue;
     ++columns;
-    through += goesOn(u, v0, -1) && goesOn(u, v1, 1);
+    through += goesOn(u, v0, -1) && (short_of_a_person || goesOn(u, v1, 1));
   }
   const bool through_structure = through >= params.through_share * columns;
 
-  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
-  double zmin = 1e9, zmax = -1e9;
-  std::vector<const Sample*> kept;
-  kept.reserve(static_cast<std::size_t>(chosen->count));
-  for (const auto& s : samples) {
-    if (s.z < z_lo || s.z >= z_hi) continue;
-    kept.push_back(&s);
-    sum += s.p_world.head<2>();
-    zmin = std::min(zmin, s.p_world.z());
-    zmax = std::max(zmax, s.p_world.z());
-  }
   const Eigen::Vector2d surface = sum / static_cast<double>(kept.size());
 
   // Across and along the horizontal viewing direction.

@@ -30,6 +30,12 @@ struct LiftParams {
   double through_share = 0.5;
   double probe_beyond = 0.25;
   int edge_probe_px = 3;
+  /// ... or, the camera lower than low_camera_m (where below the box a
+  /// pillar's foot is at the floor), goes on above the top while what the box
+  /// holds of it ends lower than min_person_height_m: the box's object is
+  /// farther (a person behind the pillar, beyond the depth range).
+  double low_camera_m = 0.7;
+  double min_person_height_m = 1.4;
   double footprint_long_m = 0.5;   ///< assumed body footprint (a person: shoulders ...
   double footprint_short_m = 0.3;  ///< ... and chest depth), used to correct for the front surface
   /// A box this near the image's left or right border is cut by it: the

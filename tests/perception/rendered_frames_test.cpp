@@ -178,48 +178,54 @@ TEST(ObjectLifter, APersonOutOfDepthRangeIsNotTakenForThePillarBesideThem) {
   auto isPillar = [&](std::uint16_t id) {
     return id < w.objects().size() && w.objects()[id].cls == sim::ObjectClass::kPillar;
   };
-  for (const double uav_x : {1.0, 2.5}) {
-    sim::QuadState s = w.uav();
-    s.position_m.x() = uav_x;
-    w.setUav(s);
-    int caught_pillar = 0, lifted = 0, wrong = 0;
-    for (double t = 0.0; t < 14.0; t += 0.1) {
-      w.setTime(t);
-      const sim::CameraCapture cap = w.captureFrame();
-      const auto boxes = SimDetector::trueBoxes(cap.object_id, personIds(w), 150, 16);
-      if (boxes.empty()) continue;
-      const Eigen::Vector2d person = w.people()[0].position_m;
-      const auto& K = cap.frame.intrinsics;
-      for (const float grow : {2.0f, 4.0f, 6.0f}) {
-        Box2D box = boxes[0];
-        box.u0 -= grow;
-        box.u1 += grow;
-        box.v0 -= grow;
-        box.v1 += grow;
-        bool pillar = false;  // does the grown box hold some of a pillar?
-        for (int v = std::max(0, int(box.v0)); v <= std::min(K.height - 1, int(box.v1)); ++v)
-          for (int u = std::max(0, int(box.u0)); u <= std::min(K.width - 1, int(box.u1)); ++u)
-            pillar |= isPillar(cap.object_id.at(u, v)) && cap.frame.depth_mm.at(u, v) != 0;
-        caught_pillar += pillar;
-        const Detection d{box, kClassPerson, 0.9f, cap.frame.sequence};
-        const auto o = liftDetection(d, cap.frame);
-        if (!o) continue;
-        wrong += (o->centroid_world.head<2>() - person).norm() >= 0.5;
-        if (o->through_structure) continue;
-        ++lifted;
-        EXPECT_LT((o->centroid_world.head<2>() - person).norm(), 0.5)
-            << "UAV at x = " << uav_x << ", t = " << t << ", box grown by " << grow
-            << " px: lifted at (" << o->centroid_world.x() << ", " << o->centroid_world.y()
-            << "), the person at (" << person.x() << ", " << person.y() << ")";
+  // And from low down, as in a climb: below the box the pillar's foot is at
+  // the floor, where the check below the box cannot tell it from the floor.
+  const double cruise_z = w.uav().position_m.z();
+  for (const double uav_z : {cruise_z, 0.05, 0.3, 0.6})
+    for (const double uav_x : {1.0, 2.5}) {
+      sim::QuadState s = w.uav();
+      s.position_m.x() = uav_x;
+      s.position_m.z() = uav_z;
+      w.setUav(s);
+      int caught_pillar = 0, lifted = 0, wrong = 0;
+      for (double t = 0.0; t < 14.0; t += 0.1) {
+        w.setTime(t);
+        const sim::CameraCapture cap = w.captureFrame();
+        const auto boxes = SimDetector::trueBoxes(cap.object_id, personIds(w), 150, 16);
+        if (boxes.empty()) continue;
+        const Eigen::Vector2d person = w.people()[0].position_m;
+        const auto& K = cap.frame.intrinsics;
+        for (const float grow : {2.0f, 4.0f, 6.0f}) {
+          Box2D box = boxes[0];
+          box.u0 -= grow;
+          box.u1 += grow;
+          box.v0 -= grow;
+          box.v1 += grow;
+          bool pillar = false;  // does the grown box hold some of a pillar?
+          for (int v = std::max(0, int(box.v0)); v <= std::min(K.height - 1, int(box.v1)); ++v)
+            for (int u = std::max(0, int(box.u0)); u <= std::min(K.width - 1, int(box.u1)); ++u)
+              pillar |= isPillar(cap.object_id.at(u, v)) && cap.frame.depth_mm.at(u, v) != 0;
+          caught_pillar += pillar;
+          const Detection d{box, kClassPerson, 0.9f, cap.frame.sequence};
+          const auto o = liftDetection(d, cap.frame);
+          if (!o) continue;
+          wrong += (o->centroid_world.head<2>() - person).norm() >= 0.5;
+          if (o->through_structure) continue;
+          ++lifted;
+          EXPECT_LT((o->centroid_world.head<2>() - person).norm(), 0.5)
+              << "UAV at x = " << uav_x << ", z = " << uav_z << ", t = " << t << ", box grown by "
+              << grow << " px: lifted at (" << o->centroid_world.x() << ", "
+              << o->centroid_world.y() << "), the person at (" << person.x() << ", " << person.y()
+              << ")";
+        }
+      }
+      if (uav_x < 2.0) {
+        EXPECT_GT(caught_pillar, 5) << "the boxes must catch the pillar for this to mean anything";
+        EXPECT_GT(wrong, 0) << "without the mark the pillar would be taken for the person";
+      } else {
+        EXPECT_GT(lifted, 20) << "the person in range is lifted, z = " << uav_z;
       }
     }
-    if (uav_x < 2.0) {
-      EXPECT_GT(caught_pillar, 5) << "the boxes must catch the pillar for this to mean anything";
-      EXPECT_GT(wrong, 0) << "without the mark the pillar would be taken for the person";
-    } else {
-      EXPECT_GT(lifted, 20) << "the person in range is lifted";
-    }
-  }
 }
 
 TEST(ObjectLifter, TheCheckForAStructureThroughTheBoxKeepsEveryPersonLiftedRight) {
@@ -235,57 +241,60 @@ TEST(ObjectLifter, TheCheckForAStructureThroughTheBoxKeepsEveryPersonLiftedRight
        {"scene1.json", "scene2.json", "pillar_hall.json", "behind_pillar.json",
         "group_of_three.json", "corridor_near_wall.json", "doorway.json", "side_corridor.json"}) {
     sim::World w(load(name), 2);
-    for (const double ahead : {0.0, 3.0})
-      for (const double turn_deg : {-40.0, 0.0, 40.0}) {
-        sim::QuadState s = w.uav();
-        s.position_m = w.scenario().start.position_m +
-                       Eigen::Vector3d(std::cos(w.scenario().start.yaw_rad),
-                                       std::sin(w.scenario().start.yaw_rad), 0.0) *
-                           ahead;
-        s.yaw_rad = w.scenario().start.yaw_rad + turn_deg * M_PI / 180.0;
-        w.setUav(s);
-        for (int k = 0; k < 40; ++k) {
-          w.setTime(0.75 * k);
-          const sim::CameraCapture cap = w.captureFrame();
-          const auto ids = personIds(w);
-          for (const Box2D& truth : SimDetector::trueBoxes(cap.object_id, ids, 150, 16)) {
-            // Whose box: the person most of its pixels are.
-            std::vector<int> pixels(w.people().size(), 0);
-            for (int v = int(truth.v0); v <= int(truth.v1); ++v)
-              for (int u = int(truth.u0); u <= int(truth.u1); ++u)
-                for (std::size_t i = 0; i < pixels.size(); ++i)
-                  pixels[i] += cap.object_id.at(u, v) == w.personObjectId(i);
-            const auto whose = static_cast<std::size_t>(
-                std::max_element(pixels.begin(), pixels.end()) - pixels.begin());
-            // Each edge moved out by `px` pixels plus `share` of the box's size:
-            // cut and grown by pixels, and cut by a sixth (the realistic
-            // profile's errors, at two sigma).
-            struct Change {
-              float px, share;
-            };
-            for (const Change c :
-                 {Change{-8, 0}, Change{-4, 0}, Change{0, 0}, Change{3, 0}, Change{0, -1.0f / 6}}) {
-              Box2D box = truth;
-              const float du = c.px + c.share * truth.width();
-              const float dv = c.px + c.share * truth.height();
-              box.u0 -= du;
-              box.u1 += du;
-              box.v0 -= dv;
-              box.v1 += dv;
-              const Detection d{box, kClassPerson, 0.9f, cap.frame.sequence};
-              const auto u = liftDetection(d, cap.frame);
-              if (!u) continue;
-              const bool ok =
-                  (u->centroid_world.head<2>() - w.people()[whose].position_m).norm() < 0.3;
-              const bool kept = !u->through_structure;
-              right += ok;
-              refused += ok && !kept;
-              structures += !ok && !kept;
-              wrong += !ok;
+    // From the start's height and from low down, as in a climb or a landing.
+    for (const double z : {w.scenario().start.position_m.z(), 0.1, 0.5})
+      for (const double ahead : {0.0, 3.0})
+        for (const double turn_deg : {-40.0, 0.0, 40.0}) {
+          sim::QuadState s = w.uav();
+          s.position_m = w.scenario().start.position_m +
+                         Eigen::Vector3d(std::cos(w.scenario().start.yaw_rad),
+                                         std::sin(w.scenario().start.yaw_rad), 0.0) *
+                             ahead;
+          s.position_m.z() = z;
+          s.yaw_rad = w.scenario().start.yaw_rad + turn_deg * M_PI / 180.0;
+          w.setUav(s);
+          for (int k = 0; k < 40; ++k) {
+            w.setTime(0.75 * k);
+            const sim::CameraCapture cap = w.captureFrame();
+            const auto ids = personIds(w);
+            for (const Box2D& truth : SimDetector::trueBoxes(cap.object_id, ids, 150, 16)) {
+              // Whose box: the person most of its pixels are.
+              std::vector<int> pixels(w.people().size(), 0);
+              for (int v = int(truth.v0); v <= int(truth.v1); ++v)
+                for (int u = int(truth.u0); u <= int(truth.u1); ++u)
+                  for (std::size_t i = 0; i < pixels.size(); ++i)
+                    pixels[i] += cap.object_id.at(u, v) == w.personObjectId(i);
+              const auto whose = static_cast<std::size_t>(
+                  std::max_element(pixels.begin(), pixels.end()) - pixels.begin());
+              // Each edge moved out by `px` pixels plus `share` of the box's size:
+              // cut and grown by pixels, and cut by a sixth (the realistic
+              // profile's errors, at two sigma).
+              struct Change {
+                float px, share;
+              };
+              for (const Change c : {Change{-8, 0}, Change{-4, 0}, Change{0, 0}, Change{3, 0},
+                                     Change{0, -1.0f / 6}}) {
+                Box2D box = truth;
+                const float du = c.px + c.share * truth.width();
+                const float dv = c.px + c.share * truth.height();
+                box.u0 -= du;
+                box.u1 += du;
+                box.v0 -= dv;
+                box.v1 += dv;
+                const Detection d{box, kClassPerson, 0.9f, cap.frame.sequence};
+                const auto u = liftDetection(d, cap.frame);
+                if (!u) continue;
+                const bool ok =
+                    (u->centroid_world.head<2>() - w.people()[whose].position_m).norm() < 0.3;
+                const bool kept = !u->through_structure;
+                right += ok;
+                refused += ok && !kept;
+                structures += !ok && !kept;
+                wrong += !ok;
+              }
             }
           }
         }
-      }
   }
   EXPECT_GT(right, 500);
   EXPECT_EQ(refused, 0) << "of " << right << " people lifted right";
