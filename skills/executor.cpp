@@ -87,6 +87,26 @@ json point(const Eigen::Vector3d& p) {
 std::string f1(double v) {
   return fixed(v, 1);
 }
+// Where a person last seen at `o` would be `for_s` later had they walked on:
+// back the way they came from a wall the map has seen (nobody walks through
+// one; the runner, taken on through the end of the corridor, was looked for
+// beyond it while they came back the other way and walked into the vehicle).
+Eigen::Vector2d walkedOn(const SeenObject& o, double for_s, const perception::LocalMap& map) {
+  Eigen::Vector2d p = o.position_m, v = o.velocity_mps;
+  const double speed = v.norm();
+  constexpr double kStep = 0.1, kBodyM = 0.25, kChestZ = 1.0;
+  for (double tau = 0.0; tau < for_s - 1e-9; tau += kStep) {
+    const Eigen::Vector2d q = p + v * std::min(kStep, for_s - tau);
+    const Eigen::Vector2d front = speed > 1e-6 ? Eigen::Vector2d(q + v / speed * kBodyM) : q;
+    const Eigen::Vector3d at(front.x(), front.y(), kChestZ);
+    if (map.inWindow(at) && map.isOccupied(at)) {
+      v = -v;  // turned round there
+      continue;
+    }
+    p = q;
+  }
+  return p;
+}
 }  // namespace
 
 MissionExecutor::MissionExecutor(vehicle::Vehicle& vehicle, const ExecutorParams& params)
@@ -471,12 +491,13 @@ bool MissionExecutor::lookBeforeLanding() {
   }
   landing_.looked = true;
   const Eigen::Vector2d here = s.position_m.head<2>();
-  // Where each would be now had they walked on (for at most 5 s), the nearest
-  // (everyone the tracks may be: none taken for someone seen long before).
+  // Where each would be now had they walked on (for at most 5 s, turning at
+  // walls), the nearest (everyone the tracks may be: none taken for someone
+  // seen long before).
   std::optional<Eigen::Vector2d> nearest;
   for (const SeenObject& o :
        memory_.everyoneBetween(perception::kClassPerson, t - g.look_memory_s, t)) {
-    const Eigen::Vector2d p = o.position_m + o.velocity_mps * std::min(5.0, t - o.last_seen_s);
+    const Eigen::Vector2d p = walkedOn(o, std::min(5.0, t - o.last_seen_s), vehicle_.localMap());
     if (!nearest || (p - here).norm() < (*nearest - here).norm()) nearest = p;
   }
   std::string text;
@@ -715,8 +736,6 @@ void MissionExecutor::startInPlace(const Step& st) {
     wait_until_s_ = vehicle_.time() + a["duration_s"].get<double>();
     phase_ = Phase::kWait;
   } else if (st.skill == "scan") {
-    scan_start_s_ = vehicle_.time();
-    scan_end_s_ = -1.0;
     startYaw(a["sweep_deg"].get<double>() * kDeg);
   }
 }
@@ -896,6 +915,12 @@ void MissionExecutor::startStep() {
   } else if (st.skill == "turn" || st.skill == "hover" || st.skill == "scan") {
     // Busy in place, the camera looks where the step says: first out of the
     // way people were seen walking, so that nobody walks into it unseen.
+    // Whoever is seen from the step's start, on the way aside too, is in the
+    // scan (it ends when the sweep does).
+    if (st.skill == "scan") {
+      scan_start_s_ = vehicle_.time();
+      scan_end_s_ = -1.0;
+    }
     if (const auto aside = standAside(st)) {
       legs_ = {*aside};
       in_place_after_legs_ = true;

@@ -18,15 +18,13 @@ void SceneMemory::update(const std::vector<perception::Track>& tracks, double t_
     auto it = std::find_if(objects_.begin(), objects_.end(),
                            [&](const SeenObject& o) { return o.track_id == tr.id; });
     if (it == objects_.end()) {
-      objects_.push_back({tr.id,
-                          tr.class_id,
-                          tr.kf.position(),
-                          tr.kf.position(),
-                          tr.kf.velocity(),
-                          t_s,
-                          t_s,
-                          false,
-                          {}});
+      SeenObject o;
+      o.track_id = tr.id;
+      o.class_id = tr.class_id;
+      o.position_m = o.first_position_m = tr.kf.position();
+      o.velocity_mps = o.first_velocity_mps = tr.kf.velocity();
+      o.first_seen_s = o.last_seen_s = t_s;
+      objects_.push_back(std::move(o));
       it = objects_.end() - 1;
     }
     it->position_m = tr.kf.position();
@@ -66,40 +64,70 @@ std::vector<SeenObject> SceneMemory::chained(int class_id, double t0, double t1,
   // first object's velocity would have taken it in the gap, continues it.
   std::vector<SeenObject> out;
   for (const auto& o : in) {
-    bool merged = false;
+    // The earlier object it continues, of those it may: the one it is least
+    // off (three walking abreast are three, each on its own line).
+    SeenObject* best = nullptr;
+    double best_miss = 1e9;
     for (auto& p : out) {
       const double gap = o.first_seen_s - p.last_seen_s;
       // Where p was (or would have been) when o was first seen; o is compared
-      // where it started, not where it ended up.
-      const Eigen::Vector2d predicted = p.position_m + p.velocity_mps * gap;
+      // where it started, not where it ended up. Seen at the same time, from
+      // whichever of p's ends is nearer in time: a walk's last velocity
+      // taken back over seconds puts p where it never was (0.1 m/s across
+      // over 5 s put the middle one of three abreast on the spot where the
+      // one beside them had started: two people counted).
+      const double since_first = o.first_seen_s - p.first_seen_s;
+      const Eigen::Vector2d predicted =
+          gap < 0 && std::abs(since_first) < -gap
+              ? Eigen::Vector2d(p.first_position_m + p.first_velocity_mps * since_first)
+              : Eigen::Vector2d(p.position_m + p.velocity_mps * gap);
       const double apart = (o.first_position_m - predicted).norm();
       // Seen at the same time, two tracks are two objects unless they started on
       // the same spot (a second track for one person: nobody stands inside another).
       bool same = gap < 0 ? apart <= same_spot_m
                           : apart <= same_place_m + spread_mps * gap && gap < short_gap_s;
+      double miss = apart;
       if (!same && gap >= 0 && gap < short_gap_s) {
         // Turned back (or round a corner): it starts within a walk's reach of
-        // where p was last seen and walks away from there.
+        // where p was last seen, at the pace either was seen going, and, as
+        // first seen (it may have turned again since), walks away from there
+        // (turned soon, came back past it) or comes back toward it along p's
+        // way, the other way round (walked on, turned, not back yet).
         const Eigen::Vector2d d = o.first_position_m - p.position_m;
-        const double v = o.velocity_mps.norm();
-        same = d.norm() <= same_place_m + turn_walk_mps * gap &&
-               (d.norm() < same_place_m || (v > 0.3 && d.dot(o.velocity_mps) > 0.5 * d.norm() * v));
+        const Eigen::Vector2d& w = o.first_velocity_mps;
+        const Eigen::Vector2d& u = p.velocity_mps;
+        const double v = w.norm(), pv = u.norm();
+        const double pace = std::clamp(std::max(pv, v), turn_walk_mps, max_walk_mps);
+        const bool away = d.norm() < same_place_m || (v > 0.3 && d.dot(w) > 0.5 * d.norm() * v);
+        // How far off p's line it starts (what walking does not explain).
+        const Eigen::Vector2d along = pv > 0.3 ? Eigen::Vector2d(u / pv) : Eigen::Vector2d::Zero();
+        const double lateral =
+            pv > 0.3 ? std::abs(d.x() * along.y() - d.y() * along.x()) : d.norm();
+        const bool back = pv > 0.3 && v > 0.3 && w.dot(u) < -0.5 * v * pv && d.dot(along) >= 0.0 &&
+                          lateral <= same_place_m;
+        same = d.norm() <= same_place_m + pace * gap && (away || back);
+        miss = lateral;
       }
-      if (same) {
-        if (o.last_seen_s >= p.last_seen_s) {  // the object as last seen
-          const int keep_id = p.track_id;
-          const double first = p.first_seen_s;
-          const Eigen::Vector2d first_at = p.first_position_m;
-          p = o;
-          p.track_id = keep_id;
-          p.first_seen_s = first;
-          p.first_position_m = first_at;
-        }
-        merged = true;
-        break;
+      if (same && miss < best_miss) {
+        best = &p;
+        best_miss = miss;
       }
     }
-    if (!merged) out.push_back(o);
+    if (!best) {
+      out.push_back(o);
+      continue;
+    }
+    SeenObject& p = *best;
+    if (o.last_seen_s >= p.last_seen_s) {  // the object as last seen
+      const int keep_id = p.track_id;
+      const double first = p.first_seen_s;
+      const Eigen::Vector2d first_at = p.first_position_m, first_v = p.first_velocity_mps;
+      p = o;
+      p.track_id = keep_id;
+      p.first_seen_s = first;
+      p.first_position_m = first_at;
+      p.first_velocity_mps = first_v;
+    }
   }
   if (!rejoin) return out;
   // Seen again after a while (short_gap_s or more: long enough to have walked to
@@ -136,6 +164,7 @@ std::vector<SeenObject> SceneMemory::chained(int class_id, double t0, double t1,
     o.track_id = out[i].track_id;
     o.first_seen_s = out[i].first_seen_s;
     o.first_position_m = out[i].first_position_m;
+    o.first_velocity_mps = out[i].first_velocity_mps;
     joined.push_back(o);
   }
   std::sort(joined.begin(), joined.end(), [](const SeenObject& a, const SeenObject& b) {

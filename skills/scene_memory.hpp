@@ -4,11 +4,11 @@
 // never the simulator's ground truth. A person who leaves the view and comes
 // back gets a new track; a track that starts where an earlier one (no longer
 // seen) was heading counts as the same object, and so does a second track that
-// starts on the very spot of one still seen, and one that starts walking away
-// from where another was lost, within a walk's reach (a person who turned
-// back), and, after a while, one that starts where an earlier one could have
-// walked to at the pace it was seen walking (someone walking to and fro, seen
-// again). fewestBetween() says how few people the tracks could be at the
+// starts on the very spot of one still seen, and one that starts within reach
+// of where another was lost, walking away from there or back toward it along
+// the other's way (a person who turned back), and, after a while, one that
+// starts where an earlier one could have walked to at the pace it was seen
+// walking (someone walking to and fro, seen again). fewestBetween() says how few people the tracks could be at the
 // least, mostBetween() how many without that last rule.
 
 #include "planner_core/perception/tracker.hpp"
@@ -22,9 +22,10 @@ namespace sf::skills {
 struct SeenObject {
   int track_id = 0;
   int class_id = 0;
-  Eigen::Vector2d position_m = Eigen::Vector2d::Zero();        ///< where last seen
-  Eigen::Vector2d first_position_m = Eigen::Vector2d::Zero();  ///< where first seen
-  Eigen::Vector2d velocity_mps = Eigen::Vector2d::Zero();
+  Eigen::Vector2d position_m = Eigen::Vector2d::Zero();          ///< where last seen
+  Eigen::Vector2d first_position_m = Eigen::Vector2d::Zero();    ///< where first seen
+  Eigen::Vector2d velocity_mps = Eigen::Vector2d::Zero();        ///< as last seen
+  Eigen::Vector2d first_velocity_mps = Eigen::Vector2d::Zero();  ///< as first seen
   double first_seen_s = 0.0, last_seen_s = 0.0;
   bool moving = false;
   /// Where it was seen, a point every trail_step_m of its way (the last one
@@ -65,7 +66,8 @@ class SceneMemory {
   double spread_mps = 0.5;    ///< ... (plus this much per second of gap) continues it
   double same_spot_m = 0.35;  ///< a track seen beside another, starting this close to it, is it
   /// A track starting where a person who turned back would be: within reach of
-  /// where another was last seen at turn_walk_mps, and walking away from there.
+  /// where another was last seen at the pace either was seen going (at least
+  /// turn_walk_mps, at most max_walk_mps), and walking away from there.
   double turn_walk_mps = 1.5;
   double max_walk_mps = 2.5;  ///< the fastest a person is taken to walk (fewestBetween)
   /// Within this gap the rules above say what a person did (walked on, turned

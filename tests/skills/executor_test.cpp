@@ -479,6 +479,65 @@ TEST(Executor, AWalkerPredictedIntoAWallIsPlannedAroundAsTurnedRoundThere) {
   }
 }
 
+// bench missions, the pillar hall, seed 9 (people varied): before its sweep
+// the vehicle stood aside off a walkway, and saw three people on the way; the
+// sweep, counted alone, saw nobody for long enough, and "I count no people in
+// the scan" was said. The scan's people are those seen from the step's start.
+TEST(Executor, AScanCountsWhoWasSeenWhileItStoodAside) {
+  const sim::Scenario s = variedScene("pillar_hall", 9);
+  vehicle::SimVehicleOptions vo;
+  vo.seed = 9;
+  vo.start_landed = true;
+  vehicle::SimVehicle flight(s, vo);
+  MissionExecutor exec(flight);
+  ASSERT_TRUE(exec.start("m", stepsOf(json::parse(R"({"version": 1, "steps": [
+      {"skill": "takeoff", "altitude_m": 1.0},
+      {"skill": "scan", "sweep_deg": 180},
+      {"skill": "count", "class": "person", "as": "n"}]})"),
+                                      exec.world(), exec.snapshot())));
+  const MissionRun r = runMission(exec, flight, 40.0);
+  ASSERT_EQ(exec.status(), MissionStatus::kSucceeded) << exec.report().reason;
+  EXPECT_TRUE(r.has("standing_aside")) << "the flight no longer stands aside before the sweep";
+  const json& n = exec.report().results["n"];
+  EXPECT_EQ(n["source"], "last scan");
+  // Two of the hall's four were in view, with a depth, for 0.5 s or more.
+  EXPECT_GE(n["count"].get<int>(), 2);
+  EXPECT_LE(n["count"].get<int>(), 4);
+}
+
+// bench missions, the runner, seed 26 (people varied): at the corridor's end,
+// before landing, the vehicle looked for the runner where their last velocity
+// took them, 7 m beyond the end wall, while they had turned there and came
+// back the other way, into the vehicle. Where a person would be now turns at
+// the walls the map has seen.
+TEST(Executor, BeforeLandingItLooksForAPersonWhereTheyCouldBeNotThroughAWall) {
+  const sim::Scenario s = variedScene("runner", 26);
+  vehicle::SimVehicleOptions vo;
+  vo.seed = 26;
+  vo.start_landed = true;
+  vehicle::SimVehicle flight(s, vo);
+  MissionExecutor exec(flight);
+  ASSERT_TRUE(exec.start("m", stepsOf(json::parse(R"({"version": 1, "steps": [
+      {"skill": "takeoff", "altitude_m": 1.5},
+      {"skill": "scan", "sweep_deg": 180},
+      {"skill": "hover", "duration_s": 3.0},
+      {"skill": "goto", "landmark": "end_of_corridor"},
+      {"skill": "land"}]})"),
+                                      exec.world(), exec.snapshot())));
+  const MissionRun r = runMission(exec, flight, 120.0);
+  int looked = 0;
+  for (const MissionEvent& e : r.events)
+    if (e.type == "landing_looking" && !e.data.value("unseen", true)) {
+      ++looked;
+      EXPECT_LT(e.data["x_m"].get<double>(), 15.0) << "looked for the runner beyond the end wall";
+    }
+  EXPECT_GT(looked, 0) << "the flight no longer looks for the runner before landing";
+  EXPECT_FALSE(flight.collided());
+  // The runner crosses every place near the end again and again: no landing
+  // place clears within the wait, and the mission fails hovering.
+  EXPECT_FALSE(exec.landed());
+}
+
 // bench missions, doorway, seed 28 (people varied): landing at the door,
 // the vehicle came down in the doorway, its camera along the corridor, as a
 // walker it had never seen stepped out through it (-0.20 m). Before landing

@@ -73,6 +73,26 @@ TEST(SceneMemory, ASecondTrackOnTheSameSpotIsTheSamePersonButNeighboursAreTwo) {
   EXPECT_EQ(joined.seenBetween(0, 0, 6).size(), 2u);
 }
 
+TEST(SceneMemory, ThreeWalkingAbreastAreThreeWhateverTheirLastVelocitySays) {
+  // group_of_three, seed 4 of bench missions: three abreast, 0.7 m apart,
+  // walking +x for 5 s, tracked all along; the middle one's filter ends with
+  // 0.1 m/s across (they walked straight). Taken back 5 s, that velocity put
+  // them 0.35 m from where the one beside them was first seen: "2 people".
+  SceneMemory m;
+  for (double t = 0; t <= 5.0; t += 1.0 / 30) {
+    std::vector<Track> tracks;
+    for (int k = 0; k < 3; ++k) {
+      if (k != 1 && t < 0.1) continue;  // the middle one's track started first
+      const Eigen::Vector2d at(3.2 + 1.1 * t, 0.7 * (k - 1));
+      const Eigen::Vector2d v(1.1, k == 1 && t > 4.0 ? 0.1 : 0.0);
+      tracks.push_back(track(k + 1, at, v, t));
+    }
+    m.update(tracks, t);
+  }
+  EXPECT_EQ(m.seenBetween(0, 0, 5).size(), 3u);
+  EXPECT_EQ(m.mostBetween(0, 0, 5), 3);
+}
+
 TEST(SceneMemory, APersonWhoTurnedBackWhileUnseenIsOnePerson) {
   // Seen walking -x from x = 8 for 3 s (to x = 5), unseen for 4 s, during which
   // they walk to x = 3 and turn back; seen again from x = 4 walking +x. Where
@@ -87,6 +107,48 @@ TEST(SceneMemory, APersonWhoTurnedBackWhileUnseenIsOnePerson) {
       seen({{1, {8, 0}, {-1, 0}, 0.0, 3.0}, {2, {8.5, 0}, {-1, 0}, 7.0, 10.0}}, 11);
   EXPECT_EQ(other.seenBetween(0, 0, 11).size(), 2u);
   EXPECT_EQ(other.fewestBetween(0, 0, 11), 1);
+}
+
+TEST(SceneMemory, ARunnerWhoTurnedBackWhileUnseenIsOnePerson) {
+  // The runner scene's 2.5 m/s, to and fro: seen running -x from x = 7 for 2 s,
+  // lost at x = 2, 0.5 m before their turn at x = 1.5; seen again 4 s later at
+  // x = 11 running +x, 9 m from where they were lost. A walker turning back
+  // reaches 1 m + 1.5 m/s x 4 s = 7 m; at the pace they were seen running,
+  // 11 m. Then they turn again at x = 13.5 and run back: what counts is how
+  // they went when first seen again (bench missions, runner, seeds 22 and 28:
+  // "I see 2 people").
+  const SceneMemory m = seen({{1, {7, 0}, {-2.5, 0}, 0.0, 2.0},
+                              {2, {11, 0}, {2.5, 0}, 6.0, 7.0},
+                              {2, {13.5, 0}, {-2.5, 0}, 7.05, 10.0}},
+                             11);
+  EXPECT_EQ(m.seenBetween(0, 0, 11).size(), 1u);
+  // The same places at a walker's 1 m/s are two people: nobody walking that
+  // pace covers the 10 m there and back in 4 s.
+  const SceneMemory walkers =
+      seen({{1, {4, 0}, {-1.0, 0}, 0.0, 2.0}, {2, {11, 0}, {1.0, 0}, 6.0, 8.0}}, 9);
+  EXPECT_EQ(walkers.seenBetween(0, 0, 9).size(), 2u);
+}
+
+TEST(SceneMemory, AGroupThatWalkedOnTurnedAndCameBackIsTheSamePeople) {
+  // group_of_three: three abreast (0.7 m apart) seen walking -x from x = 11.5
+  // to 7.6, lost; they walk on to x = 2, turn, and are seen again 8 s later
+  // at x = 5.7 coming back +x, 1.9 m short of where they were lost, walking
+  // toward it (bench missions, seed 17: "I see 6 people").
+  // Seen again 0.3 m to the right of their lines and in the other order: each
+  // is the one whose line is nearest, not the first that would do (that took
+  // the left one for the middle one, the middle one for the right one, and
+  // left the right one over: 4).
+  std::vector<Walk> walks;
+  for (int k = 0; k < 3; ++k) {
+    const double y = 0.7 * (k - 1);
+    walks.push_back({k + 1, {11.5, y}, {-1.1, 0}, 0.1 * k, 3.5});
+    walks.push_back({k + 11, {5.7, y - 0.3}, {1.1, 0}, 11.7 - 0.1 * k, 14.0});
+  }
+  EXPECT_EQ(seen(walks, 15).seenBetween(0, 0, 15).size(), 3u);
+  // Coming back the same way but 2 m beside the line they walked: others.
+  std::vector<Walk> beside = {{1, {11.5, 0}, {-1.1, 0}, 0.0, 3.5},
+                              {2, {5.7, 2.0}, {1.1, 0}, 11.5, 14.0}};
+  EXPECT_EQ(seen(beside, 15).seenBetween(0, 0, 15).size(), 2u);
 }
 
 TEST(SceneMemory, TheFewestPeopleIsAMinimumPathCoverCheckedByBruteForce) {
