@@ -8,8 +8,9 @@
 // of where another was lost, walking away from there or back toward it along
 // the other's way (a person who turned back), and, after a while, one that
 // starts where an earlier one could have walked to at the pace it was seen
-// walking (someone walking to and fro, seen again). fewestBetween() says how few people the tracks could be at the
-// least, mostBetween() how many without that last rule.
+// walking (someone walking to and fro, seen again). fewestBetween() says how
+// few people the tracks could be at the least, mostBetween() how many without
+// that last rule.
 
 #include "planner_core/perception/tracker.hpp"
 
