@@ -91,12 +91,22 @@ async function untilSim(done, simSeconds) {
 /// Waits until the vehicle is idle on the ground again (a previous test may
 /// have left it hovering after its emergency stop).
 async function landed() {
-  const s = await api("/api/v1/state");
-  if (s.mode === "landed") return;
-  if (s.mode === "hovering") await api("/api/v1/missions", { script: { version: 1, steps: [{ skill: "land" }] } });
-  // A landing from 1.5 m takes a few simulated seconds; waited in the world's time.
-  if (await untilSim((st) => st.mode === "landed", 30)) return;
-  throw new Error("the vehicle did not land");
+  // A landing from 1.5 m takes a few simulated seconds, but among people the
+  // landing guard may wait up to 30 s for a clear place first (the corridor's
+  // walker crossing it) and then fail, hovering: asked again, at most three
+  // times, each waited in the world's time.
+  for (let attempt = 0; attempt < 3; ++attempt) {
+    const s = await api("/api/v1/state");
+    if (s.mode === "landed") return;
+    if (s.mode === "hovering") {
+      await api("/api/v1/missions", { script: { version: 1, steps: [{ skill: "land" }] } });
+      await untilSim((st) => st.mode !== "hovering", 2);  // the landing under way
+    }
+    if (await untilSim((st) => st.mode === "landed" || st.mode === "hovering", 45) &&
+        (await api("/api/v1/state")).mode === "landed") return;
+  }
+  const now = await api("/api/v1/state");
+  throw new Error(`the vehicle did not land: ${JSON.stringify(now).slice(0, 600)}`);
 }
 
 test("chat: the request streams feedback, the UAV moves on the map, STOP stops it", async () => {
