@@ -6,6 +6,19 @@
 #include <functional>
 
 namespace sf::skills {
+namespace {
+
+/// One object seen as `first` and later as `last`: as last seen, since first seen.
+SeenObject continued(const SeenObject& first, const SeenObject& last) {
+  SeenObject o = last;
+  o.track_id = first.track_id;
+  o.first_seen_s = first.first_seen_s;
+  o.first_position_m = first.first_position_m;
+  o.first_velocity_mps = first.first_velocity_mps;
+  return o;
+}
+
+}  // namespace
 
 void SceneMemory::update(const std::vector<perception::Track>& tracks, double t_s) {
   for (const perception::Track& tr : tracks) {
@@ -117,17 +130,7 @@ std::vector<SeenObject> SceneMemory::chained(int class_id, double t0, double t1,
       out.push_back(o);
       continue;
     }
-    SeenObject& p = *best;
-    if (o.last_seen_s >= p.last_seen_s) {  // the object as last seen
-      const int keep_id = p.track_id;
-      const double first = p.first_seen_s;
-      const Eigen::Vector2d first_at = p.first_position_m, first_v = p.first_velocity_mps;
-      p = o;
-      p.track_id = keep_id;
-      p.first_seen_s = first;
-      p.first_position_m = first_at;
-      p.first_velocity_mps = first_v;
-    }
+    if (o.last_seen_s >= best->last_seen_s) *best = continued(*best, o);
   }
   if (!rejoin) return out;
   // Seen again after a while (short_gap_s or more: long enough to have walked to
@@ -160,12 +163,7 @@ std::vector<SeenObject> SceneMemory::chained(int class_id, double t0, double t1,
     if (has_prev[i]) continue;  // not the first of its chain
     std::size_t last = i;
     while (next[last] >= 0) last = static_cast<std::size_t>(next[last]);
-    SeenObject o = out[last];  // as last seen, since first seen
-    o.track_id = out[i].track_id;
-    o.first_seen_s = out[i].first_seen_s;
-    o.first_position_m = out[i].first_position_m;
-    o.first_velocity_mps = out[i].first_velocity_mps;
-    joined.push_back(o);
+    joined.push_back(continued(out[i], out[last]));
   }
   std::sort(joined.begin(), joined.end(), [](const SeenObject& a, const SeenObject& b) {
     return a.first_seen_s < b.first_seen_s;
