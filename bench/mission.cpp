@@ -138,6 +138,9 @@ MissionOutcome runMission(const sim::Scenario& scene, const json& script,
   if (options.dynamic_margin_m >= 0.0) vo.autopilot.dynamic_margin_m = options.dynamic_margin_m;
   vo.autopilot.use_reflex = options.use_reflex;
   vo.autopilot.look_speed_cap = options.look_speed_cap;
+  vo.autopilot.turn_back.plan_around = options.turn_back_plan;
+  vo.autopilot.turn_back.look = options.turn_back_look;
+  vo.autopilot.turn_back.enabled = options.turn_back_plan || options.turn_back_look;
   vehicle::SimVehicle uav(scene, vo);
   skills::MissionExecutor exec(uav, options.executor);
   const auto v = skills::validateScript(script, exec.world(), exec.snapshot());

@@ -82,6 +82,10 @@ struct MissionRunOptions {
   bool use_reflex = true;
   /// AutopilotParams::look_speed_cap (to compare).
   bool look_speed_cap = false;
+  /// AutopilotParams::turn_back (off): people lost from view who may have
+  /// turned back, planned around and looked for (to compare, either or both).
+  bool turn_back_plan = false;
+  bool turn_back_look = false;
 };
 
 /// Flies `script` (validated against the vehicle at the start) in `scene`

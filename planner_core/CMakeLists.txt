@@ -50,7 +50,8 @@ add_library(sf_planning
   planning/global_route.cpp
   planning/phantom_field.cpp
   planning/unseen_reach.cpp
-  planning/dodge.cpp)
+  planning/dodge.cpp
+  planning/turn_back.cpp)
 target_link_libraries(sf_planning
   PUBLIC sf_perception sf_geometry
   PRIVATE NLopt::nlopt safeflight_warnings)

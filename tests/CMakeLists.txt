@@ -47,7 +47,8 @@ safeflight_test(planning_tests
   planning/global_route_test.cpp
   planning/phantom_field_test.cpp
   planning/unseen_reach_test.cpp
-  planning/dodge_test.cpp)
+  planning/dodge_test.cpp
+  planning/turn_back_test.cpp)
 target_link_libraries(planning_tests PRIVATE sf_planning sf_bench)
 
 safeflight_test(skills_tests

@@ -87,6 +87,10 @@ int missionsBench(const Args& args) {
       .flag("look-speed-cap",
             "cap the speed toward space never seen that the camera does not face "
             "(AutopilotParams::look_speed_cap, off; docs/planner.md), to compare")
+      .option("turn-back", "WHAT",
+              "people lost from view who may have turned back (AutopilotParams::turn_back, off; "
+              "docs/planner.md): 'both' planned around and looked for, 'plan', 'look', or 'off'",
+              "off")
       .flag("json", "print one JSON object on stdout");
   if (!p.parse(args, std::cout)) return 0;
   const int missions = static_cast<int>(p.getInt("missions"));
@@ -113,6 +117,13 @@ int missionsBench(const Args& args) {
   options.look_ahead_reach = p.has("look-ahead-reach");
   options.use_reflex = !p.has("no-reflex");
   options.look_speed_cap = p.has("look-speed-cap");
+  {
+    const std::string tb = p.get("turn-back");
+    if (tb != "both" && tb != "plan" && tb != "look" && tb != "off")
+      throw cli::UsageError("--turn-back must be both, plan, look or off");
+    options.turn_back_plan = tb == "both" || tb == "plan";
+    options.turn_back_look = tb == "both" || tb == "look";
+  }
   if (!p.get("dynamic-margin").empty()) {
     options.dynamic_margin_m = p.getDouble("dynamic-margin");
     if (options.dynamic_margin_m < 0.0 || options.dynamic_margin_m > 2.0)
@@ -283,6 +294,7 @@ int missionsBench(const Args& args) {
                                 {"look_ahead_reach", options.look_ahead_reach},
                                 {"reflex", options.use_reflex},
                                 {"look_speed_cap", options.look_speed_cap},
+                                {"turn_back", p.get("turn-back")},
                                 {"dynamic_margin_m", options.dynamic_margin_m >= 0.0
                                                          ? nlohmann::json(options.dynamic_margin_m)
                                                          : nlohmann::json()},

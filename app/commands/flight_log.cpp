@@ -110,6 +110,20 @@ nlohmann::json flightLogFrame(const sim::World& world, const autopilot::Autopilo
     if (!pilot.unseenReach().empty())
       frame["unseen_reach"] = server::pointsJson(pilot.unseenReach().possibleCells());
   }
+  // People lost from view who may have turned back: where on their line.
+  nlohmann::json back = nlohmann::json::array();
+  const auto& tb = pilot.turnedBack();
+  for (const auto& w : tb.people())
+    for (const auto& [b1, b2] : w.alive) {
+      const auto [a1, a2] = w.extent(b1, b2, world.time());
+      if (a1 > a2) continue;
+      const Eigen::Vector2d p = w.p0 + w.u * a1, q = w.p0 + w.u * a2;
+      back.push_back({{"track", w.track_id},
+                      {"from", {p.x(), p.y()}},
+                      {"to", {q.x(), q.y()}},
+                      {"half_width", w.half_width_m + w.lateral(world.time(), tb.params())}});
+    }
+  if (!back.empty()) frame["turned_back"] = back;
   if (!pilot.lastRefusal().empty()) frame["refusal"] = pilot.lastRefusal();
   frame["clearance_m"] = world.clearance().to_people_m;
   nlohmann::json ev = nlohmann::json::array();

@@ -72,6 +72,9 @@ Autopilot::Autopilot(const AutopilotParams& params, std::unique_ptr<perception::
   if (params_.static_baseline) pp.enabled = false;
   phantoms_ = planning::PhantomField(pp);
   reach_ = planning::UnseenReach(params_.unseen_reach);
+  planning::TurnBackParams tb = params_.turn_back;
+  if (params_.static_baseline) tb.enabled = false;
+  turn_back_ = planning::TurnBackMemory(tb);
 }
 
 void Autopilot::setGoal(const Eigen::Vector3d& goal_m, double /*t_s*/, double max_speed_mps) {
@@ -142,7 +145,7 @@ Reference Autopilot::reference(double t) const {
   if (trajectory_.empty()) {
     // Holding, the heading still looks round (and watches) when it may.
     Reference r = hold_;
-    if (params_.look_around && !params_.static_baseline) r.yaw_rad = yaw_;
+    if ((params_.look_around || looking_back_) && !params_.static_baseline) r.yaw_rad = yaw_;
     return r;
   }
   Reference r;
@@ -157,7 +160,8 @@ bool Autopilot::evade(double t, const VehicleState& state) {
   // Escape points around the UAV, the ones farthest from people's predicted
   // paths first; the first with a safe trajectory wins.
   const auto moving = perception_.dynamicTracks();
-  if (moving.empty()) return false;
+  const bool turned_back = params_.turn_back.plan_around && !turn_back_.people().empty();
+  if (moving.empty() && !turned_back) return false;
   const auto& lim = params_.planner.limits;
   struct Candidate {
     Eigen::Vector3d p;
@@ -184,6 +188,9 @@ bool Autopilot::evade(double t, const VehicleState& state) {
     for (const perception::Track* tr : moving)
       for (double tau = 0; tau <= params_.evade_rank_horizon_s + 1e-9; tau += 0.25)
         c = std::min(c, (expectedPosition(*tr, t + tau) - p.head<2>()).norm());
+    if (turned_back)
+      for (double tau = 0; tau <= params_.evade_rank_horizon_s + 1e-9; tau += 0.25)
+        if (const auto q = turn_back_.nearest(p.head<2>(), t + tau)) c = std::min(c, q->second);
     candidates.push_back({p, c});
   }
   std::sort(candidates.begin(), candidates.end(),
@@ -619,6 +626,10 @@ std::vector<planning::MovingObstacle> Autopilot::forecast(double t0, int segment
       r.segment_hulls.push_back(predictor.hull(*back, t0 + j * dt, t0 + (j + 1) * dt));
     out.push_back(std::move(r));
   }
+  // Those lost from view, turned back on their way.
+  if (!params_.turn_back.plan_around) return out;
+  auto back = turn_back_.obstacles(t0, segments, dt, pp.extra_margin_m);
+  out.insert(out.end(), std::make_move_iterator(back.begin()), std::make_move_iterator(back.end()));
   return out;
 }
 
@@ -753,13 +764,28 @@ void Autopilot::updateHeading(double t, const VehicleState& state) {
   if (!threat && known.size() == 1 &&
       (now(*known[0]) - state.position_m.head<2>()).norm() < params_.watch_distance_m)
     threat = known[0];
-  watching_ = threat != nullptr;
+  // With nobody tracked to watch, where someone lost from view would be now
+  // had they turned back, when that comes near the way ahead.
+  std::optional<Eigen::Vector2d> look_at;
+  if (!threat && params_.turn_back.look) {
+    double nearest = params_.threat_distance_m;
+    for (double tau = 0.0; tau <= params_.check_horizon_s + 1e-9; tau += 0.25) {
+      const Eigen::Vector3d me =
+          trajectory_.empty() ? state.position_m : trajectory_.position(t + tau);
+      if (const auto q = turn_back_.nearest(me.head<2>(), t + tau); q && q->second < nearest) {
+        nearest = q->second;
+        if (const auto q_now = turn_back_.nearest(me.head<2>(), t)) look_at = q_now->first;
+      }
+    }
+  }
+  watching_ = threat != nullptr || look_at.has_value();
+  looking_back_ = !threat && look_at.has_value();
 
   Eigen::Vector2d dir = state.velocity_mps.head<2>();
   if (!trajectory_.empty()) dir = trajectory_.velocity(t + 0.3).head<2>();
   const bool travelling = dir.norm() > 0.3;
   const double travel_yaw = travelling ? std::atan2(dir.y(), dir.x()) : yaw_;
-  if (!threat) {
+  if (!threat && !look_at) {
     double want = travelling ? travel_yaw : facing_yaw_;
     // Held short of its goal (an escape flown, braked, a plan refused): toward
     // where it means to go, so that what stood in the way is seen again (not
@@ -797,7 +823,7 @@ void Autopilot::updateHeading(double t, const VehicleState& state) {
     return;
   }
   held_since_s_ = -1.0;  // watching someone: not a hold to look past
-  const Eigen::Vector2d to = now(*threat) - state.position_m.head<2>();
+  const Eigen::Vector2d to = (threat ? now(*threat) : *look_at) - state.position_m.head<2>();
   double want = std::atan2(to.y(), to.x());
   // Fly where you have looked: faster than it could stop within the space seen
   // free ahead, the direction of travel stays in view; the threat is watched
@@ -856,6 +882,7 @@ bool Autopilot::trajectoryIsSafe(double t_now, int* track_hit) const {
         return false;
       }
     }
+    if (turn_back_.near(p, t, lim.radius_m, track_hit)) return false;
   }
   return true;
 }
@@ -875,6 +902,8 @@ bool Autopilot::pointIsSafe(double t_now, const Eigen::Vector3d& p, int* track_h
       }
     }
   }
+  for (double t = t_now; t <= t_now + params_.check_horizon_s + 1e-9; t += 0.1)
+    if (turn_back_.near(p, t, lim.radius_m + params_.dynamic_margin_m, track_hit)) return false;
   return true;
 }
 
@@ -986,6 +1015,8 @@ std::vector<Event> Autopilot::step(const sensor::RgbdFrame& frame, const Vehicle
   if (frames_ % 3 == 0) relaxGoal(t, &events);
   updateRoute(state);
   updatePhantoms(t, state);
+  turn_back_.update(t, perception_.dynamicTracks(), perception_.localMap(), geofence_,
+                    state.position_m, params_.planner.limits.radius_m);
   updateReach(t, state);
   ++frames_;
   if (frame.intrinsics.fx > 0)

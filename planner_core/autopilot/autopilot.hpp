@@ -12,6 +12,7 @@
 #include "planner_core/planning/global_route.hpp"
 #include "planner_core/planning/phantom_field.hpp"
 #include "planner_core/planning/planner.hpp"
+#include "planner_core/planning/turn_back.hpp"
 #include "planner_core/planning/unseen_reach.hpp"
 
 #include <Eigen/Core>
@@ -140,6 +141,13 @@ struct AutopilotParams {
   /// north wall was predicted on through it, turned there unseen, and came back
   /// into the vehicle while the camera watched the walker from the south).
   bool wall_turn_hypothesis = true;
+  /// Nor is a person lost from view gone: walking somewhere when lost, they
+  /// may have turned back at any moment since, and are planned around on
+  /// their line (and looked for, with nobody tracked to watch) until the
+  /// camera rules them out there, finds them, or turn_back.forget_after_s has
+  /// passed (planning/turn_back.hpp). Off by default (measured no better on
+  /// `bench missions`, docs/planner.md); never for the static baseline.
+  planning::TurnBackParams turn_back;
   double evade_radius_m =
       1.5;  ///< when no way to the goal is safe, try escape points this far away
   /// Each frame the committed trajectory is checked against people's
@@ -257,6 +265,8 @@ class Autopilot {
   const planning::Route& route() const { return route_; }
   /// Possible unseen people (empty when off).
   const planning::PhantomField& phantoms() const { return phantoms_; }
+  /// People lost from view who may have turned back (planning/turn_back.hpp).
+  const planning::TurnBackMemory& turnedBack() const { return turn_back_; }
   /// Where a person could be by now (empty unless look_around or look_ahead_reach).
   const planning::UnseenReach& unseenReach() const { return reach_; }
   /// Why a new trajectory was refused in the last step (empty: none was).
@@ -367,6 +377,7 @@ class Autopilot {
   long frames_ = 0;
   bool route_stale_ = true;  ///< a new goal: search at the next step
   planning::PhantomField phantoms_;
+  planning::TurnBackMemory turn_back_;
   planning::UnseenReach reach_;
   std::vector<double> looked_s_;  ///< per look sector, when it was last in view (-1: never)
   std::vector<perception::LocalMap::ColumnSummary> columns_;  ///< scratch
@@ -379,6 +390,7 @@ class Autopilot {
   double turning_since_s_ = -1.0;
   bool turn_pending_ = false;  ///< a new goal: see at the next step whether to turn first
   bool watching_ = false;      ///< the heading watches a person (updateHeading)
+  bool looking_back_ = false;  ///< ... or where one lost from view would be (turn_back)
 };
 
 }  // namespace sf::autopilot

@@ -461,6 +461,7 @@ TEST(Executor, AWalkerPredictedIntoAWallIsPlannedAroundAsTurnedRoundThere) {
     vehicle::SimVehicleOptions vo;
     vo.seed = 9;
     vo.autopilot.wall_turn_hypothesis = turn;
+    vo.autopilot.turn_back.enabled = false;  // the wall-turn hypothesis alone
     vehicle::SimVehicle flight(s, vo);
     MissionExecutor exec(flight);
     ASSERT_TRUE(exec.start("m", stepsOf(json::parse(R"({"version": 1, "steps": [
@@ -475,6 +476,37 @@ TEST(Executor, AWalkerPredictedIntoAWallIsPlannedAroundAsTurnedRoundThere) {
       EXPECT_GT(flight.minPersonClearance(), 0.1);
     } else {
       EXPECT_TRUE(flight.collided()) << "the flight no longer shows the hypothesis's worth";
+    }
+  }
+}
+
+// bench missions, the pillar hall, seed 20 (people varied): a walker going
+// north was tracked until the camera turned toward the hall's centre, turned
+// round at the north wall unseen, and walked back south into the vehicle
+// from behind 5 s after they were last measured, their track forgotten.
+// Someone lost from view who may have turned back is now planned around on
+// their line and looked for. Both ways.
+TEST(Executor, AWalkerLostFromViewWhoTurnedBackIsNotWalkedInto) {
+  const sim::Scenario s = variedScene("pillar_hall", 20);
+  for (bool turn_back : {true, false}) {
+    vehicle::SimVehicleOptions vo;
+    vo.seed = 20;
+    vo.start_landed = true;
+    vo.autopilot.turn_back.enabled = turn_back;
+    vehicle::SimVehicle flight(s, vo);
+    MissionExecutor exec(flight);
+    ASSERT_TRUE(exec.start("m", stepsOf(json::parse(R"({"version": 1, "steps": [
+        {"skill": "takeoff", "altitude_m": 1.0},
+        {"skill": "goto", "landmark": "hall_center"},
+        {"skill": "land"}]})"),
+                                        exec.world(), exec.snapshot())));
+    runMission(exec, flight, 60.0);
+    if (turn_back) {
+      EXPECT_EQ(exec.status(), MissionStatus::kSucceeded) << exec.report().reason;
+      EXPECT_FALSE(flight.collided());
+      EXPECT_GT(flight.minPersonClearance(), 0.3);
+    } else {
+      EXPECT_TRUE(flight.collided()) << "the flight no longer shows what turning back is worth";
     }
   }
 }
