@@ -882,7 +882,8 @@ bool Autopilot::trajectoryIsSafe(double t_now, int* track_hit) const {
         return false;
       }
     }
-    if (turn_back_.near(p, t, lim.radius_m, track_hit)) return false;
+    if (params_.turn_back.plan_around && turn_back_.near(p, t, lim.radius_m, track_hit))
+      return false;
   }
   return true;
 }
@@ -902,6 +903,7 @@ bool Autopilot::pointIsSafe(double t_now, const Eigen::Vector3d& p, int* track_h
       }
     }
   }
+  if (!params_.turn_back.plan_around) return true;  // only looked for
   for (double t = t_now; t <= t_now + params_.check_horizon_s + 1e-9; t += 0.1)
     if (turn_back_.near(p, t, lim.radius_m + params_.dynamic_margin_m, track_hit)) return false;
   return true;
