@@ -155,18 +155,17 @@ void TurnBackMemory::update(double t, const std::vector<const perception::Track*
   // on one of their hypotheses.
   for (const perception::Track* tr : tracks) {
     if (tr->status != perception::TrackStatus::kConfirmed || tr->last_update_s < t - 0.1) continue;
-    const Eigen::Vector3d at(tr->kf.position().x(), tr->kf.position().y(), 0.0);
-    const Eigen::Vector2d v = tr->kf.velocity();
+    const Eigen::Vector2d at = tr->kf.position(), v = tr->kf.velocity();
     std::erase_if(people_, [&](const WalkedAway& w) {
       if (w.track_id == tr->id) return true;
-      if (!tr->isMoving() || distance(w, at.head<2>(), t) >= params_.found_m) return false;
+      if (!tr->isMoving() || distance(w, at, t) >= params_.found_m) return false;
       // Walking as one of the hypotheses there would: back the way they came,
       // or on at the front (someone else crossing their line is not them).
       const double along = v.dot(w.u);
       if (along < -0.5 * v.norm()) return true;
       const double front = std::min(w.walked(t), w.wall_ahead_m);
       return along > 0.5 * v.norm() && !w.alive.empty() && w.alive.back().second >= kOpen &&
-             std::abs((tr->kf.position() - w.p0).dot(w.u) - front) <
+             std::abs((at - w.p0).dot(w.u) - front) <
                  params_.found_m + w.half_width_m + w.along(t, params_);
     });
   }
