@@ -56,6 +56,10 @@ int run(const Args& args) {
       .flag("look-ahead-reach",
             "the way ahead is seen free only where no unseen person could have walked since "
             "(docs/planner.md; off)")
+      .option("turn-back", "WHAT",
+              "people lost from view who may have turned back (AutopilotParams::turn_back, off; "
+              "docs/planner.md): 'both' planned around and looked for, 'plan', 'look', or 'off'",
+              "off")
       .option("dynamic-margin", "M",
               "clearance kept to people's predicted prisms beyond the radii, in place of the "
               "autopilot's 0.1 m (for tuning)",
@@ -75,6 +79,14 @@ int run(const Args& args) {
   vo.start_landed = !p.has("start-flying");
   vo.autopilot.look_around = p.has("look-around");
   vo.autopilot.look_ahead_reach = p.has("look-ahead-reach");
+  {
+    const std::string tb = p.get("turn-back");
+    if (tb != "both" && tb != "plan" && tb != "look" && tb != "off")
+      throw cli::UsageError("--turn-back must be both, plan, look or off");
+    vo.autopilot.turn_back.plan_around = tb == "both" || tb == "plan";
+    vo.autopilot.turn_back.look = tb == "both" || tb == "look";
+    vo.autopilot.turn_back.enabled = tb != "off";
+  }
   if (!p.get("dynamic-margin").empty()) {
     vo.autopilot.dynamic_margin_m = p.getDouble("dynamic-margin");
     if (vo.autopilot.dynamic_margin_m < 0.0 || vo.autopilot.dynamic_margin_m > 2.0)

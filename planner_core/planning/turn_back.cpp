@@ -70,6 +70,29 @@ bool TurnBackMemory::seenFreeNow(const perception::LocalMap& map, const Eigen::V
   return false;
 }
 
+bool TurnBackMemory::wayPast(const perception::LocalMap& map, const Eigen::Vector2d& c,
+                             const Eigen::Vector2d& u, double half_width_m, double z) const {
+  // A lane of their width beside the line, within detour_m of it, free of
+  // walls from just before the obstacle to past a pillar's depth.
+  const Eigen::Vector2d n = normal(u);
+  const double step = 0.5 * map.params().resolution_m;
+  for (double o = step; o <= params_.detour_m + 1e-9; o += step)
+    for (const double side : {1.0, -1.0}) {
+      const Eigen::Vector2d lane = c + side * o * n;
+      bool free = true;
+      for (double d = -0.2; free && d <= params_.pillar_depth_m + 1e-9; d += step)
+        for (const double across : {-half_width_m, 0.0, half_width_m}) {
+          const Eigen::Vector2d q = lane + d * u + across * n;
+          if (wallAt(map, Eigen::Vector3d(q.x(), q.y(), z))) {
+            free = false;
+            break;
+          }
+        }
+      if (free) return true;
+    }
+  return false;
+}
+
 void TurnBackMemory::ruleOut(WalkedAway& w, double t, const perception::LocalMap& map,
                              const Eigen::Vector3d& vehicle_m, double radius_m) const {
   if (w.alive.empty()) return;
@@ -158,6 +181,10 @@ void TurnBackMemory::update(double t, const std::vector<const perception::Track*
     const Eigen::Vector2d at = tr->kf.position(), v = tr->kf.velocity();
     std::erase_if(people_, [&](const WalkedAway& w) {
       if (w.track_id == tr->id) return true;
+      // A track that already was one while they were measured is someone
+      // else: two people crossing each other's lines, each walking the way
+      // the other's hypotheses would back.
+      if (tr->created_s <= w.t0_s) return false;
       if (!tr->isMoving() || distance(w, at, t) >= params_.found_m) return false;
       // Walking as one of the hypotheses there would: back the way they came,
       // or on at the front (someone else crossing their line is not them).
@@ -219,9 +246,13 @@ void TurnBackMemory::update(double t, const std::vector<const perception::Track*
         const double h = w.half_width_m;
         bool hit = c.x() < geofence.min.x() + h || c.x() > geofence.max.x() - h ||
                    c.y() < geofence.min.y() + h || c.y() > geofence.max.y() - h;
+        bool body = false;
         for (const Eigen::Vector2d& o : {Eigen::Vector2d(0, 0), Eigen::Vector2d(h * w.u * dir),
                                          Eigen::Vector2d(h * n), Eigen::Vector2d(-h * n)})
-          hit = hit || wallAt(map, Eigen::Vector3d(c.x() + o.x(), c.y() + o.y(), z));
+          body = body || wallAt(map, Eigen::Vector3d(c.x() + o.x(), c.y() + o.y(), z));
+        // A pillar is walked round, not turned at: only what leaves no way
+        // past it close beside their line turns them.
+        if (body && !hit) hit = !wayPast(map, c, dir * w.u, h, z);
         if (hit) {
           wall = s;
           break;

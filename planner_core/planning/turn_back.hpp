@@ -56,6 +56,10 @@ struct TurnBackParams {
   /// its filter just before the loss starts it at rest).
   double walked_within_s = 1.0;
   int wall_frames = 10;  ///< a wall turns them where seen occupied in this many frames
+  /// ... unless a lane of their width within this of their line passes it
+  /// (a pillar is walked round), free for this far beyond where it starts.
+  double detour_m = 1.0;
+  double pillar_depth_m = 1.0;
 };
 
 /// One person who walked out of view and the hypotheses left of them.
@@ -116,6 +120,8 @@ class TurnBackMemory {
  private:
   /// Whether the camera saw, in the last frame, that no body stands at q.
   bool wallAt(const perception::LocalMap& map, const Eigen::Vector3d& p) const;
+  bool wayPast(const perception::LocalMap& map, const Eigen::Vector2d& c, const Eigen::Vector2d& u,
+               double half_width_m, double z) const;
   static bool seenFreeNow(const perception::LocalMap& map, const Eigen::Vector2d& q);
   void ruleOut(WalkedAway& w, double t, const perception::LocalMap& map,
                const Eigen::Vector3d& vehicle_m, double radius_m) const;

@@ -30,6 +30,7 @@ perception::Track walker(int id, const Eigen::Vector2d& p, const Eigen::Vector2d
   t.status = status;
   t.motion = perception::MotionState::kMoving;
   t.last_update_s = at_s;
+  t.created_s = at_s - 1.0;  // followed for a second
   t.hits = 30;
   t.width_m = 0.5;
   t.height_m = 1.75;
@@ -116,6 +117,36 @@ TEST(TurnBack, AWallAheadTurnsThemAll) {
   EXPECT_FALSE(near(m, 1.0, 0.0, 3.0));
 }
 
+TEST(TurnBack, AWallSeenAheadTurnsThemButAPillarIsWalkedRound) {
+  // A camera behind them looks along their line for a second: at 2 m (x =
+  // 1.5) it sees a wall across the whole view, or only a pillar 0.5 m wide
+  // on their line with the hall's far wall 3 m behind it.
+  const Eigen::Vector3d cam(-0.5, 0.0, 1.2);
+  for (const bool pillar : {false, true}) {
+    auto map = mapAround(cam);
+    sensor::RgbdFrame f = openFrame(cam, 0.0, pillar ? 5.0 : 2.0);
+    if (pillar) {
+      const double half = 0.25 / 2.0 * f.intrinsics.fx;  // 0.25 m at 2 m, in pixels
+      for (int v = 0; v < f.depth_mm.height; ++v)
+        for (int u = 0; u < f.depth_mm.width; ++u)
+          if (std::abs(u + 0.5 - f.intrinsics.cx) < half) f.depth_mm.at(u, v) = 2000;
+    }
+    for (int k = 0; k < 30; ++k) map.integrate(f, {});
+    // Then it looks away (the line not seen now rules nobody out).
+    map.integrate(openFrame(cam, M_PI, 5.0), {});
+    const TurnBackMemory m = lostAtTheOrigin(map);
+    ASSERT_EQ(m.people().size(), 1u);
+    if (pillar) {
+      // (The far wall behind the pillar is in its shadow: not seen there.)
+      EXPECT_GT(m.people()[0].wall_ahead_m, 3.0) << "the pillar does not turn them";
+      EXPECT_TRUE(near(m, 2.5, 0.0, 2.5)) << "walked round it, still on";
+    } else {
+      EXPECT_NEAR(m.people()[0].wall_ahead_m, 1.25, 0.15);
+      EXPECT_FALSE(near(m, 2.5, 0.0, 2.5)) << "nobody walks through a wall";
+    }
+  }
+}
+
 TEST(TurnBack, WhatTheCameraSeesFreeIsRuledOutForGood) {
   // At t = 2 a camera 3 m to the side of their line looks across it: its
   // rays reach the line from x = -3 to about 1.4 (the frame's rays leave
@@ -170,6 +201,13 @@ TEST(TurnBack, FoundAgainOnlyBySomeoneWalkingAsTheyWould) {
     const auto back = walker(9, {-1.0, 0.1}, {-1, 0}, 2.0, perception::TrackStatus::kConfirmed);
     m.update(2.0, {&back}, map, kOpenHall, kFarAway, 0.2);
     EXPECT_TRUE(m.people().empty());
+  }
+  {  // someone tracked while they still were is someone else, walking back or not
+    TurnBackMemory m = lostAtTheOrigin(map);
+    auto other = walker(8, {-1.0, 0.1}, {-1, 0}, 2.0, perception::TrackStatus::kConfirmed);
+    other.created_s = -0.5;
+    m.update(2.0, {&other}, map, kOpenHall, kFarAway, 0.2);
+    EXPECT_EQ(m.people().size(), 1u);
   }
   {  // someone else walking their way behind them is not them coming back
     TurnBackMemory m = lostAtTheOrigin(map);
