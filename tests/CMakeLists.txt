@@ -42,6 +42,7 @@ target_link_libraries(perception_io_tests PRIVATE sf_onnx_detector sf_perception
 
 safeflight_test(planning_tests
   geometry/bspline_test.cpp
+  geometry/convex_hull_test.cpp
   planning/planner_test.cpp
   planning/autopilot_test.cpp
   planning/global_route_test.cpp

@@ -130,4 +130,84 @@ inline bool apartBy(std::span<const Eigen::Vector2d> a, std::span<const Eigen::V
   return apart;
 }
 
+/// A polygon tested against many others (a person's prism in the planner's
+/// search): the unit normals of its edges, one per edge (the test also tries
+/// the opposite), and its extents along each, computed once. For a prepared b,
+/// apartBy(a, b, gap) answers exactly as apartBy(a, b.points, gap): the same
+/// axes, the same floating-point values (the opposite normal's extents are the
+/// negated ones, exactly), in about a third of the products.
+struct PreparedPolygon {
+  std::span<const Eigen::Vector2d> points;  ///< not owned: must outlive this
+  std::vector<Eigen::Vector2d> normals;     ///< of the non-degenerate edges
+  std::vector<double> lo, hi;               ///< min and max of n.b over the polygon
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  Eigen::Vector2d box_lo = Eigen::Vector2d::Constant(1e300), box_hi = -box_lo;
+
+  explicit PreparedPolygon(std::span<const Eigen::Vector2d> b) : points(b) {
+    for (const auto& p : b) {
+      sum += p;
+      box_lo = box_lo.cwiseMin(p);
+      box_hi = box_hi.cwiseMax(p);
+    }
+    if (b.size() < 2) return;
+    for (std::size_t i = 0; i < b.size(); ++i) {
+      const Eigen::Vector2d e = b[(i + 1) % b.size()] - b[i];
+      Eigen::Vector2d n(e.y(), -e.x());
+      const double len = n.norm();
+      if (len < 1e-12) continue;
+      n /= len;
+      double mn = 1e300, mx = -1e300;
+      for (const auto& p : b) {
+        mn = std::min(mn, n.dot(p));
+        mx = std::max(mx, n.dot(p));
+      }
+      normals.push_back(n);
+      lo.push_back(mn);
+      hi.push_back(mx);
+    }
+  }
+};
+
+namespace detail {
+/// Min and max of n.p over the points.
+inline void extents(const Eigen::Vector2d& n, std::span<const Eigen::Vector2d> pts, double* mn,
+                    double* mx) {
+  *mn = 1e300;
+  *mx = -1e300;
+  for (const auto& p : pts) {
+    const double d = n.dot(p);
+    *mn = std::min(*mn, d);
+    *mx = std::max(*mx, d);
+  }
+}
+}  // namespace detail
+
+inline bool apartBy(std::span<const Eigen::Vector2d> a, const PreparedPolygon& b, double min_gap) {
+  // Along n the gap is min n.b - max n.a; along -n it is (-max n.b) - (-min n.a).
+  double amin, amax, bmin, bmax;
+  if (a.size() >= 2)
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const Eigen::Vector2d e = a[(i + 1) % a.size()] - a[i];
+      Eigen::Vector2d n(e.y(), -e.x());
+      const double len = n.norm();
+      if (len < 1e-12) continue;
+      n /= len;
+      detail::extents(n, a, &amin, &amax);
+      detail::extents(n, b.points, &bmin, &bmax);
+      if (bmin - amax > min_gap || (-bmax) - (-amin) > min_gap) return true;
+    }
+  for (std::size_t k = 0; k < b.normals.size(); ++k) {
+    detail::extents(b.normals[k], a, &amin, &amax);
+    if (b.lo[k] - amax > min_gap || (-b.hi[k]) - (-amin) > min_gap) return true;
+  }
+  if (a.empty() || b.points.empty()) return false;
+  Eigen::Vector2d ca = Eigen::Vector2d::Zero();
+  for (const auto& p : a) ca += p;
+  Separation s;
+  return detail::extentsAlong(Eigen::Vector2d(b.sum / static_cast<double>(b.points.size()) -
+                                              ca / static_cast<double>(a.size())),
+                              a, b.points, &s) &&
+         s.gap() > min_gap;
+}
+
 }  // namespace sf::geometry

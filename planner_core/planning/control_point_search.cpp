@@ -6,8 +6,9 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <queue>
-#include <unordered_set>
+#include <vector>
 
 namespace sf::planning {
 
@@ -46,6 +47,50 @@ struct Node {
   int parent = -1;
   int depth = 0;  ///< index of q in the control-point list
   double g = 0.0;
+};
+
+/// The closed set: keys of 48 bits (never the empty marker), open addressing
+/// with linear probing. A set like std::unordered_set, without a node per key
+/// (the search asks it 17 times per expansion).
+class KeySet {
+ public:
+  KeySet() : slots_(1u << 12, kEmpty) {}
+  bool contains(long long k) const {
+    for (std::size_t i = slot(k);; i = (i + 1) & mask()) {
+      if (slots_[i] == k) return true;
+      if (slots_[i] == kEmpty) return false;
+    }
+  }
+  /// False when k was in already.
+  bool insert(long long k) {
+    if (2 * (size_ + 1) > slots_.size()) grow();
+    for (std::size_t i = slot(k);; i = (i + 1) & mask()) {
+      if (slots_[i] == k) return false;
+      if (slots_[i] == kEmpty) {
+        slots_[i] = k;
+        ++size_;
+        return true;
+      }
+    }
+  }
+
+ private:
+  static constexpr long long kEmpty = -1;
+  std::size_t mask() const { return slots_.size() - 1; }
+  std::size_t slot(long long k) const {
+    return static_cast<std::size_t>((static_cast<unsigned long long>(k) * 0x9E3779B97F4A7C15ull) >>
+                                    32) &
+           mask();
+  }
+  void grow() {
+    std::vector<long long> old(slots_.size() * 2, kEmpty);
+    old.swap(slots_);
+    size_ = 0;
+    for (const long long k : old)
+      if (k != kEmpty) insert(k);
+  }
+  std::vector<long long> slots_;
+  std::size_t size_ = 0;
 };
 
 struct Open {
@@ -132,17 +177,23 @@ SearchResult searchControlPoints(const PlanningProblem& pr, const VehicleLimits&
     return k;
   };
   std::priority_queue<Open> open;
-  std::unordered_set<long long> closed;
+  KeySet closed;
   open.push({P.heuristic_weight * h(nodes[2].q), 2});
 
+  // Each person's prism over each segment's interval, prepared once for the
+  // many segments tested against it (null: no footprint).
+  std::vector<std::vector<std::optional<PreparedHull>>> prisms(pr.obstacles.size());
+  for (std::size_t o = 0; o < pr.obstacles.size(); ++o)
+    for (const auto& hull : pr.obstacles[o].segment_hulls) {
+      prisms[o].emplace_back();
+      if (!hull.footprint.empty()) prisms[o].back().emplace(hull);
+    }
   // Whether a segment misses every person's prism over its interval.
   auto clearOfPeople = [&](const Eigen::Vector3d* seg, int j) {
     result.deepest_people_check = std::max(result.deepest_people_check, j);
-    for (const auto& o : pr.obstacles) {
-      const auto& hulls = o.segment_hulls;
-      if (j < static_cast<int>(hulls.size()) &&
-          !hulls[static_cast<std::size_t>(j)].footprint.empty() &&
-          !segmentSeparated(seg, hulls[static_cast<std::size_t>(j)]))
+    for (const auto& hulls : prisms) {
+      if (j < static_cast<int>(hulls.size()) && hulls[static_cast<std::size_t>(j)] &&
+          !segmentSeparated(seg, *hulls[static_cast<std::size_t>(j)]))
         return false;
     }
     return true;
@@ -199,7 +250,7 @@ SearchResult searchControlPoints(const PlanningProblem& pr, const VehicleLimits&
     }
     const int cur = open.top().node;
     open.pop();
-    if (!closed.insert(key(nodes[static_cast<std::size_t>(cur)])).second) continue;
+    if (!closed.insert(key(nodes[static_cast<std::size_t>(cur)]))) continue;
     ++result.expansions;
     if ((pr.goal_m - nodes[static_cast<std::size_t>(cur)].q).norm() <= P.finish_radius_m &&
         tryFinish(cur)) {
@@ -225,7 +276,7 @@ SearchResult searchControlPoints(const PlanningProblem& pr, const VehicleLimits&
       next.depth = n.depth + 1;
       // A cell already expanded is not pushed again: checked first, since it
       // is far cheaper than the segment's collision checks.
-      if (closed.count(key(next))) continue;
+      if (closed.contains(key(next))) continue;
       // The new segment: the last four control points of the chain.
       const Node& p1 = nodes[static_cast<std::size_t>(n.parent)];
       const Node& p2 = nodes[static_cast<std::size_t>(p1.parent)];

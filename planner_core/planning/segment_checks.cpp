@@ -82,4 +82,23 @@ bool segmentSeparated(const Eigen::Vector3d* q, const perception::PredictedHull&
   return geometry::apartBy(SegmentFootprint(q).polygon(), hull.footprint, kMinGap);
 }
 
+bool segmentSeparated(const Eigen::Vector3d* q, const PreparedHull& prepared) {
+  const perception::PredictedHull& hull = *prepared.hull;
+  double q_zmin = q[0].z();
+  Eigen::Vector2d lo = q[0].head<2>(), hi = lo;
+  for (int i = 1; i < 4; ++i) {
+    q_zmin = std::min(q_zmin, q[i].z());
+    lo = lo.cwiseMin(q[i].head<2>());
+    hi = hi.cwiseMax(q[i].head<2>());
+  }
+  if (q_zmin > hull.z_max_m) return true;
+  const Eigen::Vector2d& f_lo = prepared.footprint.box_lo;
+  const Eigen::Vector2d& f_hi = prepared.footprint.box_hi;
+  constexpr double kApart = 1e-6;
+  if (f_lo.x() - hi.x() > kApart || lo.x() - f_hi.x() > kApart || f_lo.y() - hi.y() > kApart ||
+      lo.y() - f_hi.y() > kApart)
+    return true;
+  return geometry::apartBy(SegmentFootprint(q).polygon(), prepared.footprint, kMinGap);
+}
+
 }  // namespace sf::planning

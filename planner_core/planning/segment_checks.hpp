@@ -31,4 +31,14 @@ std::optional<SeparatingPlane> separateFromObstacle(const Eigen::Vector3d* q,
 /// that settle most pairs in the search; the rest go to the separating axes.
 bool segmentSeparated(const Eigen::Vector3d* q, const perception::PredictedHull& hull);
 
+/// A prism prepared for the many segments the search tests against it (its
+/// footprint's axes and extents computed once). The hull must outlive it.
+struct PreparedHull {
+  explicit PreparedHull(const perception::PredictedHull& h) : hull(&h), footprint(h.footprint) {}
+  const perception::PredictedHull* hull;
+  geometry::PreparedPolygon footprint;
+};
+/// The same answer as segmentSeparated(q, *hull.hull), faster.
+bool segmentSeparated(const Eigen::Vector3d* q, const PreparedHull& hull);
+
 }  // namespace sf::planning

@@ -320,6 +320,7 @@ TEST(SegmentChecks, TheQuickSeparationTestAgreesWithTheSeparatingAxes) {
           start + i * step + Eigen::Vector3d(rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05), 0);
     const bool full = separateFromObstacle(q, hull).has_value();
     ASSERT_EQ(segmentSeparated(q, hull), full) << "trial " << trial;
+    ASSERT_EQ(segmentSeparated(q, PreparedHull(hull)), full) << "prepared, trial " << trial;
     (full ? separated : overlapping) += 1;
   }
   EXPECT_GT(separated, 2000);
