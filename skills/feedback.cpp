@@ -168,6 +168,9 @@ std::string autopilotEventText(const autopilot::Event& e, const autopilot::Vehic
     case EventType::kGoalMoved:
       return "Going to " + pointText(e.where) +
              " instead: the place asked for is too near a wall or an obstacle to fly to.";
+    case EventType::kSpeedRaised:
+      return "People are near: flying faster than the " + f1(e.speed_mps) + " m/s" +
+             " asked for where I need to, to keep out of their way.";
     case EventType::kGoalSet:
     case EventType::kGoalReached:
       return "";

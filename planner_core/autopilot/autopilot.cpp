@@ -27,6 +27,8 @@ const char* to_string(EventType t) {
       return "evading";
     case EventType::kGoalMoved:
       return "goal_moved";
+    case EventType::kSpeedRaised:
+      return "speed_raised";
   }
   return "?";
 }
@@ -80,6 +82,7 @@ Autopilot::Autopilot(const AutopilotParams& params, std::unique_ptr<perception::
 void Autopilot::setGoal(const Eigen::Vector3d& goal_m, double /*t_s*/, double max_speed_mps) {
   goal_ = asked_goal_ = goal_m;
   goal_moved_said_ = false;
+  speed_raised_ = 0;
   route_ = {};
   route_stale_ = true;
   speed_limit_mps_ = std::max(0.0, max_speed_mps);
@@ -451,7 +454,8 @@ std::vector<Autopilot::WayOutPoint> Autopilot::wayOut(const geometry::UniformBsp
   return out;
 }
 
-Eigen::Vector3d Autopilot::localGoal(const Eigen::Vector3d& from) const {
+Eigen::Vector3d Autopilot::localGoal(const Eigen::Vector3d& from, double horizon_m) const {
+  const double horizon = horizon_m > 0.0 ? horizon_m : params_.horizon_m;
   Eigen::Vector3d to = *goal_ - from;
   double dist = to.norm();
   if (route_ && route_.points.size() > 2) {
@@ -459,7 +463,7 @@ Eigen::Vector3d Autopilot::localGoal(const Eigen::Vector3d& from) const {
     // straight line (the route bends around what is in the way).
     const auto& lim = params_.planner.limits;
     const Eigen::Vector2d p =
-        route_grid_.lookAhead(route_, from.head<2>(), params_.horizon_m,
+        route_grid_.lookAhead(route_, from.head<2>(), horizon,
                               lim.radius_m + lim.static_margin_m + 0.5 * route_grid_.resolution());
     const double flat = (goal_->head<2>() - from.head<2>()).norm();
     const double frac = flat > 1e-6 ? std::min(1.0, (p - from.head<2>()).norm() / flat) : 1.0;
@@ -475,15 +479,15 @@ Eigen::Vector3d Autopilot::localGoal(const Eigen::Vector3d& from) const {
     }
     return target;
   }
-  if (dist <= params_.horizon_m) return *goal_;
+  if (dist <= horizon) return *goal_;
   // On the line to the goal at the horizon; stepped back to free space if needed.
   const auto& lim = params_.planner.limits;
   const double clearance = lim.radius_m + lim.static_margin_m + 0.05;
-  for (double s = params_.horizon_m; s > 1.0; s -= 0.25) {
+  for (double s = horizon; s > 1.0; s -= 0.25) {
     const Eigen::Vector3d p = from + to * (s / dist);
     if (perception_.localMap().distance(p) >= clearance) return p;
   }
-  return from + to * (params_.horizon_m / dist);
+  return from + to * (horizon / dist);
 }
 
 void Autopilot::relaxGoal(double t, std::vector<Event>* events) {
@@ -918,6 +922,16 @@ Eigen::Vector3d Autopilot::planStart(double t, const VehicleState& state) const 
   return onTrajectory(t, state) ? trajectory_.position(t) : state.position_m;
 }
 
+bool Autopilot::peopleNear(double t, const Eigen::Vector3d& p) const {
+  for (const perception::Track* tr : perception_.dynamicTracks()) {
+    if (tr->status == perception::TrackStatus::kLost &&
+        t - tr->last_update_s > params_.watch_lost_s)
+      continue;
+    if ((tr->positionAt(t) - p.head<2>()).norm() < params_.slow_cruise_clear_m) return true;
+  }
+  return false;
+}
+
 int Autopilot::forecastSegments() const {
   return static_cast<int>(
       std::ceil(params_.prediction_horizon_s / params_.planner.search.knot_interval_s));
@@ -930,8 +944,16 @@ bool Autopilot::replan(double t_now, const VehicleState& state,
   // may start closer to an obstacle than a normal plan would go.
   planning::PlannerParams P = params_.planner;
   if (escape) P.limits.static_margin_m = 0.0;
-  if (speed_limit_mps_ > 0.0)
-    P.limits.max_speed_mps = std::min(P.limits.max_speed_mps, speed_limit_mps_);
+  // The speed asked for is the cruise's, kept while nobody walks near: among
+  // people the planner uses what the vehicle has to keep out of their way.
+  double slow = 1.0;  // the cruise speed asked for, over the vehicle's
+  if (speed_limit_mps_ > 0.0 && !escape) {
+    if (!peopleNear(t_now, state.position_m)) {
+      P.limits.max_speed_mps = std::min(P.limits.max_speed_mps, speed_limit_mps_);
+      slow = P.limits.max_speed_mps / params_.planner.limits.max_speed_mps;
+    } else if (speed_raised_ == 0 && speed_limit_mps_ < P.limits.max_speed_mps)
+      speed_raised_ = 1;
+  }
   const double dt = P.search.knot_interval_s;
   planning::PlanningProblem pr;
   pr.start_time_s = t_now;
@@ -965,8 +987,18 @@ bool Autopilot::replan(double t_now, const VehicleState& state,
       for (int k = 0; k < 3; ++k) v[k] = std::clamp(v[k], -cap, cap);
     }
   }
+  // Slower than the vehicle can fly (a speed asked for, a cap): the search
+  // steps at that speed (SearchParams::speed_scale), and the local goal comes
+  // within what its segments reach at it.
+  // (Only for the speed asked for: the opt-in caps of possible unseen people
+  // and of space not seen keep the search as it was measured with them.)
+  double horizon = params_.horizon_m;
+  if (slow < 1.0) {
+    P.search.speed_scale = slow;
+    horizon = std::min(horizon, planning::searchReach(P.search, P.limits));
+  }
   pr.start_control_points = geometry::UniformBspline::startControlPoints(p, v, a, dt);
-  pr.goal_m = escape ? *escape : localGoal(p);
+  pr.goal_m = escape ? *escape : localGoal(p, horizon);
   pr.map = &perception_.localMap();
   pr.bounds = geofence_;
   // The distance field where this plan can go.
@@ -1113,6 +1145,12 @@ std::vector<Event> Autopilot::step(const sensor::RgbdFrame& frame, const Vehicle
       brake(state, t);
       events.push_back({EventType::kNoSafeTrajectory, t, hit, hold_.position_m});
     }
+  }
+  if (speed_raised_ == 1) {
+    speed_raised_ = 2;
+    Event e{EventType::kSpeedRaised, t, -1, state.position_m};
+    e.speed_mps = speed_limit_mps_;
+    events.push_back(e);
   }
   return events;
 }

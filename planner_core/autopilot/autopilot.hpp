@@ -47,8 +47,9 @@ enum class EventType {
   kNoSafeTrajectory,    ///< nothing safe found: braking to a hover, still trying
   kResumed,             ///< a safe trajectory again after braking
   kGoalReached,
-  kEvading,    ///< hovering or holding at the goal, a person is coming: moving out of the way
-  kGoalMoved,  ///< the goal is nearer a wall than the planner keeps: flying to `where` instead
+  kEvading,      ///< hovering or holding at the goal, a person is coming: moving out of the way
+  kGoalMoved,    ///< the goal is nearer a wall than the planner keeps: flying to `where` instead
+  kSpeedRaised,  ///< people near: faster than the cruise speed asked for (`speed_mps`), once a goal
 };
 const char* to_string(EventType t);
 
@@ -87,7 +88,10 @@ struct AutopilotParams {
   bool static_baseline = false;
   double threat_distance_m = 2.0;  ///< heading: look at a person predicted to come this close
   double watch_distance_m = 6.0;   ///< heading: the only person known is watched while this near
-  double watch_lost_s = 1.0;       ///< ... a lost track only this long after it was last seen
+  /// A cruise speed asked for (a goto's, "slowly") holds while no person is
+  /// tracked this near; nearer, the planner has the vehicle's full speed.
+  double slow_cruise_clear_m = 5.0;
+  double watch_lost_s = 1.0;  ///< ... a lost track only this long after it was last seen
   /// Fly where you have looked: when the space seen free ahead (lately; on the
   /// path and a radius to either side) is shorter than the stopping distance
   /// (v^2 / 2a + v * look_latency_s + radius + look_margin_m), the first place
@@ -304,7 +308,9 @@ class Autopilot {
   /// and the primitive keeps clearly more.
   bool reflex(double t_now, const VehicleState& state, bool over_escape = false);
   void brake(const VehicleState& state, double t_now);
-  Eigen::Vector3d localGoal(const Eigen::Vector3d& from) const;
+  /// The goal of the next plan: on the route or the line to the goal, at most
+  /// `horizon_m` on (0: params_.horizon_m).
+  Eigen::Vector3d localGoal(const Eigen::Vector3d& from, double horizon_m = 0.0) const;
   /// Moves goal_ off a wall seen too near the goal asked for (goal_relax_m).
   void relaxGoal(double t, std::vector<Event>* events);
   void updateRoute(const VehicleState& state);
@@ -324,7 +330,11 @@ class Autopilot {
   std::optional<double> meetsWall(const perception::Track& t, double until_s) const;
   std::vector<planning::MovingObstacle> forecast(double t0, int segments,
                                                  const Eigen::Vector2d& from) const;
-  int forecastSegments() const;  ///< the prisms' segments: the prediction horizon's
+  int forecastSegments() const;
+  /// Whether a moving person tracked (or lost within watch_lost_s) is within
+  /// slow_cruise_clear_m of p.
+  bool peopleNear(double t, const Eigen::Vector3d& p)
+      const;  ///< the prisms' segments: the prediction horizon's
   /// Whether the vehicle follows the current trajectory: a plan starts on it.
   bool onTrajectory(double t, const VehicleState& state) const;
   /// Where a plan starts: on the current trajectory when the vehicle follows it.
@@ -357,6 +367,7 @@ class Autopilot {
   std::optional<Eigen::Vector3d>
       asked_goal_;  ///< as setGoal had it (goal_ may be moved off a wall)
   bool goal_moved_said_ = false;
+  int speed_raised_ = 0;  ///< 1: a plan flew faster than asked near people, 2: said so
   Mode mode_ = Mode::kIdle;
   bool evasion_enabled_ = true;
   geometry::UniformBspline trajectory_;

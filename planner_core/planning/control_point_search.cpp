@@ -130,6 +130,11 @@ bool altitudeOk(const Eigen::Vector3d& q, double vz, double vz_before, double fl
 
 }  // namespace
 
+double searchReach(const SearchParams& P, const VehicleLimits& lim) {
+  return P.finish_radius_m * std::clamp(P.speed_scale, 1e-3, 1.0) +
+         0.6 * lim.max_speed_mps * P.max_segments * P.knot_interval_s;
+}
+
 SearchResult searchControlPoints(const PlanningProblem& pr, const VehicleLimits& lim,
                                  const SearchParams& P) {
   using Clock = std::chrono::steady_clock;
@@ -137,6 +142,15 @@ SearchResult searchControlPoints(const PlanningProblem& pr, const VehicleLimits&
   SearchResult result;
   const double dt = P.knot_interval_s;
   const double vmax = lim.max_speed_mps, amax = lim.max_accel_mps2;
+  // Slower than the vehicle can fly: accelerations tried and the altitude law
+  // scaled with the speed; the cells too, down to a tenth (10-bit cell indices
+  // wrap every 1024 cells: 20 m at 0.02 m).
+  const double speed_scale = std::clamp(P.speed_scale, 1e-3, 1.0);
+  const double amax_tried = amax * speed_scale;
+  const double position_res = P.position_resolution_m * std::max(speed_scale, 0.1);
+  const double velocity_res = P.velocity_resolution_mps * std::max(speed_scale, 0.1);
+  // The ending's few control points cover less ground at a lower speed.
+  const double finish_radius = P.finish_radius_m * speed_scale;
 
   std::vector<Node> nodes;
   nodes.reserve(static_cast<std::size_t>(P.max_expansions) * 8 + 8);
@@ -157,11 +171,12 @@ SearchResult searchControlPoints(const PlanningProblem& pr, const VehicleLimits&
   // Accelerations to try.
   std::vector<Eigen::Vector3d> accels;
   for (int iz = -P.vertical_levels; iz <= P.vertical_levels; ++iz) {
-    const double az = P.vertical_levels ? 0.5 * amax * iz / P.vertical_levels : 0.0;
+    const double az = P.vertical_levels ? 0.5 * amax_tried * iz / P.vertical_levels : 0.0;
     accels.emplace_back(0.0, 0.0, az);
     for (int m = 1; m <= P.accel_magnitudes; ++m)
       for (int k = 0; k < P.accel_directions; ++k) {
-        const double mag = amax * m / P.accel_magnitudes, ang = 2.0 * M_PI * k / P.accel_directions;
+        const double mag = amax_tried * m / P.accel_magnitudes,
+                     ang = 2.0 * M_PI * k / P.accel_directions;
         accels.emplace_back(mag * std::cos(ang), mag * std::sin(ang), az);
       }
   }
@@ -172,8 +187,8 @@ SearchResult searchControlPoints(const PlanningProblem& pr, const VehicleLimits&
       return static_cast<long long>(std::floor(x / res)) & 0x3FF;
     };
     long long k = 0;
-    for (int a = 0; a < 3; ++a) k = (k << 10) | cell(n.q[a], P.position_resolution_m);
-    for (int a = 0; a < 3; ++a) k = (k << 6) | (cell(n.v[a], P.velocity_resolution_mps) & 0x3F);
+    for (int a = 0; a < 3; ++a) k = (k << 10) | cell(n.q[a], position_res);
+    for (int a = 0; a < 3; ++a) k = (k << 6) | (cell(n.v[a], velocity_res) & 0x3F);
     return k;
   };
   std::priority_queue<Open> open;
@@ -252,7 +267,7 @@ SearchResult searchControlPoints(const PlanningProblem& pr, const VehicleLimits&
     open.pop();
     if (!closed.insert(key(nodes[static_cast<std::size_t>(cur)]))) continue;
     ++result.expansions;
-    if ((pr.goal_m - nodes[static_cast<std::size_t>(cur)].q).norm() <= P.finish_radius_m &&
+    if ((pr.goal_m - nodes[static_cast<std::size_t>(cur)].q).norm() <= finish_radius &&
         tryFinish(cur)) {
       result.status = SearchStatus::kReachedGoal;
       break;
@@ -263,9 +278,12 @@ SearchResult searchControlPoints(const PlanningProblem& pr, const VehicleLimits&
       Node next;
       Eigen::Vector3d acc = a;
       if (P.vertical_levels == 0) {
-        // Altitude is not searched: a PD law steers it to the goal's height.
-        const double az = 4.0 * (pr.goal_m.z() - n.q.z()) - 4.0 * n.v.z();
-        acc.z() = std::clamp(az, -0.5 * amax, 0.5 * amax);
+        // Altitude is not searched: a PD law steers it to the goal's height
+        // (slowed with the speed: it settles at speed_scale times the
+        // height to go, per second).
+        const double az = 4.0 * speed_scale * speed_scale * (pr.goal_m.z() - n.q.z()) -
+                          4.0 * speed_scale * n.v.z();
+        acc.z() = std::clamp(az, -0.5 * amax_tried, 0.5 * amax_tried);
       }
       next.v = n.v + acc * dt;
       if (next.v.norm() > vmax + 1e-9) continue;

@@ -35,6 +35,14 @@ struct SearchParams {
   double max_time_s = 0.25 * util::kWallClockScale;  ///< wall-clock safety net only (a slow machine
                                                      ///< must not change results)
   int max_segments = 60;
+  /// The share of the vehicle's top speed it flies at (a speed asked for, a
+  /// cap), in (0, 1]: the accelerations tried, the altitude law and the closed
+  /// set's cells shrink with it, so that a slow search steps on the same grid,
+  /// relative to its speed, as a fast one. Unscaled, at 0.5 m/s a knot's
+  /// 0.125 m fell inside the 0.2 m cell just expanded (flying on was never
+  /// pushed: the budget ran out every other cycle), and at 0.3 m/s or less
+  /// every acceleration tried from rest was faster than allowed (no path).
+  double speed_scale = 1.0;
 };
 
 enum class SearchStatus { kReachedGoal, kNoPath, kBudgetExhausted, kStartBlocked };
@@ -53,6 +61,10 @@ struct SearchResult {
   double time_ms = 0.0;
   explicit operator bool() const { return status == SearchStatus::kReachedGoal; }
 };
+
+/// How far a goal may be for the search to reach it comfortably: its ending's
+/// radius and 60 % of the ground its segments cover at full speed.
+double searchReach(const SearchParams& params, const VehicleLimits& limits);
 
 SearchResult searchControlPoints(const PlanningProblem& problem, const VehicleLimits& limits,
                                  const SearchParams& params = {});

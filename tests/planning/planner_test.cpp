@@ -387,5 +387,48 @@ TEST(TrajectoryOptimizer, SmoothsTheSearchedCurveAndStaysFeasible) {
   expectSafeAndFeasible(geometry::UniformBspline(o.control_points, 0.25, 0.0), map, lim, pr.goal_m);
 }
 
+TEST(ControlPointSearch, ASlowSearchStepsAtItsOwnSpeed) {
+  // Asked to fly slowly (a goto's speed), the search tries accelerations, an
+  // altitude law and closed-set cells scaled with the speed
+  // (SearchParams::speed_scale), and reaches any goal within searchReach.
+  // Unscaled, it found no way at 0.3 m/s (every acceleration tried from rest
+  // was too fast) and used its budget at 0.5 m/s on a goal 7 m away (a knot's
+  // 0.125 m fell in the 0.2 m cell just expanded).
+  const PillarMap map({});
+  for (const double v : {1.0, 0.8, 0.5, 0.3, 0.2, 0.1}) {
+    for (const double z0 : {1.2, 1.6}) {
+      // (At 0.1 m/s the altitude law settles 0.4 m in more than the search's
+      // 15 s; the autopilot's local goals change height in proportion to the
+      // way they cover, a few centimetres at that speed.)
+      if (v < 0.2 && z0 != 1.2) continue;
+      VehicleLimits lim;
+      lim.max_speed_mps = v;
+      SearchParams sp;
+      sp.speed_scale = v / VehicleLimits{}.max_speed_mps;
+      const double d = std::min(7.0, searchReach(sp, lim));
+      const auto pr = problem(map, {0, 0, z0}, {d, 0.3, 1.2});
+      const SearchResult r = searchControlPoints(pr, lim, sp);
+      ASSERT_EQ(r.status, SearchStatus::kReachedGoal)
+          << v << " m/s from " << z0 << " m, " << d << " m";
+      expectSafeAndFeasible(geometry::UniformBspline(r.control_points, 0.25, 0.0), map, lim,
+                            pr.goal_m);
+      EXPECT_LT(r.expansions, 200) << v << " m/s";
+    }
+  }
+  VehicleLimits lim;
+  for (const auto& [v, d] : {std::pair{0.5, 7.0}, std::pair{0.3, 3.0}}) {
+    lim.max_speed_mps = v;
+    EXPECT_NE(searchControlPoints(problem(map, {0, 0, 1.2}, {d, 0.3, 1.2}), lim).status,
+              SearchStatus::kReachedGoal)
+        << "unscaled at " << v << " m/s: the test no longer shows what scaling is for";
+  }
+  // At full speed nothing changes: the same curve with the scale at one.
+  SearchParams one;
+  one.speed_scale = 1.0;
+  const auto pr = problem(map, {0, 0, 1.2}, {6, 0.5, 1.4});
+  EXPECT_EQ(searchControlPoints(pr, VehicleLimits{}, one).control_points,
+            searchControlPoints(pr, VehicleLimits{}).control_points);
+}
+
 }  // namespace
 }  // namespace sf::planning

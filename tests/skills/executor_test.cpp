@@ -480,6 +480,49 @@ TEST(Executor, AWalkerPredictedIntoAWallIsPlannedAroundAsTurnedRoundThere) {
   }
 }
 
+// Tried as a new user would (2026-12-24): "take off to two meters, slowly fly
+// over to the far end, then turn around and come back home" in Scene I never
+// got there: at 0.5 m/s the search used its budget every other cycle (a knot
+// fell in the cell just expanded) and the escapes flew the vehicle back and
+// forth short of the crossing walker until the goto timed out. The search now
+// steps at the speed asked for, and near people the planner has the
+// vehicle's full speed (slow among walkers, they walked into it), said once.
+TEST(Executor, AGotoAskedSlowlyGetsThereSlowWhereNobodyWalksAndSaysWhenItGoesFaster) {
+  const json script = json::parse(R"({"version": 1, "steps": [
+      {"skill": "takeoff", "altitude_m": 2.0},
+      {"skill": "goto", "landmark": "far_end", "speed_mps": 0.5}]})");
+  {
+    const sim::Scenario s = variedScene("scene1", 4);
+    vehicle::SimVehicleOptions vo;
+    vo.seed = 4;
+    vehicle::SimVehicle flight(s, vo);
+    MissionExecutor exec(flight);
+    ASSERT_TRUE(exec.start("m", stepsOf(script, exec.world(), exec.snapshot())));
+    const MissionRun r = runMission(exec, flight, 120.0);
+    EXPECT_EQ(exec.status(), MissionStatus::kSucceeded) << exec.report().reason;
+    EXPECT_FALSE(flight.collided());
+    EXPECT_TRUE(r.has("speed_raised"));
+  }
+  {  // nobody about: the speed asked for holds all the way
+    const sim::Scenario s = emptyCorridor();
+    vehicle::SimVehicleOptions vo;
+    vehicle::SimVehicle flight(s, vo);
+    MissionExecutor exec(flight);
+    json to_end = script;
+    to_end["steps"][1]["landmark"] = "end_of_corridor";
+    ASSERT_TRUE(exec.start("m", stepsOf(to_end, exec.world(), exec.snapshot())));
+    double fastest = 0.0;
+    const MissionRun r = runMission(exec, flight, 90.0, [&](double) {
+      if (exec.running())
+        fastest = std::max(fastest, flight.world().uav().velocity_mps.head<2>().norm());
+    });
+    EXPECT_EQ(exec.status(), MissionStatus::kSucceeded) << exec.report().reason;
+    EXPECT_LT(fastest, 0.55);
+    EXPECT_GT(fastest, 0.4);
+    EXPECT_FALSE(r.has("speed_raised"));
+  }
+}
+
 // bench missions, the pillar hall, seed 20 (people varied): a walker going
 // north was tracked until the camera turned toward the hall's centre, turned
 // round at the north wall unseen, and walked back south into the vehicle
