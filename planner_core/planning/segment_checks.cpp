@@ -61,25 +61,7 @@ std::optional<SeparatingPlane> separateFromObstacle(const Eigen::Vector3d* q,
 }
 
 bool segmentSeparated(const Eigen::Vector3d* q, const perception::PredictedHull& hull) {
-  double q_zmin = q[0].z();
-  Eigen::Vector2d lo = q[0].head<2>(), hi = lo;
-  for (int i = 1; i < 4; ++i) {
-    q_zmin = std::min(q_zmin, q[i].z());
-    lo = lo.cwiseMin(q[i].head<2>());
-    hi = hi.cwiseMax(q[i].head<2>());
-  }
-  if (q_zmin > hull.z_max_m) return true;
-  Eigen::Vector2d f_lo = Eigen::Vector2d::Constant(1e300), f_hi = -f_lo;
-  for (const auto& p : hull.footprint) {
-    f_lo = f_lo.cwiseMin(p);
-    f_hi = f_hi.cwiseMax(p);
-  }
-  constexpr double kApart = 1e-6;
-  if (f_lo.x() - hi.x() > kApart || lo.x() - f_hi.x() > kApart || f_lo.y() - hi.y() > kApart ||
-      lo.y() - f_hi.y() > kApart)
-    return true;
-  // The plane itself is not needed here: the first axis that separates will do.
-  return geometry::apartBy(SegmentFootprint(q).polygon(), hull.footprint, kMinGap);
+  return segmentSeparated(q, PreparedHull(hull));
 }
 
 bool segmentSeparated(const Eigen::Vector3d* q, const PreparedHull& prepared) {
