@@ -987,11 +987,10 @@ bool Autopilot::replan(double t_now, const VehicleState& state,
       for (int k = 0; k < 3; ++k) v[k] = std::clamp(v[k], -cap, cap);
     }
   }
-  // Slower than the vehicle can fly (a speed asked for, a cap): the search
-  // steps at that speed (SearchParams::speed_scale), and the local goal comes
-  // within what its segments reach at it.
-  // (Only for the speed asked for: the opt-in caps of possible unseen people
-  // and of space not seen keep the search as it was measured with them.)
+  // A cruise speed asked for: the search steps at that speed
+  // (SearchParams::speed_scale), and the local goal comes within what its
+  // segments reach at it. (Not for the opt-in caps of possible unseen people
+  // and of space not seen: they keep the search as it was measured with them.)
   double horizon = params_.horizon_m;
   if (slow < 1.0) {
     P.search.speed_scale = slow;
