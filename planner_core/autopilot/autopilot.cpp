@@ -923,11 +923,12 @@ Eigen::Vector3d Autopilot::planStart(double t, const VehicleState& state) const 
 }
 
 bool Autopilot::peopleNear(double t, const Eigen::Vector3d& p) const {
+  // A person lost from view still counts until the tracker forgets them, where
+  // they were going when last seen: one who stood behind the vehicle may walk
+  // on after it (stops_in_way: a slow cruise was caught up from behind).
   for (const perception::Track* tr : perception_.dynamicTracks()) {
-    if (tr->status == perception::TrackStatus::kLost &&
-        t - tr->last_update_s > params_.watch_lost_s)
-      continue;
-    if ((tr->positionAt(t) - p.head<2>()).norm() < params_.slow_cruise_clear_m) return true;
+    const double at = std::min(t, tr->last_update_s + params_.watch_lost_s);
+    if ((tr->positionAt(at) - p.head<2>()).norm() < params_.slow_cruise_clear_m) return true;
   }
   return false;
 }
@@ -944,11 +945,13 @@ bool Autopilot::replan(double t_now, const VehicleState& state,
   // may start closer to an obstacle than a normal plan would go.
   planning::PlannerParams P = params_.planner;
   if (escape) P.limits.static_margin_m = 0.0;
-  // The speed asked for is the cruise's, kept while nobody walks near: among
-  // people the planner uses what the vehicle has to keep out of their way.
+  // The speed asked for is the cruise's, kept while nobody has walked near for
+  // slow_cruise_hold_s: among people the planner uses what the vehicle has to
+  // keep out of their way.
   double slow = 1.0;  // the cruise speed asked for, over the vehicle's
+  if (peopleNear(t_now, state.position_m)) people_near_s_ = t_now;
   if (speed_limit_mps_ > 0.0 && !escape) {
-    if (!peopleNear(t_now, state.position_m)) {
+    if (t_now - people_near_s_ > params_.slow_cruise_hold_s) {
       P.limits.max_speed_mps = std::min(P.limits.max_speed_mps, speed_limit_mps_);
       slow = P.limits.max_speed_mps / params_.planner.limits.max_speed_mps;
     } else if (speed_raised_ == 0 && speed_limit_mps_ < P.limits.max_speed_mps)

@@ -89,8 +89,11 @@ struct AutopilotParams {
   double threat_distance_m = 2.0;  ///< heading: look at a person predicted to come this close
   double watch_distance_m = 6.0;   ///< heading: the only person known is watched while this near
   /// A cruise speed asked for (a goto's, "slowly") holds while no person is
-  /// tracked this near; nearer, the planner has the vehicle's full speed.
+  /// tracked this near; nearer, the planner has the vehicle's full speed ...
   double slow_cruise_clear_m = 5.0;
+  /// ... and keeps it this long after one was last near: a walker lost from
+  /// view behind a slow vehicle closes 5 m on it in 10 s at 0.5 m/s faster.
+  double slow_cruise_hold_s = 10.0;
   double watch_lost_s = 1.0;  ///< ... a lost track only this long after it was last seen
   /// Fly where you have looked: when the space seen free ahead (lately; on the
   /// path and a radius to either side) is shorter than the stopping distance
@@ -331,8 +334,8 @@ class Autopilot {
   std::vector<planning::MovingObstacle> forecast(double t0, int segments,
                                                  const Eigen::Vector2d& from) const;
   int forecastSegments() const;
-  /// Whether a moving person tracked (or lost within watch_lost_s) is within
-  /// slow_cruise_clear_m of p.
+  /// Whether a person tracked, or lost and not yet forgotten (at most
+  /// watch_lost_s of their walk extrapolated), is within slow_cruise_clear_m of p.
   bool peopleNear(double t, const Eigen::Vector3d& p)
       const;  ///< the prisms' segments: the prediction horizon's
   /// Whether the vehicle follows the current trajectory: a plan starts on it.
@@ -367,7 +370,8 @@ class Autopilot {
   std::optional<Eigen::Vector3d>
       asked_goal_;  ///< as setGoal had it (goal_ may be moved off a wall)
   bool goal_moved_said_ = false;
-  int speed_raised_ = 0;  ///< 1: a plan flew faster than asked near people, 2: said so
+  int speed_raised_ = 0;         ///< 1: a plan flew faster than asked near people, 2: said so
+  double people_near_s_ = -1e9;  ///< when a plan last found a person near (peopleNear)
   Mode mode_ = Mode::kIdle;
   bool evasion_enabled_ = true;
   geometry::UniformBspline trajectory_;

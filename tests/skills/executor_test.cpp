@@ -523,6 +523,32 @@ TEST(Executor, AGotoAskedSlowlyGetsThereSlowWhereNobodyWalksAndSaysWhenItGoesFas
   }
 }
 
+// Found trying requests: "go up, then fly to the far end at half a metre per
+// second and land there" in stops_in_way (seed 6, phases as shipped). The
+// vehicle passed the walker standing in the corridor at full speed, lost them
+// from view behind it, and slowed to the 0.5 m/s asked for a second later; the
+// walker walked on at 1 m/s and caught it up from behind. A person lost from
+// view now keeps the full speed until the tracker forgets them, and the slow
+// cruise resumes only slow_cruise_hold_s after anyone was last near.
+TEST(Executor, ASlowGotoPastAPersonStandingInTheWayIsNotCaughtUpFromBehind) {
+  const sim::Scenario s =
+      sim::loadScenario(std::string(SAFEFLIGHT_SOURCE_DIR) + "/scenarios/stops_in_way.json");
+  vehicle::SimVehicleOptions vo;
+  vo.seed = 6;
+  vo.start_landed = true;
+  vehicle::SimVehicle flight(s, vo);
+  MissionExecutor exec(flight);
+  ASSERT_TRUE(exec.start("m", stepsOf(json::parse(R"({"version": 1, "steps": [
+      {"skill": "takeoff"},
+      {"skill": "goto", "landmark": "end_of_corridor", "speed_mps": 0.5},
+      {"skill": "land"}]})"),
+                                      exec.world(), exec.snapshot())));
+  const MissionRun r = runMission(exec, flight, 120.0);
+  EXPECT_EQ(exec.status(), MissionStatus::kSucceeded) << exec.report().reason;
+  EXPECT_FALSE(flight.collided());
+  EXPECT_TRUE(r.has("speed_raised"));
+}
+
 // bench missions, the pillar hall, seed 20 (people varied): a walker going
 // north was tracked until the camera turned toward the hall's centre, turned
 // round at the north wall unseen, and walked back south into the vehicle
