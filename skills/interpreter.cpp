@@ -291,7 +291,8 @@ struct Builder {
   json steps = json::array();
   std::string problem;  ///< why a clause could not be read
   std::vector<std::string> notes;
-  std::string answer;  ///< a question answered in words
+  std::vector<std::string> left_out;  ///< Interpretation::left_out
+  std::string answer;                 ///< a question answered in words
   bool stop = false, help = false, is_question = false;
   int counter = 0;
   double speed = 0.0;
@@ -316,6 +317,7 @@ struct Builder {
     const std::string skill = step["skill"].get<std::string>();
     if (skill == "takeoff" && v.flying) {
       notes.push_back("I am already flying, at " + fmtNum(round2(v.position_m.z())) + " m");
+      left_out.push_back("a take-off while flying");
       return;
     }
     // "come back and land": return_home lands; so does "come back and land
@@ -325,6 +327,7 @@ struct Builder {
       return;
     if (skill == "land" && !v.flying) {
       notes.push_back("I am already on the ground");
+      left_out.push_back("a landing on the ground");
       return;
     }
     if (needsFlight(skill)) ensureFlying();
@@ -1285,6 +1288,7 @@ Interpretation interpret(std::string_view text, const WorldInfo& world,
     out.reply = helpText(b);
     return out;
   }
+  out.left_out = b.left_out;
   std::string notes;
   for (const auto& n : b.notes)
     if (notes.find(n) == std::string::npos) notes += (notes.empty() ? "" : "; ") + n;

@@ -12,6 +12,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace sf::skills {
 
@@ -22,6 +23,10 @@ struct Interpretation {
   bool stop = false;                     ///< the user asked to stop / cancel
   bool question = false;  ///< a question about the vehicle, answered in `reply` from its state
   std::string answer;     ///< "yes" or "no" when the whole request is one (to a question asked)
+  /// Clauses left out because they did not fit the vehicle's state as the
+  /// request unfolds: "a take-off while flying", "a landing on the ground".
+  /// Typed, a slip; heard, more likely a mishearing (docs/voice.md).
+  std::vector<std::string> left_out;
 };
 
 Interpretation interpret(std::string_view text, const WorldInfo& world,

@@ -509,7 +509,8 @@ ApiReply Agent::chat(const std::string& text, const std::string& source, const T
     pending_.reset();  // a new request replaces one waiting for a yes
   }
   if (heard) {
-    if (const std::string why = doubtOf(*heard, *out.script, config_.voice); !why.empty()) {
+    if (const std::string why = doubtOf(*heard, *out.script, config_.voice, in.left_out);
+        !why.empty()) {
       Pending p;
       {
         std::lock_guard lock(pending_m_);

@@ -65,8 +65,9 @@ struct VoiceConfig {
   double confirm_below = 0.5;
   /// A motion heard in audio whose speech is less than this many dB over the
   /// noise under it (Audio::snr_db) is asked about: in noise, the
-  /// recognizer's mishearings fit the audio as well as the right words.
-  double confirm_below_snr_db = 15.0;
+  /// recognizer's mishearings fit the audio as well as the right words (at
+  /// 20 dB of white noise, measured 18-21 dB, 19 of 720 flew wrong at 15).
+  double confirm_below_snr_db = 25.0;
   double confirm_timeout_s = 20.0;  ///< a pending confirmation expires after this
 };
 

@@ -23,7 +23,8 @@ bool movesTheVehicle(const json& script) {
   return script.contains("steps") && any(script["steps"]);
 }
 
-std::string doubtOf(const Transcript& heard, const json& script, const VoiceConfig& config) {
+std::string doubtOf(const Transcript& heard, const json& script, const VoiceConfig& config,
+                    const std::vector<std::string>& left_out) {
   if (!movesTheVehicle(script)) return "";
   if (heard.confidence >= 0.0 && heard.confidence < config.confirm_below) {
     char buf[96];
@@ -37,6 +38,10 @@ std::string doubtOf(const Transcript& heard, const json& script, const VoiceConf
                   heard.snr_db);
     return buf;
   }
+  // Nobody asks a flying drone to take off, or a landed one to land: heard,
+  // such a clause is likelier a mishearing ("... and land" heard as "... and
+  // launch") than what was said.
+  if (!left_out.empty()) return "part of it does not fit (" + left_out.front() + ")";
   const Alternative* a = closeAlternative(heard, config);
   if (!a) return "";
   // An alternative that is no sentence of the grammar ("go to the four") is

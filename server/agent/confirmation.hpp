@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include <string>
+#include <vector>
 
 namespace sf::server {
 
@@ -18,10 +19,12 @@ bool movesTheVehicle(const nlohmann::json& script);
 
 /// Why `script`, made from `heard.text`, should be confirmed first; "" when
 /// it need not (it does not move the vehicle, or it was heard surely enough,
-/// or the transcriber gives no confidence, and no close alternative that
-/// means another motion fits within voice.alternative_margin).
+/// or the transcriber gives no confidence, no part of what was heard was left
+/// out as not fitting the vehicle's state (`left_out`, the builtin
+/// interpreter's Interpretation::left_out for heard.text), and no close
+/// alternative that means another motion fits within voice.alternative_margin).
 std::string doubtOf(const Transcript& heard, const nlohmann::json& script,
-                    const VoiceConfig& config);
+                    const VoiceConfig& config, const std::vector<std::string>& left_out = {});
 
 /// The closest alternative within voice.alternative_margin, or nullptr.
 const Alternative* closeAlternative(const Transcript& heard, const VoiceConfig& config);

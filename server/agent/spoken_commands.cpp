@@ -172,10 +172,10 @@ std::vector<SpokenResult> evaluateSpoken(Transcriber& transcriber, const skills:
     const auto got = skills::interpret(r.transcript, world, v);
     r.intended = want.script && got.script && *want.script == *got.script;
     if (got.script) {
-      r.doubt = doubtOf(heard, *got.script, voice);
+      r.doubt = doubtOf(heard, *got.script, voice, got.left_out);
       Transcript quiet = heard;
       quiet.snr_db = std::numeric_limits<double>::infinity();
-      r.doubt_in_quiet = doubtOf(quiet, *got.script, voice);
+      r.doubt_in_quiet = doubtOf(quiet, *got.script, voice, got.left_out);
     }
     // What would fly without a question, and is not what was said: a stop
     // heard for a motion only stops (safe), a refusal moves nothing.

@@ -682,6 +682,39 @@ TEST(Confirmation, ASureMotionFliesAndAQuestionIsAnswered) {
   }
 }
 
+// Heard, a clause that does not fit the vehicle's state as the request
+// unfolds (a take-off while flying, a landing on the ground) is likelier a
+// mishearing than what was said: the varied set's en-gb heard "take off to
+// two meters and land" as "... and launch", which took off and stayed up.
+// Asked about however sure the transcriber is; typed, it is a note only.
+TEST(Confirmation, AClauseThatDoesNotFitTheVehiclesStateIsAskedAbout) {
+  const auto world = corridorWorld();
+  skills::VehicleSnapshot landed;
+  const VoiceConfig config;
+  const auto launch = skills::interpret("take off to two meters and launch", world, landed);
+  ASSERT_TRUE(launch.script);
+  EXPECT_EQ(launch.script->at("steps").size(), 1u);
+  ASSERT_EQ(launch.left_out.size(), 1u);
+  const Transcript heard{"take off to two meters and launch", 0.99, {}};
+  EXPECT_NE(doubtOf(heard, *launch.script, config, launch.left_out).find("does not fit"),
+            std::string::npos);
+  const auto land = skills::interpret("take off to two meters and land", world, landed);
+  ASSERT_TRUE(land.script);
+  EXPECT_TRUE(land.left_out.empty());
+  EXPECT_EQ(doubtOf(heard, *land.script, config, land.left_out), "");
+  EXPECT_FALSE(skills::interpret("land", world, landed).left_out.empty());
+  // Over the voice route, from a transcriber sure of what it heard.
+  UnsureVoice v("take off and take off", -0.05);
+  TestServer s(v.config, makeBuiltinProvider());
+  const json r = say(s);
+  ASSERT_TRUE(r.contains("confirmation")) << r.dump();
+  EXPECT_NE(r["confirmation"]["reason"].get<std::string>().find("a take-off while flying"),
+            std::string::npos)
+      << r.dump();
+  EXPECT_FALSE(r.contains("mission"));
+  EXPECT_TRUE(s.agent().truth().landed);
+}
+
 // A close alternative that would fly otherwise, fitting the audio nearly as
 // well as what was heard, is asked about; a distant one, or one that means
 // the same, is not.
