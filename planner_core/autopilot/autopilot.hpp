@@ -333,11 +333,10 @@ class Autopilot {
   std::optional<double> meetsWall(const perception::Track& t, double until_s) const;
   std::vector<planning::MovingObstacle> forecast(double t0, int segments,
                                                  const Eigen::Vector2d& from) const;
-  int forecastSegments() const;
+  int forecastSegments() const;  ///< the prisms' segments: the prediction horizon's
   /// Whether a person tracked, or lost and not yet forgotten (at most
   /// watch_lost_s of their walk extrapolated), is within slow_cruise_clear_m of p.
-  bool peopleNear(double t, const Eigen::Vector3d& p)
-      const;  ///< the prisms' segments: the prediction horizon's
+  bool peopleNear(double t, const Eigen::Vector3d& p) const;
   /// Whether the vehicle follows the current trajectory: a plan starts on it.
   bool onTrajectory(double t, const VehicleState& state) const;
   /// Where a plan starts: on the current trajectory when the vehicle follows it.
