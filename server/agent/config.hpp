@@ -46,7 +46,7 @@ struct VoiceConfig {
   /// Wider beams than pocketsphinx's defaults (a small grammar is cheap to
   /// search, and narrow beams lose whole commands), no noise removal (it eats
   /// quiet words), a lower word insertion probability (fewer made-up words).
-  /// The close alternatives' decoder takes the same and scores every senone.
+  /// The decoders add -compallsen: every senone scored, once per utterance (docs/voice.md).
   std::string pocketsphinx_options =
       "-beam 1e-60 -wbeam 1e-50 -pbeam 1e-60 -remove_noise no -wip 0.1";
   /// Frequency warps (vocal tract length) the grammar is decoded with; the

@@ -13,6 +13,9 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <map>
@@ -264,17 +267,36 @@ class Pocketsphinx final : public Transcriber {
     // factor (vocal tracts differ in length: a warp of 1.2 brought a female
     // synthetic voice's commands from 12 to 15 of 24 intended).
     if (c.vtln_warps.empty()) throw TranscriberError("voice.vtln_warps is empty");
+    // Where the grammar's decoders write each utterance's senone scores.
+    std::string dir =
+        (std::filesystem::temp_directory_path() / "safeflight-senones-XXXXXX").string();
+    if (!mkdtemp(dir.data()))
+      throw TranscriberError("could not make a directory for the senone scores in " +
+                             std::filesystem::temp_directory_path().string());
+    senone_dir_ = dir;
     for (const double warp : c.vtln_warps) {
       const std::string options =
           c.pocketsphinx_options +
           (warp == 1.0 ? "" : " -warp_type inverse_linear -warp_params " + std::to_string(warp));
       Warped w;
-      w.ps.reset(decoder(c, options));
+      w.scores_dir = senone_dir_ / ("warp" + std::to_string(warped_.size()));
+      std::filesystem::create_directory(w.scores_dir);
       // Every senone scored: a decoder normalizes each frame's scores by the
       // best it computed, so two decodes compare only when both compute all.
+      // The grammar's decoder writes them out (-senlogdir), and the close
+      // alternatives are decoded from the frames of their windows (`replay`)
+      // instead of scoring each window's audio again (`check`, when the
+      // scores could not be read): 50 instead of 84 ms per second of audio
+      // (docs/voice.md).
+      w.ps.reset(decoder(c, options + " -compallsen yes -senlogdir " + w.scores_dir.string()));
       w.check.reset(decoder(c, options + " -compallsen yes"));
+      // The decoder that reads scores never decodes audio: this pocketsphinx
+      // sizes its table of frame positions for live decoding, and a decoder
+      // that has taken a whole utterance of audio writes past it when it then
+      // reads scores (valgrind: an invalid write in acmod_read_scores).
+      w.replay.reset(decoder(c, options));
       for (const auto& [word, phones] : fullEndings(grammarWords(grammar_), pronunciations))
-        for (ps_decoder_t* ps : {w.ps.get(), w.check.get()})
+        for (ps_decoder_t* ps : {w.ps.get(), w.check.get(), w.replay.get()})
           if (ps_add_word(ps, word.c_str(), phones.c_str(), FALSE) < 0)
             throw TranscriberError("pocketsphinx refused the pronunciation " + word);
       if (ps_set_jsgf_string(w.ps.get(), "commands", grammar_.c_str()) < 0 ||
@@ -284,22 +306,43 @@ class Pocketsphinx final : public Transcriber {
     }
     sentences_ = ps_get_fsg(warped_.front().ps.get(), "commands");
   }
+  ~Pocketsphinx() override {
+    std::error_code ec;
+    std::filesystem::remove_all(senone_dir_, ec);
+  }
+  Pocketsphinx(const Pocketsphinx&) = delete;
+  Pocketsphinx& operator=(const Pocketsphinx&) = delete;
   std::string name() const override { return "pocketsphinx"; }
   Transcript hear(const Audio& audio) override { return hear(audio, {}); }
   Transcript hear(const Audio& audio, const AlternativeFilter& matters) override {
     std::lock_guard lock(m_);  // one decoder, one utterance at a time
+    // No score file outlives its utterance.
+    struct Clear {
+      const std::vector<Warped>& warped;
+      ~Clear() {
+        std::error_code ec;
+        for (const auto& w : warped)
+          for (const auto& f : std::filesystem::directory_iterator(w.scores_dir, ec))
+            std::filesystem::remove(f.path(), ec);
+      }
+    } clear{warped_};
     Transcript t;
     // The warp under which the grammar's best sentence fits the audio best
     // (the usual maximum-likelihood choice of a speaker's warp).
     std::optional<Decoded> heard;
+    const Warped* chosen = nullptr;
     for (auto& w : warped_) {
       auto d = decode(w.ps.get(), audio.samples);
       if (d && (!heard || d->score > heard->score)) {
         heard = std::move(d);
-        check_ = w.check.get();
+        chosen = &w;
       }
     }
     if (!heard) return t;
+    check_ = chosen->check.get();
+    replay_ = chosen->replay.get();
+    senones_.clear();
+    bool scored = false;  // the utterance's senone scores read, once a word needs them
     t.text = heard->text;
     // No posterior: decoding with a grammar, this pocketsphinx's lattice
     // posterior (ps_get_prob) was 0 (a posterior of 1) for every utterance
@@ -358,12 +401,18 @@ class Pocketsphinx final : public Transcriber {
           std::min(audio.samples.size(), static_cast<std::size_t>(f1 + 1) * kSamplesPerFrame);
       if (s0 >= s1) continue;
       const std::span<const std::int16_t> window(audio.samples.data() + s0, s1 - s0);
-      const auto alone = decodeWith(window, "public <s> = " + sentence(from, to, to, "") + ";");
+      if (!scored) {
+        scored = true;
+        readScores(chosen->scores_dir);
+      }
+      const Frames frames_of{f0, std::min(f1, static_cast<int>(s1 / kSamplesPerFrame) - 1)};
+      const auto alone =
+          decodeWith(window, frames_of, "public <s> = " + sentence(from, to, to, "") + ";");
       if (!alone) continue;
       std::string choice;
       for (const auto& o : options) choice += (choice.empty() ? "" : " | ") + o;
-      const auto other =
-          decodeWith(window, "public <s> = " + sentence(from, to, at, "(" + choice + ")") + ";");
+      const auto other = decodeWith(
+          window, frames_of, "public <s> = " + sentence(from, to, at, "(" + choice + ")") + ";");
       if (!other) continue;  // no alternative reaches the end: far from the audio
       const auto& w = heard->words[at];
       const int frames = std::max(1, w.last_frame - w.first_frame + 1);
@@ -415,6 +464,11 @@ class Pocketsphinx final : public Transcriber {
     if (ps_start_utt(ps) < 0) throw TranscriberError("pocketsphinx could not start decoding");
     ps_process_raw(ps, samples.data(), samples.size(), FALSE, TRUE);
     ps_end_utt(ps);
+    return result(ps);
+  }
+
+  /// What the decoder heard in the utterance it last decoded.
+  static std::optional<Decoded> result(ps_decoder_t* ps) {
     int32 score = 0;
     const char* hyp = ps_get_hyp(ps, &score);
     if (!hyp || !*hyp) return std::nullopt;
@@ -435,17 +489,71 @@ class Pocketsphinx final : public Transcriber {
     return d;
   }
 
-  std::optional<Decoded> decodeWith(std::span<const std::int16_t> samples,
+  struct Frames {
+    int first = 0, last = 0;  ///< inclusive, 10 ms frames of the utterance
+  };
+
+  /// The utterance's senone scores as the grammar's decoder wrote them to
+  /// `dir` (the one file there) into senones_; empty when they cannot be read.
+  void readScores(const std::filesystem::path& dir) {
+    senones_.clear();
+    std::error_code ec;
+    for (const auto& f : std::filesystem::directory_iterator(dir, ec)) {
+      std::ifstream in(f.path(), std::ios::binary);
+      std::ostringstream all;
+      all << in.rdbuf();
+      senones_ = all.str();
+    }
+    // The header (text up to "endhdr\n", then the 4-byte byte-order mark),
+    // then per frame the number of senones scored (all of them) and each
+    // one's 16-bit score.
+    const std::size_t end = senones_.find("endhdr\n");
+    const std::size_t n_at = senones_.find("n_sen ");
+    if (end == std::string::npos || n_at == std::string::npos || n_at > end) {
+      senones_.clear();
+      return;
+    }
+    header_ = end + 7 + 4;
+    record_ = 2 + 2 * static_cast<std::size_t>(std::atoi(senones_.c_str() + n_at + 6));
+    if (record_ <= 2 || senones_.size() < header_ || (senones_.size() - header_) % record_ != 0)
+      senones_.clear();  // not what was expected: score each window again
+  }
+
+  /// Decodes with a one-rule grammar on the alternatives' decoder: the
+  /// utterance's frames `frames` from its senone scores when they were
+  /// written, else `samples` (the same stretch of audio) scored afresh.
+  std::optional<Decoded> decodeWith(std::span<const std::int16_t> samples, const Frames& frames,
                                     const std::string& rule) {
-    const std::string g = "#JSGF V1.0;\ngrammar check;\n" + rule + "\n";
-    const std::string name = "check" + std::to_string(++checks_);
-    if (ps_set_jsgf_string(check_, name.c_str(), g.c_str()) < 0 ||
-        ps_set_search(check_, name.c_str()) < 0)
-      throw TranscriberError("pocketsphinx refused a check grammar");
-    auto d = decode(check_, samples);
-    ps_unset_search(check_, name.c_str());
+    const std::size_t n_frames = senones_.empty() ? 0 : (senones_.size() - header_) / record_;
+    // The utterance's features end a few frames short of its audio.
+    const int last = std::min(frames.last, static_cast<int>(n_frames) - 1);
+    if (n_frames == 0 || frames.first < 0 || frames.first > last) {
+      setGrammar(check_, rule);
+      auto d = decode(check_, samples);
+      unsetGrammar(check_);
+      return d;
+    }
+    std::string window = senones_.substr(0, header_);
+    window.append(senones_, header_ + static_cast<std::size_t>(frames.first) * record_,
+                  static_cast<std::size_t>(last - frames.first + 1) * record_);
+    FILE* fh = fmemopen(window.data(), window.size(), "rb");
+    if (!fh) throw TranscriberError("could not read the senone scores back");
+    setGrammar(replay_, rule);
+    ps_decode_senscr(replay_, fh);
+    std::fclose(fh);
+    auto d = result(replay_);
+    unsetGrammar(replay_);
     return d;
   }
+
+  void setGrammar(ps_decoder_t* ps, const std::string& rule) {
+    const std::string g = "#JSGF V1.0;\ngrammar check;\n" + rule + "\n";
+    search_ = "check" + std::to_string(++checks_);
+    if (ps_set_jsgf_string(ps, search_.c_str(), g.c_str()) < 0 ||
+        ps_set_search(ps, search_.c_str()) < 0)
+      throw TranscriberError("pocketsphinx refused a check grammar");
+  }
+  void unsetGrammar(ps_decoder_t* ps) { ps_unset_search(ps, search_.c_str()); }
 
   /// Pronunciations the dictionary lacks and speakers use: a word's final
   /// "-or", reduced in the dictionary (ER), said in full (AO R), as in
@@ -505,13 +613,20 @@ class Pocketsphinx final : public Transcriber {
   };
   // Owned, so that a constructor that throws half way frees what it made.
   struct Warped {
-    std::unique_ptr<ps_decoder_t, Free> ps;     ///< the grammar's decoder
-    std::unique_ptr<ps_decoder_t, Free> check;  ///< the close alternatives' decoder
+    std::unique_ptr<ps_decoder_t, Free> ps;      ///< the grammar's decoder; writes the scores
+    std::unique_ptr<ps_decoder_t, Free> check;   ///< the close alternatives' from audio
+    std::unique_ptr<ps_decoder_t, Free> replay;  ///< ... from the utterance's scores
+    std::filesystem::path scores_dir;            ///< where `ps` writes them
   };
   std::vector<Warped> warped_;        ///< one for each of voice.vtln_warps
   fsg_model_t* sentences_ = nullptr;  ///< the grammar as the decoder reads it (warped_ owns it)
   ps_decoder_t* check_ = nullptr;     ///< the utterance's warp's alternatives decoder
+  ps_decoder_t* replay_ = nullptr;    ///< ... reading its senone scores
   std::uint64_t checks_ = 0;
+  std::string search_;  ///< the one-rule grammar set now
+  std::filesystem::path senone_dir_;
+  std::string senones_;  ///< the utterance's senone scores, as written (empty: none)
+  std::size_t header_ = 0, record_ = 0;  ///< their header's length, one frame's
   std::mutex m_;
 };
 

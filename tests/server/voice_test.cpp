@@ -9,8 +9,12 @@
 #include "skills/interpreter.hpp"
 #include "vehicle/sim_vehicle.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <random>
 #include <regex>
@@ -336,6 +340,58 @@ TEST(SpokenCommands, APlaceSaidWithAFullEndingIsHeardWithoutAStop) {
       EXPECT_TRUE(r.intended) << voice << ": " << r.reference << " heard " << r.transcript;
     }
   }
+}
+
+// The close alternatives are decoded from the utterance's senone scores,
+// written once per utterance to a directory of the transcriber's own: the
+// same audio gives the same alternatives and margins whatever was heard
+// before it, no score file outlives its utterance, and the directory goes
+// with the transcriber.
+TEST(SpokenCommands, AlternativesAreScoredOncePerUtteranceAndLeaveNothingBehind) {
+  const auto world = corridorWorld();
+  const std::filesystem::path tmp =
+      std::filesystem::temp_directory_path() / ("sf-voice-test-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(tmp);
+  std::filesystem::create_directories(tmp);
+  const char* was = std::getenv("TMPDIR");
+  const std::string before = was ? was : "";
+  ::setenv("TMPDIR", tmp.c_str(), 1);
+  auto entries = [](const std::filesystem::path& dir) {
+    std::vector<std::filesystem::path> out;
+    for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
+      out.push_back(e.path());
+    return out;
+  };
+  {
+    auto ps = makePocketsphinx(VoiceConfig{}, world);
+    auto say = [](const char* text) {
+      Audio a = decodeWav(synthesizeSpeech(text));
+      trimAndNormalize(a);
+      return a;
+    };
+    const Audio turn = say("turn right forty five degrees"), up = say("take off to two meters");
+    const Transcript first =
+        ps->hear(turn, [](const std::string&, const std::string&) { return true; });
+    ps->hear(up, [](const std::string&, const std::string&) { return true; });
+    const Transcript again =
+        ps->hear(turn, [](const std::string&, const std::string&) { return true; });
+    ASSERT_FALSE(first.alternatives.empty()) << first.text;
+    ASSERT_EQ(again.alternatives.size(), first.alternatives.size());
+    for (std::size_t k = 0; k < first.alternatives.size(); ++k) {
+      EXPECT_EQ(again.alternatives[k].text, first.alternatives[k].text);
+      EXPECT_EQ(again.alternatives[k].margin, first.alternatives[k].margin);
+    }
+    // Only the transcriber's directories, no file left between utterances.
+    const auto left = entries(tmp);
+    EXPECT_FALSE(left.empty());
+    for (const auto& e : left) EXPECT_TRUE(std::filesystem::is_directory(e)) << e;
+  }
+  EXPECT_TRUE(entries(tmp).empty());
+  if (was)
+    ::setenv("TMPDIR", before.c_str(), 1);
+  else
+    ::unsetenv("TMPDIR");
+  std::filesystem::remove_all(tmp);
 }
 
 // A confirmation can be answered aloud: "yes" and "no" are in the grammar.
