@@ -273,13 +273,13 @@ class Pocketsphinx final : public Transcriber {
     if (!mkdtemp(dir.data()))
       throw TranscriberError("could not make a directory for the senone scores in " +
                              std::filesystem::temp_directory_path().string());
-    senone_dir_ = dir;
+    senone_dir_.path = dir;
     for (const double warp : c.vtln_warps) {
       const std::string options =
           c.pocketsphinx_options +
           (warp == 1.0 ? "" : " -warp_type inverse_linear -warp_params " + std::to_string(warp));
       Warped w;
-      w.scores_dir = senone_dir_ / ("warp" + std::to_string(warped_.size()));
+      w.scores_dir = senone_dir_.path / ("warp" + std::to_string(warped_.size()));
       std::filesystem::create_directory(w.scores_dir);
       // Every senone scored: a decoder normalizes each frame's scores by the
       // best it computed, so two decodes compare only when both compute all.
@@ -306,12 +306,6 @@ class Pocketsphinx final : public Transcriber {
     }
     sentences_ = ps_get_fsg(warped_.front().ps.get(), "commands");
   }
-  ~Pocketsphinx() override {
-    std::error_code ec;
-    std::filesystem::remove_all(senone_dir_, ec);
-  }
-  Pocketsphinx(const Pocketsphinx&) = delete;
-  Pocketsphinx& operator=(const Pocketsphinx&) = delete;
   std::string name() const override { return "pocketsphinx"; }
   Transcript hear(const Audio& audio) override { return hear(audio, {}); }
   Transcript hear(const Audio& audio, const AlternativeFilter& matters) override {
@@ -326,6 +320,10 @@ class Pocketsphinx final : public Transcriber {
             std::filesystem::remove(f.path(), ec);
       }
     } clear{warped_};
+    {  // a cleaner of old temporary files may have taken it since
+      std::error_code ec;
+      for (const auto& w : warped_) std::filesystem::create_directories(w.scores_dir, ec);
+    }
     Transcript t;
     // The warp under which the grammar's best sentence fits the audio best
     // (the usual maximum-likelihood choice of a speaker's warp).
@@ -624,7 +622,18 @@ class Pocketsphinx final : public Transcriber {
   ps_decoder_t* replay_ = nullptr;    ///< ... reading its senone scores
   std::uint64_t checks_ = 0;
   std::string search_;  ///< the one-rule grammar set now
-  std::filesystem::path senone_dir_;
+  /// The directory of the score files, removed with the transcriber (or when
+  /// its constructor throws).
+  struct TempDir {
+    std::filesystem::path path;
+    TempDir() = default;
+    TempDir(const TempDir&) = delete;
+    TempDir& operator=(const TempDir&) = delete;
+    ~TempDir() {
+      std::error_code ec;
+      if (!path.empty()) std::filesystem::remove_all(path, ec);
+    }
+  } senone_dir_;
   std::string senones_;  ///< the utterance's senone scores, as written (empty: none)
   std::size_t header_ = 0, record_ = 0;  ///< their header's length, one frame's
   std::mutex m_;

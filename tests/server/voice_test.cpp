@@ -345,8 +345,8 @@ TEST(SpokenCommands, APlaceSaidWithAFullEndingIsHeardWithoutAStop) {
 // The close alternatives are decoded from the utterance's senone scores,
 // written once per utterance to a directory of the transcriber's own: the
 // same audio gives the same alternatives and margins whatever was heard
-// before it, no score file outlives its utterance, and the directory goes
-// with the transcriber.
+// before it (and after the directory was cleaned away), no score file
+// outlives its utterance, and the directory goes with the transcriber.
 TEST(SpokenCommands, AlternativesAreScoredOncePerUtteranceAndLeaveNothingBehind) {
   const auto world = corridorWorld();
   const std::filesystem::path tmp =
@@ -385,6 +385,14 @@ TEST(SpokenCommands, AlternativesAreScoredOncePerUtteranceAndLeaveNothingBehind)
     const auto left = entries(tmp);
     EXPECT_FALSE(left.empty());
     for (const auto& e : left) EXPECT_TRUE(std::filesystem::is_directory(e)) << e;
+    // A cleaner of old temporary files took them: heard the same.
+    for (const auto& e : std::filesystem::directory_iterator(tmp))
+      std::filesystem::remove_all(e.path());
+    const Transcript after =
+        ps->hear(turn, [](const std::string&, const std::string&) { return true; });
+    ASSERT_EQ(after.alternatives.size(), first.alternatives.size());
+    for (std::size_t k = 0; k < first.alternatives.size(); ++k)
+      EXPECT_EQ(after.alternatives[k].margin, first.alternatives[k].margin);
   }
   EXPECT_TRUE(entries(tmp).empty());
   if (was)
