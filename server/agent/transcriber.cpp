@@ -339,7 +339,6 @@ class Pocketsphinx final : public Transcriber {
     if (!heard) return t;
     check_ = chosen->check.get();
     replay_ = chosen->replay.get();
-    senones_.clear();
     bool scored = false;  // the utterance's senone scores read, once a word needs them
     t.text = heard->text;
     // No posterior: decoding with a grammar, this pocketsphinx's lattice
@@ -403,7 +402,7 @@ class Pocketsphinx final : public Transcriber {
         scored = true;
         readScores(chosen->scores_dir);
       }
-      const Frames frames_of{f0, std::min(f1, static_cast<int>(s1 / kSamplesPerFrame) - 1)};
+      const Frames frames_of{f0, f1};
       const auto alone =
           decodeWith(window, frames_of, "public <s> = " + sentence(from, to, to, "") + ";");
       if (!alone) continue;
