@@ -129,7 +129,10 @@ test("chat: the request streams feedback, the UAV moves on the map, STOP stops i
   // Flying, the map draws the committed way out (along the plan, then braking).
   await page.waitForFunction(() => Number(document.querySelector("#map").dataset.wayOut) > 2, null, { timeout: WAIT });
   await page.screenshot({ path: join(artifacts, "desktop-flying.png") });
-  // Emergency stop: the mission ends, the vehicle stays where it is.
+  // Emergency stop: the mission ends, the vehicle stays where it is (unless a
+  // person comes: hovering, it gets out of their way and says so).
+  const evasions = () => page.$$eval("#log li.ev-evading", (l) => l.length);
+  const evadedBefore = await evasions();
   await page.click("#estop");
   await page.waitForSelector("#log li.ev-estop >> text=Emergency stop");
   await page.waitForSelector('#mission-text[data-status="stopped"]');
@@ -139,8 +142,15 @@ test("chat: the request streams feedback, the UAV moves on the map, STOP stops i
   assert.ok(await untilSim((s) => s.speed_mps < 0.05, 5), "the UAV did not brake after STOP");
   const xStop = (await api("/api/v1/state")).position_m.x;
   await untilSim(() => false, 1.0);
-  const xLater = (await api("/api/v1/state")).position_m.x;
-  assert.ok(Math.abs(xLater - xStop) < 0.3, "the UAV kept moving after STOP");
+  const later = await api("/api/v1/state");
+  const xLater = later.position_m.x;
+  if (Math.abs(xLater - xStop) >= 0.3) {
+    const said = await page.$$eval("#log li", (l) => l.slice(-8).map((e) => `${e.className}: ${e.textContent}`));
+    assert.ok(await evasions() > evadedBefore,
+              `the UAV kept moving after STOP (x ${xStop.toFixed(2)} -> ${xLater.toFixed(2)}) ` +
+              `without a person to get out of the way of:\n${said.join("\n")}\n` +
+              JSON.stringify(later).slice(0, 800));
+  }
   await page.screenshot({ path: join(artifacts, "desktop-stopped.png") });
   assert.deepEqual(foreign, [], "the page fetched something from elsewhere");
   assert.deepEqual(errors, []);
