@@ -148,6 +148,7 @@ void applyConfigJson(ServerConfig& c, const json& j, const std::string& source) 
     q.num("confirm_below_snr_db", m.confirm_below_snr_db, -100.0, 100.0);
     q.num("sound_alike_edits", m.sound_alike_edits, 0.0, 1.0);
     q.num("alternative_margin", m.alternative_margin, -1000.0, 1000.0);
+    q.num("clause_margin", m.clause_margin, -1000.0, 1000.0);
     q.num("confirm_timeout_s", m.confirm_timeout_s, 0.01, 3600.0);
     q.finish();
   }
@@ -287,6 +288,7 @@ json redacted(const ServerConfig& c) {
             {"confirm_below", c.voice.confirm_below},
             {"confirm_below_snr_db", c.voice.confirm_below_snr_db},
             {"alternative_margin", c.voice.alternative_margin},
+            {"clause_margin", c.voice.clause_margin},
             {"confirm_timeout_s", c.voice.confirm_timeout_s}}},
           {"limits",
            {{"max_body_bytes", c.limits.max_body_bytes},

@@ -58,6 +58,10 @@ struct VoiceConfig {
   /// A motion whose close alternative (another motion) fits the audio within
   /// this margin is asked about (docs/voice.md).
   double alternative_margin = 15.0;
+  /// ... and a whole clause of another kind heard in its place ("return
+  /// home" heard as "wait and go home"), within this one: a rival of another
+  /// kind is asked about only nearer than one word in another's place.
+  double clause_margin = 12.0;
   double max_audio_s = 30.0;
   std::size_t max_audio_bytes = 8u << 20;
   /// A motion heard with less confidence than this (when the transcriber

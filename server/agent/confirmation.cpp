@@ -54,7 +54,11 @@ std::string doubtOf(const Transcript& heard, const json& script, const VoiceConf
 const Alternative* closeAlternative(const Transcript& heard, const VoiceConfig& config) {
   const Alternative* best = nullptr;
   for (const auto& a : heard.alternatives)
-    if (a.margin < config.alternative_margin && (!best || a.margin < best->margin)) best = &a;
+    // A whole clause in another's place (nothing in doubt but the whole) is
+    // held to its own margin.
+    if (a.margin < (a.in_doubt.empty() ? config.clause_margin : config.alternative_margin) &&
+        (!best || a.margin < best->margin))
+      best = &a;
   return best;
 }
 

@@ -22,11 +22,13 @@ bool movesTheVehicle(const nlohmann::json& script);
 /// or the transcriber gives no confidence, no part of what was heard was left
 /// out as not fitting the vehicle's state (`left_out`, the builtin
 /// interpreter's Interpretation::left_out for heard.text), and no close
-/// alternative that means another motion fits within voice.alternative_margin).
+/// alternative that means another motion fits within voice.alternative_margin
+/// or, a whole clause of another kind, voice.clause_margin).
 std::string doubtOf(const Transcript& heard, const nlohmann::json& script,
                     const VoiceConfig& config, const std::vector<std::string>& left_out = {});
 
-/// The closest alternative within voice.alternative_margin, or nullptr.
+/// The closest alternative within voice.alternative_margin (a whole clause of
+/// another kind: voice.clause_margin), or nullptr.
 const Alternative* closeAlternative(const Transcript& heard, const VoiceConfig& config);
 
 /// The alternatives worth decoding: those the builtin interpreter reads as a

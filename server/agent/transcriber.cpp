@@ -235,6 +235,28 @@ std::map<std::string, std::set<std::string>> wordClasses(const std::string& gram
   return out;
 }
 
+/// The kinds of clause of commandGrammar that move the vehicle (its
+/// <clause> rule less the questions, the counts, the answers and the stop).
+constexpr const char* kMotionClauses[] = {"<takeoff>", "<land>", "<goto>", "<move>",  "<turn>",
+                                          "<hover>",   "<scan>", "<home>", "<shape>", "<check>"};
+
+/// A grammar's rules but its public one and <clause>: what a grammar of one
+/// clause of some kinds is written with.
+std::string clauseRules(const std::string& grammar) {
+  std::istringstream in(grammar);
+  std::string out;
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind('<', 0) == 0 && line.rfind("<clause>", 0) != 0) out += line + "\n";
+  return out;
+}
+
+/// "public <rival> = <a> | <b> ...;" over `kinds`, with the grammar's rules.
+std::string oneClauseOf(const std::vector<std::string>& kinds, const std::string& rules) {
+  std::string body;
+  for (const auto& k : kinds) body += (body.empty() ? "" : " | ") + k;
+  return "public <rival> = " + body + ";\n" + rules;
+}
+
 class Pocketsphinx final : public Transcriber {
  public:
   Pocketsphinx(const VoiceConfig& c, const skills::WorldInfo& world) {
@@ -305,6 +327,36 @@ class Pocketsphinx final : public Transcriber {
       warped_.push_back(std::move(w));
     }
     sentences_ = ps_get_fsg(warped_.front().ps.get(), "commands");
+    // Whole clauses heard in one another's place ("hover" heard as "land"):
+    // for each kind that moves, a graph that tells a clause of that kind, and
+    // the grammar of one clause of any other kind that moves.
+    lmath_.reset(logmath_init(1.0001, 0, 0));
+    const std::string rules = clauseRules(grammar_);
+    const std::vector<std::string> all(std::begin(kMotionClauses), std::end(kMotionClauses));
+    // The rivals' grammars are made into searches once, on the decoders
+    // that decode them (a grammar this size takes a while to build).
+    auto made = [&](const std::string& name, const std::string& grammar) {
+      const std::string g = "#JSGF V1.0;\ngrammar rival;\n" + grammar;
+      for (const auto& w : warped_)
+        for (ps_decoder_t* ps : {w.check.get(), w.replay.get()})
+          if (ps_set_jsgf_string(ps, name.c_str(), g.c_str()) < 0)
+            throw TranscriberError("pocketsphinx refused the grammar of " + name);
+      return name;
+    };
+    any_clause_ = made("rival-any", oneClauseOf(all, rules));
+    for (const std::string& kind : all) {
+      Clause c;
+      const std::string one = "#JSGF V1.0;\ngrammar one;\n" + oneClauseOf({kind}, rules);
+      c.jsgf.reset(jsgf_parse_string(one.c_str(), nullptr));
+      jsgf_rule_t* rule = c.jsgf ? jsgf_get_public_rule(c.jsgf.get()) : nullptr;
+      if (rule) c.fsg.reset(jsgf_build_fsg(c.jsgf.get(), rule, lmath_.get(), 1.0));
+      if (!c.fsg) throw TranscriberError("pocketsphinx could not read the grammar of " + kind);
+      std::vector<std::string> others;
+      std::copy_if(all.begin(), all.end(), std::back_inserter(others),
+                   [&](const std::string& k) { return k != kind; });
+      c.others = made("rival-not-" + kind.substr(1, kind.size() - 2), oneClauseOf(others, rules));
+      clauses_.push_back(std::move(c));
+    }
   }
   std::string name() const override { return "pocketsphinx"; }
   Transcript hear(const Audio& audio) override { return hear(audio, {}); }
@@ -390,7 +442,6 @@ class Pocketsphinx final : public Transcriber {
       // the heard words aligned there alone, then the alternatives in the
       // word's place; every senone scored, so that the two compare.
       const std::size_t from = at > 0 ? at - 1 : 0, to = std::min(said.size(), at + 2);
-      const int kPad = 10;  // frames of what was around
       const int f0 = std::max(0, heard->words[from].first_frame - kPad);
       const int f1 = heard->words[to - 1].last_frame + kPad;
       const std::size_t s0 = static_cast<std::size_t>(f0) * kSamplesPerFrame;
@@ -422,6 +473,11 @@ class Pocketsphinx final : public Transcriber {
                                 static_cast<double>(alone->acoustic - other->acoustic) / frames,
                                 said[at], fsgAccepts(sentences_, words(text))});
     }
+    // Whole clauses in one another's place ("hover" heard as "land", "return
+    // home" as "wait and go home").
+    if (matters && !said.empty())
+      if (auto rival = clauseRival(audio, *heard, said, matters, *chosen, &scored))
+        t.alternatives.push_back(std::move(*rival));
     std::sort(t.alternatives.begin(), t.alternatives.end(),
               [](const auto& a, const auto& b) { return a.margin < b.margin; });
     return t;
@@ -430,6 +486,7 @@ class Pocketsphinx final : public Transcriber {
 
  private:
   static constexpr std::size_t kSamplesPerFrame = 160;  // 100 frames a second at 16 kHz
+  static constexpr int kPad = 10;  // frames of what was around a window's words
   struct Word {
     std::string word;
     int first_frame = 0, last_frame = 0;
@@ -490,6 +547,71 @@ class Pocketsphinx final : public Transcriber {
     int first = 0, last = 0;  ///< inclusive, 10 ms frames of the utterance
   };
 
+  struct Warped;
+
+  /// The closest whole clause of another kind that moves, decoded from the
+  /// whole utterance: against one clause of any other kind when one clause
+  /// that moves was heard, against any one clause that moves when more than
+  /// one (or none that moves) was. None when it would not fly otherwise
+  /// (`matters`) or comes nowhere near the audio (its decode does not reach
+  /// the end). Its margin is per frame of the heard words it does not share.
+  std::optional<Alternative> clauseRival(const Audio& audio, const Decoded& heard,
+                                         const std::vector<std::string>& said,
+                                         const AlternativeFilter& matters, const Warped& chosen,
+                                         bool* scored) {
+    const std::string* rivals = &any_clause_;
+    for (const auto& c : clauses_)
+      if (fsgAccepts(c.fsg.get(), said)) {
+        rivals = &c.others;
+        break;
+      }
+    const int f0 = std::max(0, heard.words.front().first_frame - kPad);
+    const int f1 = heard.words.back().last_frame + kPad;
+    const std::size_t s0 = static_cast<std::size_t>(f0) * kSamplesPerFrame;
+    const std::size_t s1 =
+        std::min(audio.samples.size(), static_cast<std::size_t>(f1 + 1) * kSamplesPerFrame);
+    if (s0 >= s1) return std::nullopt;
+    const std::span<const std::int16_t> window(audio.samples.data() + s0, s1 - s0);
+    if (!*scored) {
+      *scored = true;
+      readScores(chosen.scores_dir);
+    }
+    const Frames frames_of{f0, f1};
+    const auto alone = decodeWith(window, frames_of, "public <s> = " + heard.text + ";");
+    const auto other = alone ? decodeWith(window, frames_of, *rivals, true) : std::nullopt;
+    if (!other || other->text == heard.text || !matters(heard.text, other->text))
+      return std::nullopt;
+    const int frames = framesNotShared(heard.words, words(other->text));
+    return Alternative{other->text,
+                       static_cast<double>(alone->acoustic - other->acoustic) / std::max(1, frames),
+                       "", fsgAccepts(sentences_, words(other->text))};
+  }
+
+  /// The frames of the heard words that `rival` does not share, in order (off
+  /// a longest common subsequence): "take off to two meters and land" against
+  /// "take off to two meters" differs in "and land" alone. All of them when
+  /// it shares every one.
+  static int framesNotShared(const std::vector<Word>& heard,
+                             const std::vector<std::string>& rival) {
+    const std::size_t n = heard.size(), m = rival.size();
+    std::vector<std::vector<int>> common(n + 1, std::vector<int>(m + 1, 0));
+    for (std::size_t i = n; i-- > 0;)
+      for (std::size_t j = m; j-- > 0;)
+        common[i][j] = heard[i].word == rival[j] ? common[i + 1][j + 1] + 1
+                                                 : std::max(common[i + 1][j], common[i][j + 1]);
+    int frames = 0, all = 0;
+    for (std::size_t i = 0, j = 0; i < n; ++i) {
+      const int length = heard[i].last_frame - heard[i].first_frame + 1;
+      all += length;
+      while (j < m && heard[i].word != rival[j] && common[i][j + 1] > common[i + 1][j]) ++j;
+      if (j < m && heard[i].word == rival[j])
+        ++j;  // shared
+      else
+        frames += length;
+    }
+    return frames > 0 ? frames : all;
+  }
+
   /// The utterance's senone scores as the grammar's decoder wrote them to
   /// `dir` (the one file there) into senones_; empty when they cannot be read.
   void readScores(const std::filesystem::path& dir) {
@@ -520,11 +642,15 @@ class Pocketsphinx final : public Transcriber {
   /// utterance's frames `frames` from its senone scores when they were
   /// written, else `samples` (the same stretch of audio) scored afresh.
   std::optional<Decoded> decodeWith(std::span<const std::int16_t> samples, const Frames& frames,
-                                    const std::string& rule) {
+                                    const std::string& rule, bool registered = false) {
     const std::size_t n_frames = senones_.empty() ? 0 : (senones_.size() - header_) / record_;
     // The utterance's features end a few frames short of its audio.
     const int last = std::min(frames.last, static_cast<int>(n_frames) - 1);
     if (n_frames == 0 || frames.first < 0 || frames.first > last) {
+      if (registered) {
+        useSearch(check_, rule);
+        return decode(check_, samples);
+      }
       setGrammar(check_, rule);
       auto d = decode(check_, samples);
       unsetGrammar(check_);
@@ -535,11 +661,14 @@ class Pocketsphinx final : public Transcriber {
                   static_cast<std::size_t>(last - frames.first + 1) * record_);
     FILE* fh = fmemopen(window.data(), window.size(), "rb");
     if (!fh) throw TranscriberError("could not read the senone scores back");
-    setGrammar(replay_, rule);
+    if (registered)
+      useSearch(replay_, rule);
+    else
+      setGrammar(replay_, rule);
     ps_decode_senscr(replay_, fh);
     std::fclose(fh);
     auto d = result(replay_);
-    unsetGrammar(replay_);
+    if (!registered) unsetGrammar(replay_);
     return d;
   }
 
@@ -551,6 +680,11 @@ class Pocketsphinx final : public Transcriber {
       throw TranscriberError("pocketsphinx refused a check grammar");
   }
   void unsetGrammar(ps_decoder_t* ps) { ps_unset_search(ps, search_.c_str()); }
+  /// One of the searches made once (the clause rivals').
+  static void useSearch(ps_decoder_t* ps, const std::string& name) {
+    if (ps_set_search(ps, name.c_str()) < 0)
+      throw TranscriberError("pocketsphinx has no search " + name);
+  }
 
   /// Pronunciations the dictionary lacks and speakers use: a word's final
   /// "-or", reduced in the dictionary (ER), said in full (AO R), as in
@@ -615,7 +749,24 @@ class Pocketsphinx final : public Transcriber {
     std::unique_ptr<ps_decoder_t, Free> replay;  ///< ... from the utterance's scores
     std::filesystem::path scores_dir;            ///< where `ps` writes them
   };
-  std::vector<Warped> warped_;        ///< one for each of voice.vtln_warps
+  std::vector<Warped> warped_;  ///< one for each of voice.vtln_warps
+  struct FreeLogmath {
+    void operator()(logmath_t* l) const { logmath_free(l); }
+  };
+  struct FreeJsgf {
+    void operator()(jsgf_t* j) const { jsgf_grammar_free(j); }
+  };
+  struct FreeFsg {
+    void operator()(fsg_model_t* f) const { fsg_model_free(f); }
+  };
+  std::unique_ptr<logmath_t, FreeLogmath> lmath_;  ///< the clause graphs' (freed after them)
+  struct Clause {
+    std::unique_ptr<jsgf_t, FreeJsgf> jsgf;
+    std::unique_ptr<fsg_model_t, FreeFsg> fsg;  ///< one clause of this kind
+    std::string others;  ///< the search for one clause of any other kind that moves
+  };
+  std::vector<Clause> clauses_;       ///< one for each of kMotionClauses
+  std::string any_clause_;            ///< the search for one clause of any kind that moves
   fsg_model_t* sentences_ = nullptr;  ///< the grammar as the decoder reads it (warped_ owns it)
   ps_decoder_t* check_ = nullptr;     ///< the utterance's warp's alternatives decoder
   ps_decoder_t* replay_ = nullptr;    ///< ... reading its senone scores
@@ -779,6 +930,7 @@ std::string commandGrammar(const skills::WorldInfo& world,
       with_the.insert(of + 4, "[the] ");
     places.push_back(with_the);
   }
+  // (A kind of clause that moves is one of kMotionClauses too.)
   std::ostringstream g;
   g << "#JSGF V1.0;\ngrammar safeflight;\n"
     << "public <request> = <answer> | <clause> ( [<joiner>] <clause> )*;\n"

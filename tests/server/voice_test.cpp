@@ -402,6 +402,57 @@ TEST(SpokenCommands, AlternativesAreScoredOncePerUtteranceAndLeaveNothingBehind)
   std::filesystem::remove_all(tmp);
 }
 
+// A whole clause heard in another's place ("return home" heard as "wait and go
+// home", "hover" as "land": the varied set's wrong motions): each utterance is
+// decoded again as one clause of another kind that moves (as one clause of any
+// kind that moves, when more than one was heard), and that rival, when it
+// reaches the end of the audio at all, is an alternative with no one word in
+// doubt, its margin per frame of the words it does not share.
+TEST(SpokenCommands, AWholeClauseIsWeighedAgainstClausesOfOtherKinds) {
+  const auto world = corridorWorld();
+  auto ps = makePocketsphinx(VoiceConfig{}, world);
+  const auto every = [](const std::string&, const std::string&) { return true; };
+  auto say = [](const char* text, const char* voice = "en-us+klatt", int wpm = 150) {
+    Audio a = decodeWav(synthesizeSpeech(text, voice, wpm));
+    trimAndNormalize(a);
+    return a;
+  };
+  auto wholeClause = [](const Transcript& t) {
+    return std::find_if(t.alternatives.begin(), t.alternatives.end(),
+                        [](const Alternative& a) { return a.in_doubt.empty(); });
+  };
+  int rivals = 0;
+  for (const char* said :
+       {"come down", "look around", "scan", "hover", "land", "return home",
+        "take off to two meters and land", "go forward two meters and turn left"}) {
+    const Transcript t = ps->hear(say(said), every);
+    const auto whole = wholeClause(t);
+    if (whole == t.alternatives.end()) continue;  // none near enough to reach the end
+    ++rivals;
+    EXPECT_NE(whole->text, t.text);
+    EXPECT_TRUE(whole->sentence) << whole->text;
+    // Heard as said, the words said fit the audio better than the other kinds' best.
+    if (t.text == said) EXPECT_GT(whole->margin, 0.0) << said << " / " << whole->text;
+    // More than one clause heard: the rival is one clause, no joiner in it.
+    if (t.text.find(" and ") != std::string::npos)
+      EXPECT_EQ(whole->text.find(" and "), std::string::npos) << whole->text;
+  }
+  EXPECT_GE(rivals, 3);
+  // en+f3's "return home", heard as two clauses: the one clause said is the
+  // rival, close enough to be asked about.
+  const Transcript home = ps->hear(say("return home", "en+f3", 175), every);
+  if (home.text != "return home") {
+    const auto whole = wholeClause(home);
+    ASSERT_NE(whole, home.alternatives.end()) << home.text;
+    EXPECT_EQ(whole->text, "return home");
+    EXPECT_LT(whole->margin, VoiceConfig{}.clause_margin);
+  }
+  // Where no other reading would fly otherwise, there is nothing to weigh.
+  const Transcript quiet =
+      ps->hear(say("come down"), [](const std::string&, const std::string&) { return false; });
+  EXPECT_EQ(wholeClause(quiet), quiet.alternatives.end());
+}
+
 // A confirmation can be answered aloud: "yes" and "no" are in the grammar.
 TEST(SpokenCommands, YesAndNoAreHeard) {
   auto ps = makePocketsphinx(VoiceConfig{}, corridorWorld());
@@ -809,6 +860,16 @@ TEST(Confirmation, ACloseAlternativeThatFliesOtherwiseIsAskedAbout) {
   heard.alternatives.pop_back();
   heard.alternatives[0].margin = config.alternative_margin + 1.0;
   EXPECT_EQ(doubtOf(heard, *script, config), "");
+  // A whole clause of another kind (nothing in doubt but the whole) is held to
+  // voice.clause_margin: asked within it, not between it and the word margin.
+  ASSERT_LT(config.clause_margin, config.alternative_margin);
+  heard.alternatives.push_back({"return home", config.clause_margin - 0.5, "", true});
+  EXPECT_NE(doubtOf(heard, *script, config).find("may have been \"return home\""),
+            std::string::npos)
+      << doubtOf(heard, *script, config);
+  heard.alternatives.back().margin = 0.5 * (config.clause_margin + config.alternative_margin);
+  EXPECT_EQ(doubtOf(heard, *script, config), "");
+  heard.alternatives.pop_back();
   // Heard in noise, a motion is asked about whatever its alternatives ...
   heard.snr_db = config.confirm_below_snr_db - 1.0;
   EXPECT_NE(doubtOf(heard, *script, config).find("noisy"), std::string::npos)
