@@ -218,6 +218,14 @@ TEST(HttpApi, AnOversizedBodyGets413) {
   const auto [status, body] =
       s2.post("/api/v1/missions", {{"script", {{"version", 1}, {"steps", steps}}}});
   EXPECT_EQ(status, 413) << body.dump();
+  // A body sent form-encoded (curl --data-binary without a type) is held to
+  // 8 KiB below the server's limits: said so, rather than "too large".
+  auto form = c.Post("/api/v1/voice", std::string(20000, 'R'), "application/x-www-form-urlencoded");
+  ASSERT_TRUE(form);
+  EXPECT_EQ(form->status, 413);
+  const std::string said = json::parse(form->body)["error"]["message"];
+  EXPECT_NE(said.find("audio/wav"), std::string::npos) << said;
+  EXPECT_TRUE(s.agent().truth().landed);
   // The server still answers.
   EXPECT_EQ(s.get("/healthz").first, 200);
 }
