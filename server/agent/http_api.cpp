@@ -85,6 +85,26 @@ class NicedPool : public httplib::TaskQueue {
   httplib::ThreadPool pool_;
 };
 
+/// What an error the HTTP layer answers before any route ran says.
+std::string layerErrorMessage(const httplib::Request& req, int status) {
+  switch (status) {
+    case 404:
+      return "no route " + req.method + " " + req.path;
+    case 413:
+      // The HTTP layer holds a form-encoded body (curl's default for
+      // --data-binary) to 8 KiB, whatever the server's own limits.
+      if (req.get_header_value("Content-Type").rfind("application/x-www-form-urlencoded", 0) == 0)
+        return "a body sent as application/x-www-form-urlencoded is held to 8 KiB: send JSON as "
+               "'Content-Type: application/json', audio as 'Content-Type: audio/wav' or as a "
+               "multipart form's \"file\"";
+      return "the request body is larger than the server's limit";
+    case 400:
+      return "the request could not be read";
+    default:
+      return "HTTP " + std::to_string(status);
+  }
+}
+
 const char* defaultCode(int status) {
   switch (status) {
     case 400:
@@ -208,35 +228,12 @@ void HttpApi::registerRoutes() {
     return httplib::Server::HandlerResponse::Handled;
   });
 
-  s.set_error_handler(httplib::Server::HandlerWithResponse([](const Request& req, Response& res)
-                                                               -> httplib::Server::HandlerResponse {
-    if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
-    std::string message;
-    switch (res.status) {
-      case 404:
-        message = "no route " + req.method + " " + req.path;
-        break;
-      case 413:
-        // The HTTP layer holds a form-encoded body (curl's default for
-        // --data-binary) to 8 KiB, whatever the server's own limits.
-        if (req.get_header_value("Content-Type").rfind("application/x-www-form-urlencoded", 0) == 0)
-          message =
-              "a body sent as application/x-www-form-urlencoded is held to 8 KiB: send "
-              "JSON as 'Content-Type: application/json', audio as 'Content-Type: audio/wav' "
-              "or as a multipart form's \"file\"";
-        else
-          message = "the request body is larger than the server's limit";
-        break;
-      case 400:
-        message = "the request could not be read";
-        break;
-      default:
-        message = "HTTP " + std::to_string(res.status);
-        break;
-    }
-    sendError(res, res.status, defaultCode(res.status), message);
-    return httplib::Server::HandlerResponse::Handled;
-  }));
+  s.set_error_handler(httplib::Server::HandlerWithResponse(
+      [](const Request& req, Response& res) -> httplib::Server::HandlerResponse {
+        if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
+        sendError(res, res.status, defaultCode(res.status), layerErrorMessage(req, res.status));
+        return httplib::Server::HandlerResponse::Handled;
+      }));
 
   s.set_exception_handler([](const Request& req, Response& res, std::exception_ptr ep) {
     std::string what = "unknown";
