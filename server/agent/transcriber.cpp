@@ -577,10 +577,11 @@ class Pocketsphinx final : public Transcriber {
       readScores(chosen.scores_dir);
     }
     const Frames frames_of{f0, f1};
-    const auto alone = decodeWith(window, frames_of, "public <s> = " + heard.text + ";");
+    std::string text;  // the words heard, as the grammar spells them
+    for (const auto& w : said) text += (text.empty() ? "" : " ") + w;
+    const auto alone = decodeWith(window, frames_of, "public <s> = " + text + ";");
     const auto other = alone ? decodeWith(window, frames_of, *rivals, true) : std::nullopt;
-    if (!other || other->text == heard.text || !matters(heard.text, other->text))
-      return std::nullopt;
+    if (!other || other->text == text || !matters(text, other->text)) return std::nullopt;
     const int frames = framesNotShared(heard.words, words(other->text));
     return Alternative{other->text,
                        static_cast<double>(alone->acoustic - other->acoustic) / std::max(1, frames),
@@ -641,6 +642,8 @@ class Pocketsphinx final : public Transcriber {
   /// Decodes with a one-rule grammar on the alternatives' decoder: the
   /// utterance's frames `frames` from its senone scores when they were
   /// written, else `samples` (the same stretch of audio) scored afresh.
+  /// `registered`: `rule` is the name of a search made once (the clause
+  /// rivals'), not a grammar.
   std::optional<Decoded> decodeWith(std::span<const std::int16_t> samples, const Frames& frames,
                                     const std::string& rule, bool registered = false) {
     const std::size_t n_frames = senones_.empty() ? 0 : (senones_.size() - header_) / record_;
