@@ -391,7 +391,7 @@ class Pocketsphinx final : public Transcriber {
     if (!heard) return t;
     check_ = chosen->check.get();
     replay_ = chosen->replay.get();
-    bool scored = false;  // the utterance's senone scores read, once a word needs them
+    readScores(chosen->scores_dir);  // what the alternatives are decoded from
     t.text = heard->text;
     // No posterior: decoding with a grammar, this pocketsphinx's lattice
     // posterior (ps_get_prob) was 0 (a posterior of 1) for every utterance
@@ -444,15 +444,8 @@ class Pocketsphinx final : public Transcriber {
       const std::size_t from = at > 0 ? at - 1 : 0, to = std::min(said.size(), at + 2);
       const int f0 = std::max(0, heard->words[from].first_frame - kPad);
       const int f1 = heard->words[to - 1].last_frame + kPad;
-      const std::size_t s0 = static_cast<std::size_t>(f0) * kSamplesPerFrame;
-      const std::size_t s1 =
-          std::min(audio.samples.size(), static_cast<std::size_t>(f1 + 1) * kSamplesPerFrame);
-      if (s0 >= s1) continue;
-      const std::span<const std::int16_t> window(audio.samples.data() + s0, s1 - s0);
-      if (!scored) {
-        scored = true;
-        readScores(chosen->scores_dir);
-      }
+      const auto window = samplesOf(audio, f0, f1);
+      if (window.empty()) continue;
       const Frames frames_of{f0, f1};
       const auto alone =
           decodeWith(window, frames_of, "public <s> = " + sentence(from, to, to, "") + ";");
@@ -476,7 +469,7 @@ class Pocketsphinx final : public Transcriber {
     // Whole clauses in one another's place ("hover" heard as "land", "return
     // home" as "wait and go home").
     if (matters && !said.empty())
-      if (auto rival = clauseRival(audio, *heard, said, matters, *chosen, &scored))
+      if (auto rival = clauseRival(audio, *heard, said, matters))
         t.alternatives.push_back(std::move(*rival));
     std::sort(t.alternatives.begin(), t.alternatives.end(),
               [](const auto& a, const auto& b) { return a.margin < b.margin; });
@@ -547,7 +540,14 @@ class Pocketsphinx final : public Transcriber {
     int first = 0, last = 0;  ///< inclusive, 10 ms frames of the utterance
   };
 
-  struct Warped;
+  /// The audio of frames [f0, f1] (what of them it has; empty: none).
+  static std::span<const std::int16_t> samplesOf(const Audio& audio, int f0, int f1) {
+    const std::size_t s0 = static_cast<std::size_t>(f0) * kSamplesPerFrame;
+    const std::size_t s1 =
+        std::min(audio.samples.size(), static_cast<std::size_t>(f1 + 1) * kSamplesPerFrame);
+    if (s0 >= s1) return {};
+    return {audio.samples.data() + s0, s1 - s0};
+  }
 
   /// The closest whole clause of another kind that moves, decoded from the
   /// whole utterance: against one clause of any other kind when one clause
@@ -557,8 +557,7 @@ class Pocketsphinx final : public Transcriber {
   /// the end). Its margin is per frame of the heard words it does not share.
   std::optional<Alternative> clauseRival(const Audio& audio, const Decoded& heard,
                                          const std::vector<std::string>& said,
-                                         const AlternativeFilter& matters, const Warped& chosen,
-                                         bool* scored) {
+                                         const AlternativeFilter& matters) {
     const std::string* rivals = &any_clause_;
     for (const auto& c : clauses_)
       if (fsgAccepts(c.fsg.get(), said)) {
@@ -567,15 +566,8 @@ class Pocketsphinx final : public Transcriber {
       }
     const int f0 = std::max(0, heard.words.front().first_frame - kPad);
     const int f1 = heard.words.back().last_frame + kPad;
-    const std::size_t s0 = static_cast<std::size_t>(f0) * kSamplesPerFrame;
-    const std::size_t s1 =
-        std::min(audio.samples.size(), static_cast<std::size_t>(f1 + 1) * kSamplesPerFrame);
-    if (s0 >= s1) return std::nullopt;
-    const std::span<const std::int16_t> window(audio.samples.data() + s0, s1 - s0);
-    if (!*scored) {
-      *scored = true;
-      readScores(chosen.scores_dir);
-    }
+    const auto window = samplesOf(audio, f0, f1);
+    if (window.empty()) return std::nullopt;
     const Frames frames_of{f0, f1};
     std::string text;  // the words heard, as the grammar spells them
     for (const auto& w : said) text += (text.empty() ? "" : " ") + w;
