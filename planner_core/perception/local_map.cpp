@@ -169,15 +169,19 @@ void LocalMap::integrate(const sensor::RgbdFrame& frame, std::span<const geometr
     Eigen::Vector3d p;
     Eigen::Vector3i g;
     bool hit;
+    bool ends;    ///< the first ray of this frame to end in its voxel: the voxel's evidence
+    bool carves;  ///< walked back to the camera for free space
   };
   std::vector<RayEnd> ends;
   ends.reserve(4096);
   last_hits_.clear();
   const int stride = std::max(1, params_.pixel_stride);
+  const int carve = stride * std::max(1, params_.free_space_stride);
   for (int v = stride / 2; v < K.height; v += stride) {
     for (int u = stride / 2; u < K.width; u += stride) {
       const std::uint16_t mm = frame.depth_mm.at(u, v);
       if (mm == 0) continue;  // no return: no information
+      const bool carves = (u - stride / 2) % carve == 0 && (v - stride / 2) % carve == 0;
       const double z = mm * 1e-3;
       const Eigen::Vector3d p =
           R * Eigen::Vector3d((u - K.cx) / K.fx * z, (v - K.cy) / K.fy * z, z) + origin_w;
@@ -185,26 +189,29 @@ void LocalMap::integrate(const sensor::RgbdFrame& frame, std::span<const geometr
       bool hit = true;
       for (const auto& box : exclude)
         if (box.contains(p)) hit = false;
+      bool first = true;
       if (inWindow(g)) {
         const std::size_t s = storage(g);
-        if (stamp_[s] == end_mark) continue;  // this voxel already ends a ray
+        first = stamp_[s] != end_mark;  // else this voxel already ends a ray
         stamp_[s] = end_mark;
       }
-      ends.push_back({p, g, hit});
+      if (first || carves) ends.push_back({p, g, hit, first, carves});
     }
   }
 
-  // Free space: the voxels a ray passes before its end voxel (Amanatides & Woo),
-  // walked from the end toward the camera. A ray stops at the first voxel that
-  // another ray of this frame already freed: from there on toward the common
-  // origin the two rays run within a voxel of each other. This cuts the steps
-  // several-fold, since rays converge at the camera.
+  // Free space: every voxel a carving ray passes before its end voxel (Amanatides
+  // & Woo), walked from the end toward the camera, each voxel updated once per
+  // frame however many rays pass it. Every ray is walked the whole way: a walk
+  // that stopped where an earlier ray had been left out whatever that ray had
+  // itself skipped, and rays processed after their neighbours (the lower half of
+  // the view) freed only their last voxel or two.
   const float r = static_cast<float>(params_.resolution_m);
   const Eigen::Vector3i& S = params_.size_voxels;
   const Eigen::Vector3i g0 = toIndex(origin_w);
   const Eigen::Vector3f o = origin_w.cast<float>();
   const int masks[3] = {S.x() - 1, S.y() - 1, S.z() - 1};
   for (const RayEnd& e : ends) {
+    if (!e.carves) continue;
     const Eigen::Vector3f start = e.p.cast<float>();
     const Eigen::Vector3f d = o - start;
     int step[3];
@@ -231,8 +238,7 @@ void LocalMap::integrate(const sensor::RgbdFrame& frame, std::span<const geometr
         continue;
       const std::size_t s_idx = ringIndex(ring[0], ring[1], ring[2]);
       std::uint8_t& st = stamp_[s_idx];
-      if (st == done_mark) break;    // joined an earlier ray
-      if (st == end_mark) continue;  // another ray's end: evidence of an obstacle, not freed
+      if (st == done_mark || st == end_mark) continue;  // freed already, or a ray's end
       st = done_mark;
       seen_[s_idx] = seen_mark;
       addLogOdds(s_idx, miss_q_);
@@ -241,7 +247,7 @@ void LocalMap::integrate(const sensor::RgbdFrame& frame, std::span<const geometr
   }
   // Obstacles: the end voxels, unless they belong to a moving object.
   for (const RayEnd& e : ends) {
-    if (!inWindow(e.g)) continue;
+    if (!e.ends || !inWindow(e.g)) continue;
     const std::size_t s = storage(e.g);
     if (e.hit) {
       addLogOdds(s, hit_q_);

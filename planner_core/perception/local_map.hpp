@@ -26,8 +26,9 @@ struct LocalMapParams {
   double window_z_min_m = -0.2;       ///< the window's floor in the world (z is not recentred)
   double recenter_distance_m = 1.0;   ///< move the window when the UAV is this far from its centre
   int pixel_stride = 4;               ///< integrate every n-th depth pixel in u and v
-  float hit_logodds = 0.85f;          ///< log-odds added to an end voxel
-  float miss_logodds = -0.4f;         ///< log-odds added to a voxel a ray passes through
+  int free_space_stride = 2;   ///< of those, every n-th in u and v is walked back for free space
+  float hit_logodds = 0.85f;   ///< log-odds added to an end voxel
+  float miss_logodds = -0.4f;  ///< log-odds added to a voxel a ray passes through
   float min_logodds = -2.0f;
   float max_logodds = 3.5f;
   float occupied_logodds = 0.7f;   ///< occupied when above this (p = 0.67)

@@ -38,6 +38,40 @@ TEST(LocalMap, WallIsOccupiedAndTheSpaceBeforeItFree) {
   EXPECT_EQ(map.logOdds({2.6, 0.0, 1.2}), 0.0f);  // behind the wall: unknown
 }
 
+TEST(LocalMap, EveryVoxelInViewBeforeAWallIsSeen) {
+  // The camera's full image, the flight's strides: every voxel wholly inside the
+  // view and before the wall is reached by a ray (seen, and free), in every part
+  // of the view. (A walk that stopped where an earlier ray had been left most of
+  // the lower half unseen.)
+  LocalMap map{LocalMapParams{}};
+  const Eigen::Vector3d cam(0.03, -0.02, 1.27);
+  const double yaw = 0.3, depth = 4.0;
+  sensor::RgbdFrame f;
+  f.intrinsics =
+      sensor::PinholeIntrinsics::fromFov(640, 480, geometry::deg2rad(87), geometry::deg2rad(58));
+  f.depth_mm = sensor::DepthImageMm(640, 480, 1, static_cast<std::uint16_t>(depth * 1000));
+  f.T_world_camera = geometry::forwardCameraPose(cam, yaw);
+  map.recenter(cam);
+  map.integrate(f, {});
+  const double tan_h = std::tan(geometry::deg2rad(87) / 2),
+               tan_v = std::tan(geometry::deg2rad(58) / 2);
+  const Eigen::Isometry3d camera_world = f.T_world_camera.inverse();
+  int checked = 0, unseen = 0;
+  for (double x = -4.95; x < 5; x += 0.1)
+    for (double y = -4.95; y < 5; y += 0.1)
+      for (double z = 0.05; z < 2.9; z += 0.1) {
+        const Eigen::Vector3d q(x, y, z), c = camera_world * q;
+        const double margin = 0.09 / std::max(c.z(), 1e-3);  // half a voxel's diagonal
+        if (c.z() < 0.3 || c.z() > depth - 0.15 || std::abs(c.x()) / c.z() > tan_h - margin ||
+            std::abs(c.y()) / c.z() > tan_v - margin)
+          continue;
+        ++checked;
+        if (map.framesSinceSeen(q) != 0 || map.logOdds(q) >= 0.0f) ++unseen;
+      }
+  EXPECT_GT(checked, 5000);
+  EXPECT_EQ(unseen, 0) << "of " << checked;
+}
+
 TEST(LocalMap, FreeSpaceEvidenceRemovesAnObstacleThatLeft) {
   LocalMap map(smallMap());
   map.recenter({0, 0, 1.2});
