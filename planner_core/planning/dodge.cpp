@@ -42,14 +42,15 @@ geometry::UniformBspline primitive(const DodgeProblem& pr, const Eigen::Vector3d
 double dodgeClearance(const geometry::UniformBspline& traj, const DodgeProblem& pr,
                       const VehicleLimits& lim, const DodgeParams& params) {
   if (traj.empty()) return -1e9;
-  const double r = lim.radius_m;
+  const double r = lim.radius_m, keep_wall = r + params.wall_margin_m;
   double least = 1e9;
   const int n = static_cast<int>(std::floor(params.horizon_s / pr.step_s)) + 1;
   for (int k = 0; k < n; ++k) {
     const Eigen::Vector3d p = traj.position(pr.start_time_s + k * pr.step_s);
-    if (pr.map->distance(p) < r + params.wall_margin_m) return -1e9;
-    if ((p.head<2>() - pr.bounds.min.head<2>()).minCoeff() < r ||
-        (pr.bounds.max.head<2>() - p.head<2>()).minCoeff() < r ||
+    // The geofence as a wall: walls often stand on it, seen or not yet.
+    if (pr.map->distance(p) < keep_wall) return -1e9;
+    if ((p.head<2>() - pr.bounds.min.head<2>()).minCoeff() < keep_wall ||
+        (pr.bounds.max.head<2>() - p.head<2>()).minCoeff() < keep_wall ||
         p.z() < lim.min_altitude_m - 1e-6 || p.z() > lim.max_altitude_m + 1e-6)
       return -1e9;
     for (const DodgePerson& person : pr.people) {

@@ -35,7 +35,7 @@ struct DodgeProblem {
   Eigen::Vector3d p = Eigen::Vector3d::Zero(), v = Eigen::Vector3d::Zero(),
                   a = Eigen::Vector3d::Zero();
   const geometry::DistanceMap* map = nullptr;  ///< required
-  geometry::Aabb bounds;                       ///< the geofence, kept by the vehicle's radius
+  geometry::Aabb bounds;                       ///< the geofence, kept as a wall is
   std::vector<DodgePerson> people;
   double step_s = 0.05;  ///< the people's sampling, and the manoeuvre's
 };
@@ -45,8 +45,11 @@ struct DodgeParams {
   int directions = 16;
   std::vector<double> push_s{0.4, 0.8, 1.2};  ///< how long each primitive accelerates away
   double climb_mps = 0.8;                     ///< the climbing primitives' vertical speed
-  double wall_margin_m = 0.05;                ///< beyond the radius, to static obstacles
-  double horizon_s = 2.5;                     ///< how far ahead clearance is scored
+  /// Beyond the radius, to static obstacles and the fence. The map's distances
+  /// are to occupied voxel centres: a wall's surface may be half a voxel
+  /// (0.05 m) nearer, so this keeps 0.05 m of the surface besides.
+  double wall_margin_m = 0.1;
+  double horizon_s = 2.5;  ///< how far ahead clearance is scored
   /// Clearance beyond this counts no more: among primitives that keep it, the
   /// one that ends nearest to where the vehicle is wins (the gentlest).
   double enough_m = 0.5;
@@ -60,8 +63,8 @@ struct Dodge {
 };
 
 /// The least clearance `traj` keeps to the problem's people over the horizon
-/// from problem.start_time_s, or -1e9 when it meets a static obstacle, leaves
-/// the bounds or the altitude limits.
+/// from problem.start_time_s, or -1e9 when it comes within the radius and the
+/// wall margin of a static obstacle or the bounds, or leaves the altitude limits.
 double dodgeClearance(const geometry::UniformBspline& traj, const DodgeProblem& problem,
                       const VehicleLimits& limits, const DodgeParams& params = {});
 

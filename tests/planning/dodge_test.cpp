@@ -85,6 +85,48 @@ TEST(Dodge, NeverIntoAWall) {
   EXPECT_LT(d.trajectory.position(d.trajectory.endTime()).y(), 0.0);  // away from the wall
 }
 
+TEST(Dodge, TheGeofenceIsKeptLikeAWall) {
+  // Walls often stand on the geofence (a corridor's sides), and the map may not
+  // have seen them yet: the reflex keeps the fence by the same margin as a wall.
+  const testing::PillarMap open({});
+  VehicleLimits lim;
+  lim.max_altitude_m = 1.4;  // no way over their head
+  const DodgeParams params;
+  DodgeProblem pr = hovering(open);
+  pr.bounds.max.y() = 0.9;
+  pr.p.y() = 0.3;
+  const double keep = lim.radius_m + params.wall_margin_m;
+  // At rest between the radius and the margin from the fence: refused, as it
+  // would be next to a wall.
+  DodgeProblem at_fence = pr;
+  at_fence.p.y() = pr.bounds.max.y() - (lim.radius_m + keep) / 2;
+  const auto rest = geometry::UniformBspline::startControlPoints(at_fence.p, {0, 0, 0}, {0, 0, 0},
+                                                                 params.knot_interval_s);
+  std::vector<Eigen::Vector3d> q(rest.begin(), rest.end());
+  q.push_back(q.back());
+  EXPECT_LE(dodgeClearance(geometry::UniformBspline(q, params.knot_interval_s, 0.0), at_fence, lim,
+                           params),
+            -1e8);
+  // A walker head-on in a dead end (no way back, none on the other side, none
+  // overhead): the way out runs toward the fence, wherever it stands, and never
+  // nearer to it than a wall would be let.
+  pr.bounds.min.y() = -0.5;
+  pr.bounds.min.x() = -0.6;
+  pr.people.push_back(walker({2.0, 0.0}, {-1.2, 0.0}, pr.step_s, lim));
+  int toward_fence = 0;
+  for (double fence = 0.8; fence <= 1.3; fence += 0.02) {
+    pr.bounds.max.y() = fence;
+    const Dodge d = bestDodge(pr, lim, params);
+    ASSERT_FALSE(d.trajectory.empty());
+    double most = -1e9;
+    for (double t = d.trajectory.startTime(); t <= d.trajectory.endTime(); t += 0.01)
+      most = std::max(most, d.trajectory.position(t).y());
+    EXPECT_LE(most, fence - keep + 0.01) << "fence at y = " << fence;
+    if (most > pr.p.y() + 0.2) ++toward_fence;
+  }
+  EXPECT_GT(toward_fence, 10);
+}
+
 TEST(Dodge, NobodyComingBrakingIsTheChoice) {
   const testing::PillarMap open({});
   const VehicleLimits lim;

@@ -422,34 +422,32 @@ TEST(Executor, AMoveGoesFromWhereTheStepsBeforeMeantTheVehicleToBe) {
 // behind; it turned to the way ahead too late. With look_speed_cap (off by
 // default: over bench missions it measured no better, docs/planner.md), a plan
 // toward space never seen that the camera does not face is no faster than the
-// vehicle could stop short of it after turning to it. Both ways.
+// vehicle could stop short of it after turning to it. Since the local map marks
+// the whole view seen, and the reflex keeps the geofence as a wall, no flight
+// of this mission at seeds 1-45 touches a wall without the cap either, so the
+// flight no longer shows the cap's worth; this checks that the cap flies it
+// safely.
 TEST(Executor, ItFliesNoFasterIntoSpaceNeverSeenThanItCouldStopAfterLookingThere) {
   const sim::Scenario s = variedScene("scene2", 19);
-  for (bool cap : {true, false}) {
-    vehicle::SimVehicleOptions vo;
-    vo.seed = 19;
-    vo.autopilot.look_speed_cap = cap;
-    vo.autopilot.wall_turn_hypothesis = false;  // the flight as it was found
-    vehicle::SimVehicle flight(s, vo);
-    MissionExecutor exec(flight);
-    ASSERT_TRUE(exec.start("m", stepsOf(json::parse(R"({"version": 1, "steps": [
-        {"skill": "takeoff", "altitude_m": 1.2},
-        {"skill": "goto", "landmark": "far_end"}]})"),
-                                        exec.world(), exec.snapshot())));
-    double to_walls = 1e9;
-    runMission(exec, flight, 60.0, [&](double) {
-      const auto& q = flight.world().uav().position_m;
-      for (const auto& o : flight.world().scenario().statics)
-        to_walls = std::min(to_walls, geometry::distance(o.box, q) - s.vehicle.radius_m);
-    });
-    if (cap) {
-      EXPECT_EQ(exec.status(), MissionStatus::kSucceeded) << exec.report().reason;
-      EXPECT_GT(to_walls, 0.05);
-      EXPECT_FALSE(flight.collided());
-    } else {
-      EXPECT_LT(to_walls, 0.0) << "the flight no longer shows the cap's worth";
-    }
-  }
+  vehicle::SimVehicleOptions vo;
+  vo.seed = 19;
+  vo.autopilot.look_speed_cap = true;
+  vo.autopilot.wall_turn_hypothesis = false;  // the flight as it was found
+  vehicle::SimVehicle flight(s, vo);
+  MissionExecutor exec(flight);
+  ASSERT_TRUE(exec.start("m", stepsOf(json::parse(R"({"version": 1, "steps": [
+      {"skill": "takeoff", "altitude_m": 1.2},
+      {"skill": "goto", "landmark": "far_end"}]})"),
+                                      exec.world(), exec.snapshot())));
+  double to_walls = 1e9;
+  runMission(exec, flight, 60.0, [&](double) {
+    const auto& q = flight.world().uav().position_m;
+    for (const auto& o : flight.world().scenario().statics)
+      to_walls = std::min(to_walls, geometry::distance(o.box, q) - s.vehicle.radius_m);
+  });
+  EXPECT_EQ(exec.status(), MissionStatus::kSucceeded) << exec.report().reason;
+  EXPECT_GT(to_walls, 0.05);
+  EXPECT_FALSE(flight.collided());
 }
 
 // bench missions, two_crossing, seed 9 (people varied): two walkers cross the
@@ -557,13 +555,13 @@ TEST(Executor, ASlowGotoPastAPersonStandingInTheWayIsNotCaughtUpFromBehind) {
 // round at the north wall unseen, and walked back south into the vehicle
 // from behind 5 s after they were last measured, their track forgotten.
 // Someone lost from view who may have turned back is now planned around on
-// their line and looked for. Both ways, at seed 11 since the local map marks
-// the whole view seen (seeds 6, 11 and 16 of 1-30 show it).
+// their line and looked for. Both ways, at seed 8 since the reflex keeps the
+// geofence as a wall (seeds 6 and 8 of 1-15 show it).
 TEST(Executor, AWalkerLostFromViewWhoTurnedBackIsNotWalkedInto) {
-  const sim::Scenario s = variedScene("pillar_hall", 11);
+  const sim::Scenario s = variedScene("pillar_hall", 8);
   for (bool turn_back : {true, false}) {
     vehicle::SimVehicleOptions vo;
-    vo.seed = 11;
+    vo.seed = 8;
     vo.start_landed = true;
     vo.autopilot.turn_back.enabled = turn_back;
     vehicle::SimVehicle flight(s, vo);
