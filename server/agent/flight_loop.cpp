@@ -242,8 +242,11 @@ void FlightLoop::loop() {
     if (clock::now() < next) continue;
     const auto t1 = clock::now();
     std::vector<skills::MissionEvent> events = exec_->tick();
-    if (on_tick_) on_tick_(flight_, std::move(events));
+    // The state before its events: a client told of one (a mission finished)
+    // and asking for the state then sees the tick that made it, not the one
+    // before (the hook only streams and stores; it changes nothing flown).
     publish();
+    if (on_tick_) on_tick_(flight_, std::move(events));
     const auto t2 = clock::now();
     {
       std::lock_guard s(samples_m_);

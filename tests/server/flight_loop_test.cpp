@@ -126,6 +126,43 @@ TEST(FlightLoop, TheSnapshotAfterACommandShowsWhatItDid) {
   EXPECT_FALSE(loop.snapshot()->truth.collided);
 }
 
+TEST(FlightLoop, ATicksEventsAreHandedOnAfterTheStateTheyCameFrom) {
+  // A client that hears "mission_finished" and asks for the state must not be
+  // told the mission is still running: when the tick hook gets a tick's
+  // events, the published snapshot is already that tick's.
+  FlightLoop loop(emptyCorridor(), {}, {}, 20.0);
+  std::mutex m;
+  int ticks = 0, stale = 0;
+  bool finished_seen = false, running_after_finish = false;
+  loop.onTick([&](FlightLoop::Flight& f, std::vector<skills::MissionEvent>&& events) {
+    const auto snap = loop.snapshot();
+    std::lock_guard lk(m);
+    ++ticks;
+    if (snap->t_s != f.vehicle.time()) ++stale;
+    for (const auto& e : events)
+      if (e.type == "mission_finished") {
+        finished_seen = true;
+        running_after_finish = snap->running;
+      }
+  });
+  loop.start();
+  ASSERT_TRUE(loop.call([](FlightLoop::Flight& f) {
+    const auto r = skills::validateScript(
+        nlohmann::json::parse(R"({"version": 1, "steps": [{"skill": "takeoff"}]})"), f.exec.world(),
+        f.exec.snapshot());
+    return r.ok() && f.exec.start("m-1", r.steps);
+  }));
+  ASSERT_TRUE(eventually([&] {
+    std::lock_guard lk(m);
+    return finished_seen;
+  }));
+  loop.stop();
+  std::lock_guard lk(m);
+  EXPECT_GT(ticks, 10);
+  EXPECT_EQ(stale, 0) << "of " << ticks << " ticks";
+  EXPECT_FALSE(running_after_finish);
+}
+
 TEST(FlightLoop, TelemetryCarriesTheWayOutWhileFlying) {
   // The page draws the committed way out: while the vehicle flies down the
   // corridor the telemetry has it, starting where the vehicle is and ending at
