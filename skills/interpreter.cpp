@@ -747,8 +747,10 @@ bool Builder::clause(Tokens c, int& repeat) {
         (c[i + 1].name == "here" || c[i + 1].name == "there" || c[i + 1].name == "now"))
       c.erase(c.begin() + static_cast<long>(i));
   // Repetition: "... 3 times", "... 3 more times".
+  bool once = false;  // "... once": one time said (a spin once is a whole turn)
   if (c.size() >= 3 && c.back().is("", "times") && numberOf(c[c.size() - 2].name)) {
     repeat = static_cast<int>(*numberOf(c[c.size() - 2].name));
+    once = repeat == 1;
     c.resize(c.size() - 2);
   }
   if (c.empty()) return true;
@@ -879,7 +881,20 @@ bool Builder::clause(Tokens c, int& repeat) {
     add({{"skill", "turn"}, {"yaw_deg", right ? -d : d}});
     return true;
   }
-  if (is("@turn around") || is("@turn %back") || is("@turn around|%back N deg") ||
+  // One whole turn: "spin around once", "turn all the way around", "do a full
+  // rotation". Turning in place over 360 degrees is what a scan flies. ("Spin
+  // around" alone is half a turn, as people spin round to face the other way;
+  // "a full circle" is a shape: how big is asked.)
+  const bool spin = std::any_of(c.begin(), c.end(), [](const Token& t) {
+    return t.is("@", "turn") && t.said.rfind("spin", 0) == 0;
+  });
+  if ((spin && once && (is("@turn") || is("@turn around|round"))) ||
+      is("@turn all the way around|round") || is("@turn [a] full|complete @turn|rotation") ||
+      is("do|make [a] full|complete @turn|rotation")) {
+    add({{"skill", "scan"}, {"sweep_deg", 360.0}});
+    return true;
+  }
+  if (is("@turn around|round") || is("@turn %back") || is("@turn around|%back N deg") ||
       is("do a u-turn|uturn") || is("about face|about-face") || is("@turn the other way") ||
       is("face|look %back")) {
     add({{"skill", "turn"}, {"yaw_deg", 180.0}});
