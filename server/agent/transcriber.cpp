@@ -345,17 +345,18 @@ class Pocketsphinx final : public Transcriber {
     };
     any_clause_ = made("rival-any", oneClauseOf(all, rules));
     for (const std::string& kind : all) {
-      Clause c;
+      Clause clause;
       const std::string one = "#JSGF V1.0;\ngrammar one;\n" + oneClauseOf({kind}, rules);
-      c.jsgf.reset(jsgf_parse_string(one.c_str(), nullptr));
-      jsgf_rule_t* rule = c.jsgf ? jsgf_get_public_rule(c.jsgf.get()) : nullptr;
-      if (rule) c.fsg.reset(jsgf_build_fsg(c.jsgf.get(), rule, lmath_.get(), 1.0));
-      if (!c.fsg) throw TranscriberError("pocketsphinx could not read the grammar of " + kind);
+      clause.jsgf.reset(jsgf_parse_string(one.c_str(), nullptr));
+      jsgf_rule_t* rule = clause.jsgf ? jsgf_get_public_rule(clause.jsgf.get()) : nullptr;
+      if (rule) clause.fsg.reset(jsgf_build_fsg(clause.jsgf.get(), rule, lmath_.get(), 1.0));
+      if (!clause.fsg) throw TranscriberError("pocketsphinx could not read the grammar of " + kind);
       std::vector<std::string> others;
       std::copy_if(all.begin(), all.end(), std::back_inserter(others),
                    [&](const std::string& k) { return k != kind; });
-      c.others = made("rival-not-" + kind.substr(1, kind.size() - 2), oneClauseOf(others, rules));
-      clauses_.push_back(std::move(c));
+      clause.others =
+          made("rival-not-" + kind.substr(1, kind.size() - 2), oneClauseOf(others, rules));
+      clauses_.push_back(std::move(clause));
     }
   }
   std::string name() const override { return "pocketsphinx"; }

@@ -432,10 +432,13 @@ TEST(SpokenCommands, AWholeClauseIsWeighedAgainstClausesOfOtherKinds) {
     EXPECT_NE(whole->text, t.text);
     EXPECT_TRUE(whole->sentence) << whole->text;
     // Heard as said, the words said fit the audio better than the other kinds' best.
-    if (t.text == said) EXPECT_GT(whole->margin, 0.0) << said << " / " << whole->text;
+    if (t.text == said) {
+      EXPECT_GT(whole->margin, 0.0) << said << " / " << whole->text;
+    }
     // More than one clause heard: the rival is one clause, no joiner in it.
-    if (t.text.find(" and ") != std::string::npos)
+    if (t.text.find(" and ") != std::string::npos) {
       EXPECT_EQ(whole->text.find(" and "), std::string::npos) << whole->text;
+    }
   }
   EXPECT_GE(rivals, 3);
   // en+f3's "return home", heard as two clauses: the one clause said is the
