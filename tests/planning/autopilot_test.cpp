@@ -359,21 +359,20 @@ TEST(Autopilot, AWalkerAheadWhoTurnsRoundIsNotRunInto) {
   }
 }
 
-// The reflex: in the pillar hall (seed 18 of the suite since watching the one
-// person known keeps the way in view, seed 7 before, seed 30 until the
+// The reflex: in the pillar hall (seed 7 of the suite, 18 with
+// watch_keeps_travel_in_view; seed 30 until the
 // local map marked the whole view seen, seed 2 until the tracker kept walkers
 // who turn round confirmed) walkers close in where no plan and no escape is
 // found; the motion primitive that keeps the most clearance gets the vehicle
 // out of the way, where braking would leave it in their path. Both directions
 // asserted. (Flights are chaotic: the seed is found again, by searching the
-// suite's scenes, when the flights change; seeds 18, 22, 29, 30, 33 and 39
-// of 1-40 show it, and Scene II seed 3.)
+// suite's scenes, when the flights change; seeds 7, 18 and 29 of 1-40 show it.)
 TEST(Autopilot, TheReflexStepsAsideWhenNothingElseIsFound) {
   for (bool reflex : {true, false}) {
     FlightOptions o;
-    o.seed = 18;
+    o.seed = 7;
     o.autopilot.use_reflex = reflex;
-    const FlightResult r = fly(varied(load("pillar_hall.json"), 18), o);
+    const FlightResult r = fly(varied(load("pillar_hall.json"), 7), o);
     EXPECT_EQ(r.collision, !reflex) << (reflex ? "with" : "without")
                                     << " the reflex, min clearance " << r.min_person_clearance_m;
     if (reflex) {

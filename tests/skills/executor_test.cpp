@@ -140,14 +140,14 @@ TEST(Executor, TheCorridorRequestsThatLandedOnTheWalkerLandClearOfThem) {
 // is the first of seeds 1-40 that keeps clear with it and meets them without.
 // Since the local map marks the whole view seen, it keeps 0.08 m with the
 // check, not 0.25, and is walked into without it; of seeds 1-33 no other
-// flight meets them without the check. Since watching the one person known
-// keeps the way in view, seed 11 keeps clear without the check too; of seeds
-// 1-40, seed 29 alone shows it: 0.41 m with the check, -0.20 without.)
+// flight meets them without the check. Since the landing looks for
+// glimpses, seed 11 keeps clear without the check too; of seeds 1-40, seed 16
+// alone shows it again: 0.27 m with the check, -0.09 without.)
 TEST(Executor, AVehicleHoldingAtTheEndOfItsEscapeIsNotWalkedInto) {
   const sim::Scenario s = corridor();
   for (bool past_end : {true, false}) {
     vehicle::SimVehicleOptions vo;
-    vo.seed = 29;
+    vo.seed = 16;
     vo.autopilot.check_past_end = past_end;
     vehicle::SimVehicle flight(s, vo);
     MissionExecutor exec(flight);
@@ -693,8 +693,8 @@ TEST(Executor, BeforeLandingItLooksWhereSomeoneUnseenCouldWalkInFrom) {
 // end of their lap. Waiting, it now moves off the ways people were seen
 // walking. Since the local map marks the whole view seen, no flight of this
 // mission in seeds 1-90 shows what the move saves: where the vehicle waits
-// off the way (seed 61 until watching the one person known kept the way in
-// view; now 8, as 12 and 72), the runner had already caught it
+// off the way (seed 61 until the landing looked for glimpses; now 8, as 12
+// and 72 with watch_keeps_travel_in_view), the runner had already caught it
 // up from behind on its way to the corridor's end, in both flights (a contact
 // in cruise, reported in docs/benchmarks.md). So this asserts the move only:
 // said and flown with the rule, not without it.
