@@ -479,7 +479,8 @@ bool MissionExecutor::lookBeforeLanding() {
   const double t = vehicle_.time();
   const auto s = vehicle_.state();
   const GroundParams& g = params_.ground;
-  if (landing_.look_until_s >= 0.0) {
+  if (landing_.looked) {
+    if (landing_.look_until_s < 0.0) return false;
     const double err = std::remainder(s.yaw_rad - landing_.look_yaw_rad, 2 * std::numbers::pi);
     if (std::abs(err) > 10.0 * kDeg && t < landing_.look_until_s) return true;
     // Facing them, or out of time: the autopilot's heading again.
@@ -488,28 +489,15 @@ bool MissionExecutor::lookBeforeLanding() {
     vehicle_.setYawOverride(std::nullopt);
     return false;
   }
-  if (landing_.looked) return false;  // once
   landing_.looked = true;
   const Eigen::Vector2d here = s.position_m.head<2>();
-  auto inView = [&](const Eigen::Vector2d& p) {
-    const Eigen::Vector2d d = p - here;
-    return d.norm() < 0.3 || std::abs(std::remainder(std::atan2(d.y(), d.x()) - s.yaw_rad,
-                                                     2 * std::numbers::pi)) < kHalfView;
-  };
   // Where each would be now had they walked on (for at most 5 s, turning at
-  // walls), the nearest out of view (everyone the tracks may be: none taken
-  // for someone seen long before; one in view is watched already: a person
-  // standing in view, nearest, kept the camera from the walker behind, side
-  // corridor, seed 12). Glimpses too: a walker who stayed tentative is no
-  // less there.
+  // walls), the nearest (everyone the tracks may be: none taken for someone
+  // seen long before).
   std::optional<Eigen::Vector2d> nearest;
-  std::vector<SeenObject> people =
-      memory_.everyoneBetween(perception::kClassPerson, t - g.look_memory_s, t);
-  for (SeenObject& o : memory_.glimpsedBetween(perception::kClassPerson, t - g.look_memory_s, t))
-    people.push_back(std::move(o));
-  for (const SeenObject& o : people) {
+  for (const SeenObject& o :
+       memory_.everyoneBetween(perception::kClassPerson, t - g.look_memory_s, t)) {
     const Eigen::Vector2d p = walkedOn(o, std::min(5.0, t - o.last_seen_s), vehicle_.localMap());
-    if (inView(p)) continue;
     if (!nearest || (p - here).norm() < (*nearest - here).norm()) nearest = p;
   }
   std::string text;
@@ -524,9 +512,10 @@ bool MissionExecutor::lookBeforeLanding() {
   } else {
     return false;
   }
-  if (inView(*nearest)) return false;
   const Eigen::Vector2d d = *nearest - here;
+  if (d.norm() < 0.3) return false;
   const double yaw = std::atan2(d.y(), d.x());
+  if (std::abs(std::remainder(yaw - s.yaw_rad, 2 * std::numbers::pi)) < kHalfView) return false;
   landing_.look_yaw_rad = yaw;
   landing_.look_until_s = t + g.look_max_s;
   vehicle_.setYawOverride(yaw);

@@ -765,12 +765,9 @@ void Autopilot::updateHeading(double t, const VehicleState& state) {
   auto now = [&](const perception::Track& tr) -> Eigen::Vector2d {
     return params_.static_baseline ? tr.kf.position() : tr.positionAt(t);
   };
-  bool watch_only = false;  // the one person known, not a threat
   if (!threat && known.size() == 1 &&
-      (now(*known[0]) - state.position_m.head<2>()).norm() < params_.watch_distance_m) {
+      (now(*known[0]) - state.position_m.head<2>()).norm() < params_.watch_distance_m)
     threat = known[0];
-    watch_only = true;
-  }
   // With nobody tracked to watch, where someone lost from view would be now
   // had they turned back, when that comes near the way ahead.
   std::optional<Eigen::Vector2d> look_at;
@@ -837,26 +834,18 @@ void Autopilot::updateHeading(double t, const VehicleState& state) {
   // with what is left of the field of view.
   const double v = state.velocity_mps.head<2>().norm();
   if (travelling && hfov_rad_ > 0) {
-    const double half = std::max(0.0, 0.5 * hfov_rad_ - params_.look_edge_rad);
     const double a = params_.planner.limits.max_accel_mps2;
     const double stop = v * v / (2.0 * a) + v * params_.look_latency_s +
                         params_.planner.limits.radius_m + params_.look_margin_m;
     Eigen::Vector3d unseen = state.position_m;
-    if (watch_only && params_.watch_keeps_travel_in_view) {
-      // Nobody is coming: a person who may turn back is watched with what the
-      // way ahead leaves of the view. (Watching a walker who had passed and
-      // walked on, the camera turned 80-170 degrees off the way while the
-      // vehicle flew on at 1.5 m/s into someone coming head-on: pillar hall,
-      // seeds 9 and 13, Scene II seed 9, people varied.)
-      const double off = std::remainder(want - travel_yaw, 2.0 * M_PI);
-      want = travel_yaw + std::clamp(off, -half, half);
-    } else if (seenFreeAhead(t, state, &unseen) < stop) {
+    if (seenFreeAhead(t, state, &unseen) < stop) {
       // Keep in view the first place along the way not seen free lately
       // (ahead, or beside the path within the vehicle's width), else the
       // direction of travel.
       const Eigen::Vector2d to_unseen = (unseen - state.position_m).head<2>();
       const double keep =
           to_unseen.norm() > 0.3 ? std::atan2(to_unseen.y(), to_unseen.x()) : travel_yaw;
+      const double half = std::max(0.0, 0.5 * hfov_rad_ - params_.look_edge_rad);
       const double off = std::remainder(want - keep, 2.0 * M_PI);
       want = keep + std::clamp(off, -half, half);
     }

@@ -95,12 +95,6 @@ struct AutopilotParams {
   /// view behind a slow vehicle closes 5 m on it in 10 s at 0.5 m/s faster.
   double slow_cruise_hold_s = 10.0;
   double watch_lost_s = 1.0;  ///< ... a lost track only this long after it was last seen
-  /// Watching the one person known (not a threat), the direction of travel
-  /// stays in view (look_edge_rad inside its edge) while the vehicle flies.
-  /// Off: fewer contacts over bench missions (8 against 11), but the
-  /// corridor's requests met its one walker, turned round unseen (6 of 40
-  /// flights against 0; docs/benchmarks.md).
-  bool watch_keeps_travel_in_view = false;
   /// Fly where you have looked: when the space seen free ahead (lately; on the
   /// path and a radius to either side) is shorter than the stopping distance
   /// (v^2 / 2a + v * look_latency_s + radius + look_margin_m), the first place

@@ -359,8 +359,7 @@ TEST(Autopilot, AWalkerAheadWhoTurnsRoundIsNotRunInto) {
   }
 }
 
-// The reflex: in the pillar hall (seed 7 of the suite, 18 with
-// watch_keeps_travel_in_view; seed 30 until the
+// The reflex: in the pillar hall (seed 7 of the suite; seed 30 until the
 // local map marked the whole view seen, seed 2 until the tracker kept walkers
 // who turn round confirmed) walkers close in where no plan and no escape is
 // found; the motion primitive that keeps the most clearance gets the vehicle

@@ -140,14 +140,12 @@ TEST(Executor, TheCorridorRequestsThatLandedOnTheWalkerLandClearOfThem) {
 // is the first of seeds 1-40 that keeps clear with it and meets them without.
 // Since the local map marks the whole view seen, it keeps 0.08 m with the
 // check, not 0.25, and is walked into without it; of seeds 1-33 no other
-// flight meets them without the check. Since the landing looks for
-// glimpses, seed 11 keeps clear without the check too; of seeds 1-40, seed 16
-// alone shows it again: 0.27 m with the check, -0.09 without.)
+// flight meets them without the check.)
 TEST(Executor, AVehicleHoldingAtTheEndOfItsEscapeIsNotWalkedInto) {
   const sim::Scenario s = corridor();
   for (bool past_end : {true, false}) {
     vehicle::SimVehicleOptions vo;
-    vo.seed = 16;
+    vo.seed = 11;
     vo.autopilot.check_past_end = past_end;
     vehicle::SimVehicle flight(s, vo);
     MissionExecutor exec(flight);
@@ -693,16 +691,15 @@ TEST(Executor, BeforeLandingItLooksWhereSomeoneUnseenCouldWalkInFrom) {
 // end of their lap. Waiting, it now moves off the ways people were seen
 // walking. Since the local map marks the whole view seen, no flight of this
 // mission in seeds 1-90 shows what the move saves: where the vehicle waits
-// off the way (seed 61 until the landing looked for glimpses; now 8, as 12
-// and 72 with watch_keeps_travel_in_view), the runner had already caught it
+// off the way (seed 61 here, 60, 69, 83, 90), the runner had already caught it
 // up from behind on its way to the corridor's end, in both flights (a contact
 // in cruise, reported in docs/benchmarks.md). So this asserts the move only:
 // said and flown with the rule, not without it.
 TEST(Executor, WaitingToLandItKeepsOffTheWayPeopleWalk) {
-  const sim::Scenario s = variedScene("runner", 8);
+  const sim::Scenario s = variedScene("runner", 61);
   for (bool off : {true, false}) {
     vehicle::SimVehicleOptions vo;
-    vo.seed = 8;
+    vo.seed = 61;
     vehicle::SimVehicle flight(s, vo);
     ExecutorParams params;
     params.ground.wait_off_walkways = off;
