@@ -890,7 +890,7 @@ bool Builder::clause(Tokens c, int& repeat) {
   });
   if ((spin && once && (is("@turn") || is("@turn around|round"))) ||
       is("@turn all the way around|round") || is("@turn [a] full|complete @turn|rotation") ||
-      is("do|make [a] full|complete @turn|rotation")) {
+      is("do|make [a|1] full|complete @turn|rotation") || (once && is("@turn completely|fully"))) {
     add({{"skill", "scan"}, {"sweep_deg", 360.0}});
     return true;
   }
