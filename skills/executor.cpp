@@ -479,8 +479,7 @@ bool MissionExecutor::lookBeforeLanding() {
   const double t = vehicle_.time();
   const auto s = vehicle_.state();
   const GroundParams& g = params_.ground;
-  if (landing_.looked) {
-    if (landing_.look_until_s < 0.0) return false;
+  if (landing_.look_until_s >= 0.0) {
     const double err = std::remainder(s.yaw_rad - landing_.look_yaw_rad, 2 * std::numbers::pi);
     if (std::abs(err) > 10.0 * kDeg && t < landing_.look_until_s) return true;
     // Facing them, or out of time: the autopilot's heading again.
@@ -489,14 +488,26 @@ bool MissionExecutor::lookBeforeLanding() {
     vehicle_.setYawOverride(std::nullopt);
     return false;
   }
+  if (landing_.looked) return false;  // once
   landing_.looked = true;
   const Eigen::Vector2d here = s.position_m.head<2>();
+  auto inView = [&](const Eigen::Vector2d& p) {
+    const Eigen::Vector2d d = p - here;
+    return d.norm() < 0.3 || std::abs(std::remainder(std::atan2(d.y(), d.x()) - s.yaw_rad,
+                                                     2 * std::numbers::pi)) < kHalfView;
+  };
   // Where each would be now had they walked on (for at most 5 s, turning at
   // walls), the nearest (everyone the tracks may be: none taken for someone
-  // seen long before).
+  // seen long before). Glimpses too: a walker who stayed tentative is no less
+  // there. (One standing in view, nearest, is not passed over for one out of
+  // view: the camera turned away from the corridor's walker, who walked into
+  // the landing, in 4 of its 40 requests as shipped.)
   std::optional<Eigen::Vector2d> nearest;
-  for (const SeenObject& o :
-       memory_.everyoneBetween(perception::kClassPerson, t - g.look_memory_s, t)) {
+  std::vector<SeenObject> people =
+      memory_.everyoneBetween(perception::kClassPerson, t - g.look_memory_s, t);
+  for (SeenObject& o : memory_.glimpsedBetween(perception::kClassPerson, t - g.look_memory_s, t))
+    people.push_back(std::move(o));
+  for (const SeenObject& o : people) {
     const Eigen::Vector2d p = walkedOn(o, std::min(5.0, t - o.last_seen_s), vehicle_.localMap());
     if (!nearest || (p - here).norm() < (*nearest - here).norm()) nearest = p;
   }
@@ -512,10 +523,9 @@ bool MissionExecutor::lookBeforeLanding() {
   } else {
     return false;
   }
+  if (inView(*nearest)) return false;
   const Eigen::Vector2d d = *nearest - here;
-  if (d.norm() < 0.3) return false;
   const double yaw = std::atan2(d.y(), d.x());
-  if (std::abs(std::remainder(yaw - s.yaw_rad, 2 * std::numbers::pi)) < kHalfView) return false;
   landing_.look_yaw_rad = yaw;
   landing_.look_until_s = t + g.look_max_s;
   vehicle_.setYawOverride(yaw);
@@ -701,13 +711,33 @@ bool MissionExecutor::updateLanding() {
     if (const auto threat = columnThreat(landing_.touchdown, vehicle_.tracks(), t, horizon, g)) {
       ++landing_.aborts;
       const double up = std::max(s.position_m.z(), g.abort_height_m);
-      emit(
-          "landing_aborted",
-          "Landing aborted at " + f1(s.position_m.z()) + " m: " + threatText(*threat) +
-              " of the landing place. Going back up to " + f1(up) + " m, out of the way.",
-          {{"track_id", threat->track_id}, {"z_m", s.position_m.z()}, {"aborts", landing_.aborts}});
+      // Up, and aside off their predicted way where there is room: straight
+      // up stays in the way of anyone taller than abort_height_m (pillar
+      // hall, seed 21, people varied: a walker 1.7 m tall met the vehicle
+      // climbing back where it had aborted).
+      TouchdownQuery q;
+      q.asked = q.wanted = s.position_m.head<2>();
+      q.here = Eigen::Vector3d(s.position_m.x(), s.position_m.y(), up);
+      q.t_s = t;
+      q.descent_s = descentTime(up);
+      q.geofence = world_.geofence;
+      q.fence_margin_m = world_.geofence_margin_m;
+      const auto aside = refuge(q, vehicle_.tracks(),
+                                landing_.ignore_walkways ? std::vector<Walkway>{} : walkwaysSeen(),
+                                vehicle_.localMap(), horizon, g, g.abort_aside_gain_m);
+      const Eigen::Vector2d to = aside.value_or(s.position_m.head<2>());
+      emit("landing_aborted",
+           "Landing aborted at " + f1(s.position_m.z()) + " m: " + threatText(*threat) +
+               " of the landing place. Going back up to " + f1(up) + " m" +
+               (aside ? " and aside to (" + f1(to.x()) + ", " + f1(to.y()) + ")" : "") +
+               ", out of the way.",
+           {{"track_id", threat->track_id},
+            {"z_m", s.position_m.z()},
+            {"aborts", landing_.aborts},
+            {"x_m", to.x()},
+            {"y_m", to.y()}});
       vehicle_.setManualReference(std::nullopt);
-      vehicle_.setGoal(Eigen::Vector3d(s.position_m.x(), s.position_m.y(), up));
+      vehicle_.setGoal(Eigen::Vector3d(to.x(), to.y(), up));
       landing_.stage = LandStage::kRetreat;
       landing_.retreat_until_s = t + g.retreat_s;
       return false;

@@ -74,6 +74,9 @@ struct GroundParams {
   /// plus this aborts it: back up to abort_height_m, out of the way, and again.
   double descent_watch_s = 2.0;
   double abort_height_m = 1.0;
+  /// ... and aside, to the refuge() that people's predictions miss by this
+  /// much more than here (none: straight up).
+  double abort_aside_gain_m = 0.3;
   /// Going back up after an abort: not there in this long (the planner
   /// holding the vehicle out of someone's way), the landing is chosen again
   /// from where it is.

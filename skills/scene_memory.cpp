@@ -22,23 +22,30 @@ SeenObject continued(const SeenObject& first, const SeenObject& last) {
 
 void SceneMemory::update(const std::vector<perception::Track>& tracks, double t_s) {
   for (const perception::Track& tr : tracks) {
-    // Only confirmed tracks measured this frame: lost ones are where a person
-    // was predicted to be, not where they were seen.
-    if (tr.status != perception::TrackStatus::kConfirmed) continue;
+    // Only tracks measured this frame: lost ones are where a person was
+    // predicted to be, not where they were seen.
     if (t_s - tr.last_update_s > 0.2) continue;
     // A track measured mostly through a pillar or a wall is that structure.
     if (tr.mostlyThroughStructure()) continue;
-    auto it = std::find_if(objects_.begin(), objects_.end(),
-                           [&](const SeenObject& o) { return o.track_id == tr.id; });
-    if (it == objects_.end()) {
+    const bool confirmed = tr.status == perception::TrackStatus::kConfirmed;
+    const bool glimpse = tr.status == perception::TrackStatus::kTentative && tr.isMoving() &&
+                         tr.hits >= glimpse_hits;
+    if (!confirmed && !glimpse) continue;
+    auto byId = [&](const SeenObject& o) { return o.track_id == tr.id; };
+    // Tentative again after a reset: it was seen, and stays as it was.
+    if (!confirmed && std::any_of(objects_.begin(), objects_.end(), byId)) continue;
+    if (confirmed) std::erase_if(glimpses_, byId);  // no longer a glimpse: seen
+    std::vector<SeenObject>& into = confirmed ? objects_ : glimpses_;
+    auto it = std::find_if(into.begin(), into.end(), byId);
+    if (it == into.end()) {
       SeenObject o;
       o.track_id = tr.id;
       o.class_id = tr.class_id;
       o.position_m = o.first_position_m = tr.kf.position();
       o.velocity_mps = o.first_velocity_mps = tr.kf.velocity();
       o.first_seen_s = o.last_seen_s = t_s;
-      objects_.push_back(std::move(o));
-      it = objects_.end() - 1;
+      into.push_back(std::move(o));
+      it = into.end() - 1;
     }
     it->position_m = tr.kf.position();
     it->velocity_mps = tr.kf.velocity();
@@ -218,12 +225,20 @@ int SceneMemory::fewestBetween(int class_id, double t0, double t1) const {
                   static_cast<int>(seenBetween(class_id, t0, t1).size()));
 }
 
+std::vector<SeenObject> SceneMemory::glimpsedBetween(int class_id, double t0, double t1) const {
+  std::vector<SeenObject> out;
+  for (const auto& o : glimpses_)
+    if (o.class_id == class_id && o.last_seen_s >= t0 && o.first_seen_s <= t1) out.push_back(o);
+  return out;
+}
+
 std::vector<Walkway> SceneMemory::walkways(int class_id, double since_s) const {
   std::vector<Walkway> out;
-  for (const auto& o : objects_)
-    if (o.class_id == class_id && o.last_seen_s >= since_s && !o.trail.empty() &&
-        (o.moving || (o.trail.front() - o.trail.back()).norm() > 0.5))
-      out.push_back({o.trail, o.last_seen_s});
+  for (const auto* all : {&objects_, &glimpses_})
+    for (const auto& o : *all)
+      if (o.class_id == class_id && o.last_seen_s >= since_s && !o.trail.empty() &&
+          (o.moving || (o.trail.front() - o.trail.back()).norm() > 0.5))
+        out.push_back({o.trail, o.last_seen_s});
   return out;
 }
 

@@ -42,7 +42,9 @@ struct Walkway {
 
 class SceneMemory {
  public:
-  /// Records the confirmed tracks of this frame.
+  /// Records the confirmed tracks of this frame, and glimpses: tentative
+  /// tracks seen walking (at least glimpse_hits measurements) that were never
+  /// confirmed.
   void update(const std::vector<perception::Track>& tracks, double t_s);
   /// Distinct objects of `class_id` seen within [t0, t1] (tracks of one object merged).
   std::vector<SeenObject> seenBetween(int class_id, double t0_s, double t1_s) const;
@@ -60,7 +62,16 @@ class SceneMemory {
   /// The objects mostBetween() counts: each where last seen, none taken for
   /// another seen long before (what a safety check that looks for everyone reads).
   std::vector<SeenObject> everyoneBetween(int class_id, double t0_s, double t1_s) const;
-  /// The ways walked by moving objects of `class_id` last seen at or after `since_s`.
+  /// People glimpsed within [t0, t1] and never confirmed: a walker whose
+  /// track stayed tentative because the camera turned away after a few frames
+  /// (side corridor, seed 12, people varied: one passed the vehicle within a
+  /// metre, walked on out of view, turned back and walked into it as it
+  /// landed; never confirmed, they were not in the memory the landing looks
+  /// through). Not counted (a glimpse may be a false detection); read where
+  /// safety would rather look once too often.
+  std::vector<SeenObject> glimpsedBetween(int class_id, double t0_s, double t1_s) const;
+  /// The ways walked by moving objects of `class_id` last seen at or after
+  /// `since_s`, glimpses included.
   std::vector<Walkway> walkways(int class_id, double since_s) const;
 
   double same_place_m = 1.0;  ///< a track starting this close to where another's velocity led ...
@@ -76,12 +87,14 @@ class SceneMemory {
   double short_gap_s = 10.0;
   double rejoin_min_pace_mps = 0.8;  ///< a track seen standing may walk off at this pace
   double trail_step_m = 0.25;
+  int glimpse_hits = 3;  ///< a tentative track measured this often, walking, is a glimpse
   static constexpr std::size_t kTrailPoints = 200;
 
  private:
   std::vector<SeenObject> chained(int class_id, double t0_s, double t1_s, bool rejoin) const;
 
-  std::vector<SeenObject> objects_;  ///< one per track id
+  std::vector<SeenObject> objects_;   ///< one per track id
+  std::vector<SeenObject> glimpses_;  ///< one per track id never (yet) confirmed
 };
 
 }  // namespace sf::skills

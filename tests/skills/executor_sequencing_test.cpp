@@ -288,5 +288,47 @@ TEST(ExecutorSequencing, APersonTheVehicleReportsIsSaidAndCounted) {
       << exec.report().results.dump();
 }
 
+// Before landing the camera turns toward the nearest person, glimpses
+// included: a walker whose track stayed tentative (behind, walking away, never
+// confirmed) is looked for.
+TEST(ExecutorSequencing, BeforeLandingItLooksForAGlimpsedWalker) {
+  FakeVehicle v(site(), {0, 0, 0});
+  MissionExecutor exec(v);
+  auto person = [](int id, Eigen::Vector2d p, Eigen::Vector2d vel, perception::TrackStatus st,
+                   perception::MotionState m, double t) {
+    perception::Track tr;
+    tr.id = id;
+    tr.status = st;
+    tr.motion = m;
+    tr.hits = 4;
+    tr.class_id = perception::kClassPerson;
+    tr.kf = perception::ConstantVelocityKF::withState(
+        perception::ConstantVelocityKF(perception::KalmanParams{}, p),
+        (Eigen::Vector4d() << p, vel).finished());
+    tr.last_update_s = t;
+    return tr;
+  };
+  ASSERT_TRUE(exec.start("m-1", stepsOf(R"({"version": 1, "steps": [
+      {"skill": "takeoff", "altitude_m": 1.0}, {"skill": "hover", "duration_s": 1.0},
+      {"skill": "land"}]})",
+                                        exec)));
+  const Flown r = fly(exec, v, 30.0, [&](double) {
+    const double t = v.time();
+    if (t > 0.5) {
+      v.setTracks({});
+      return;
+    }
+    // Seen for half a second: one walking away behind, -x at 1.2 m/s, never
+    // confirmed.
+    v.setTracks({person(2, Eigen::Vector2d(-1.5 - 1.2 * t, 0.5), {-1.2, 0},
+                        perception::TrackStatus::kTentative, perception::MotionState::kMoving, t)});
+  });
+  const MissionEvent* look = r.find("landing_looking");
+  ASSERT_NE(look, nullptr) << "no look before landing";
+  EXPECT_FALSE(look->data.value("unseen", true)) << look->message;
+  EXPECT_LT(look->data["x_m"].get<double>(), -1.5) << "toward the glimpsed walker";
+  EXPECT_EQ(exec.status(), MissionStatus::kSucceeded) << exec.report().summary;
+}
+
 }  // namespace
 }  // namespace sf::skills

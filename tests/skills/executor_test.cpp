@@ -691,15 +691,15 @@ TEST(Executor, BeforeLandingItLooksWhereSomeoneUnseenCouldWalkInFrom) {
 // end of their lap. Waiting, it now moves off the ways people were seen
 // walking. Since the local map marks the whole view seen, no flight of this
 // mission in seeds 1-90 shows what the move saves: where the vehicle waits
-// off the way (seed 61 here, 60, 69, 83, 90), the runner had already caught it
-// up from behind on its way to the corridor's end, in both flights (a contact
-// in cruise, reported in docs/benchmarks.md). So this asserts the move only:
-// said and flown with the rule, not without it.
+// off the way (seed 60 here, 51; seed 61 until glimpses marked walkways), the
+// runner had already caught it up from behind on its way to the corridor's
+// end, in both flights (a contact in cruise, reported in docs/benchmarks.md).
+// So this asserts the move only: said and flown with the rule, not without it.
 TEST(Executor, WaitingToLandItKeepsOffTheWayPeopleWalk) {
-  const sim::Scenario s = variedScene("runner", 61);
+  const sim::Scenario s = variedScene("runner", 60);
   for (bool off : {true, false}) {
     vehicle::SimVehicleOptions vo;
-    vo.seed = 61;
+    vo.seed = 60;
     vehicle::SimVehicle flight(s, vo);
     ExecutorParams params;
     params.ground.wait_off_walkways = off;

@@ -335,7 +335,7 @@ TEST(GroundPhases, ADescentIsAbortedWhenAPersonComesAndTriedAgainAfterThey) {
   FakeVehicle v(site(), {0, 0, 2.0});
   MissionExecutor exec(v);
   ASSERT_TRUE(exec.start("m", stepsOf(R"({"version": 1, "steps": [{"skill": "land"}]})", exec)));
-  double lowest_while_near = 9.0;
+  double lowest_while_near = 9.0, closest = 9.0;
   const Flown r = fly(exec, v, 90.0, [&](double t) {
     // Nobody until t = 1.5 s (half-way down), then a walker from 4 m at 1.2 m/s
     // straight through the point, gone after t = 10 s.
@@ -343,6 +343,7 @@ TEST(GroundPhases, ADescentIsAbortedWhenAPersonComesAndTriedAgainAfterThey) {
       const double x = 4.0 - 1.2 * (t - 1.5);
       v.setTracks({person(1, {x, 0.0}, {-1.2, 0}, v.time())});
       const Eigen::Vector2d at = v.state().position_m.head<2>();
+      closest = std::min(closest, (at - Eigen::Vector2d(x, 0.0)).norm());
       if ((at - Eigen::Vector2d(x, 0.0)).norm() < 1.2)
         lowest_while_near = std::min(lowest_while_near, v.state().position_m.z());
     } else {
@@ -354,6 +355,9 @@ TEST(GroundPhases, ADescentIsAbortedWhenAPersonComesAndTriedAgainAfterThey) {
   ASSERT_NE(abort, nullptr);
   EXPECT_GT(abort->data.value("z_m", 0.0), 0.5);
   EXPECT_GE(lowest_while_near, GroundParams{}.abort_height_m - 0.3);  // up and out of their way
+  // Aside, too: not in the way of someone taller than the abort height.
+  EXPECT_GE(closest, GroundParams{}.clear_radius_m) << abort->message;
+  EXPECT_GT(std::abs(abort->data.value("y_m", 0.0)), 0.5) << abort->message;
   EXPECT_TRUE(exec.landed());
 }
 
@@ -387,7 +391,9 @@ TEST(GroundPhases, AnAbortedDescentThatCannotGetBackUpIsChosenAgainInGoodTime) {
 
 TEST(GroundPhases, ALandingStepGivesUpAfterItsAttemptsHoveringHigh) {
   // A walker comes at the point every few seconds, each time from where the
-  // vehicle is: every descent is aborted.
+  // vehicle is: every descent is aborted. (Straight back up each time: a
+  // walker who comes at wherever the vehicle has gone would chase it aside
+  // too; the step aside is asserted above.)
   auto walkers = [](FakeVehicle& v) {
     const double phase = std::fmod(v.time(), 6.0);
     const Eigen::Vector2d at = v.state().position_m.head<2>();
@@ -401,6 +407,7 @@ TEST(GroundPhases, ALandingStepGivesUpAfterItsAttemptsHoveringHigh) {
   ExecutorParams params;
   params.ground.land_attempts = 2;
   params.ground.land_wait_s = 1000.0;
+  params.ground.abort_aside_gain_m = 1e9;
   MissionExecutor exec(v, params);
   ASSERT_TRUE(exec.start("m", stepsOf(R"({"version": 1, "steps": [{"skill": "land"}]})", exec)));
   const Flown r = fly(exec, v, 300.0, [&](double) { walkers(v); });

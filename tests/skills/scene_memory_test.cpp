@@ -305,6 +305,46 @@ TEST(SceneMemory, WhatWasMeasuredMostlyThroughAStructureIsNotCounted) {
   EXPECT_GT((people[0].position_m - pillar).norm(), 2.0) << "the one counted is the walker";
 }
 
+TEST(SceneMemory, AWalkerOnlyGlimpsedIsRememberedButNotCounted) {
+  // Track 1 walks +y at 1.3 m/s, tentative (its velocity never certain), 6
+  // frames; track 2 is tentative for 2 frames only; track 3 tentative and
+  // standing. Only track 1 is a glimpse, and nobody is counted.
+  SceneMemory m;
+  auto tentative = [](int id, Eigen::Vector2d p, Eigen::Vector2d v, double t, int hits,
+                      bool moving) {
+    Track tr = track(id, p, v, t);
+    tr.status = perception::TrackStatus::kTentative;
+    tr.motion = moving ? perception::MotionState::kMoving : perception::MotionState::kUnknown;
+    tr.hits = hits;
+    return tr;
+  };
+  const Eigen::Vector2d v(0.0, 1.3);
+  for (int k = 0; k < 6; ++k) {
+    const double t = k / 30.0;
+    std::vector<Track> tracks{tentative(1, Eigen::Vector2d(8, -3) + v * t, v, t, k + 1, true),
+                              tentative(3, {2, 2}, {0, 0}, t, k + 1, false)};
+    if (k < 2) tracks.push_back(tentative(2, {5, 0}, v, t, k + 1, true));
+    m.update(tracks, t);
+  }
+  const auto glimpsed = m.glimpsedBetween(perception::kClassPerson, 0.0, 1.0);
+  ASSERT_EQ(glimpsed.size(), 1u);
+  EXPECT_EQ(glimpsed[0].track_id, 1);
+  EXPECT_NEAR(glimpsed[0].position_m.y(), -3 + 1.3 * 5 / 30.0, 1e-9) << "where last seen";
+  EXPECT_NEAR(glimpsed[0].velocity_mps.y(), 1.3, 1e-9);
+  EXPECT_TRUE(m.seenBetween(perception::kClassPerson, 0.0, 1.0).empty());
+  EXPECT_EQ(m.mostBetween(perception::kClassPerson, 0.0, 1.0), 0);
+  EXPECT_EQ(m.fewestBetween(perception::kClassPerson, 0.0, 1.0), 0);
+  EXPECT_EQ(m.walkways(perception::kClassPerson, 0.0).size(), 1u) << "where they walked";
+  EXPECT_TRUE(m.glimpsedBetween(perception::kClassPerson, 0.5, 1.0).empty()) << "not since";
+  // Confirmed later: a person seen, counted once, and no longer a glimpse.
+  m.update({track(1, {8, -2}, v, 0.5)}, 0.5);
+  EXPECT_TRUE(m.glimpsedBetween(perception::kClassPerson, 0.0, 1.0).empty());
+  EXPECT_EQ(m.seenBetween(perception::kClassPerson, 0.0, 1.0).size(), 1u);
+  // Tentative again after a reset, it stays the person seen, not a glimpse.
+  m.update({tentative(1, {8, -1}, v, 0.6, 4, true)}, 0.6);
+  EXPECT_TRUE(m.glimpsedBetween(perception::kClassPerson, 0.0, 1.0).empty());
+}
+
 TEST(SceneMemory, AReportSaysTheCountWithItsDoubt) {
   using nlohmann::json;
   const json results = {
