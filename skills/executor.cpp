@@ -728,8 +728,10 @@ bool MissionExecutor::updateLanding() {
       const Eigen::Vector2d to = aside.value_or(s.position_m.head<2>());
       emit("landing_aborted",
            "Landing aborted at " + f1(s.position_m.z()) + " m: " + threatText(*threat) +
-               " of the landing place. Going back up to " + f1(up) + " m" +
-               (aside ? " and aside to (" + f1(to.x()) + ", " + f1(to.y()) + ")" : "") +
+               " of the landing place. " +
+               (up > s.position_m.z() + 0.05 ? "Going back up to " + f1(up) + " m"
+                                             : "Holding " + f1(up) + " m up") +
+               (aside ? " and moving aside to (" + f1(to.x()) + ", " + f1(to.y()) + ")" : "") +
                ", out of the way.",
            {{"track_id", threat->track_id},
             {"z_m", s.position_m.z()},
