@@ -13,6 +13,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -143,29 +144,49 @@ int freePort() {
   return ntohs(addr.sin_port);
 }
 
+// The test waits for the server to answer or to end, not for a guess at how
+// long starting takes (4 s was not enough beside a sanitizer build's suite:
+// the assertion left the server thread running and the test aborted). A
+// port taken by another process between freePort() and the bind (two suites
+// at once) is tried again with another.
 TEST(ServeCommand, AnswersHealthzAndStops) {
-  const int port = freePort();
-  int rc = -1;
-  std::thread server([&] {
-    rc =
-        serve({"--port", std::to_string(port), "--scenario", kSource + "/scenarios/corridor.json"});
-  });
-  httplib::Client client("127.0.0.1", port);
-  auto res = client.Get("/healthz");
-  for (int i = 0; i < 200 && !res; ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    res = client.Get("/healthz");
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    const int port = freePort();
+    std::atomic<bool> ended{false};
+    int rc = -1;
+    std::thread server([&] {
+      rc = serve(
+          {"--port", std::to_string(port), "--scenario", kSource + "/scenarios/corridor.json"});
+      ended = true;
+    });
+    httplib::Client client("127.0.0.1", port);
+    auto res = client.Get("/healthz");
+    // A hang guard only: a slow start is waited for.
+    const auto hung = std::chrono::steady_clock::now() + std::chrono::minutes(5);
+    while (!res && !ended && std::chrono::steady_clock::now() < hung) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      res = client.Get("/healthz");
+    }
+    if (!res) {
+      stopServing();
+      server.join();
+      if (rc != 0) continue;  // could not listen there: another port
+      FAIL() << "the server neither answered nor failed";
+    }
+    EXPECT_EQ(res->status, 200);
+    EXPECT_EQ(nlohmann::json::parse(res->body)["status"], "ok");
+    const auto missing = client.Get("/nope");
+    EXPECT_TRUE(missing);
+    if (missing) {
+      EXPECT_EQ(missing->status, 404);
+      EXPECT_EQ(nlohmann::json::parse(missing->body)["error"]["code"], "not_found");
+    }
+    stopServing();
+    server.join();
+    EXPECT_EQ(rc, 0);
+    return;
   }
-  ASSERT_TRUE(res);
-  EXPECT_EQ(res->status, 200);
-  EXPECT_EQ(nlohmann::json::parse(res->body)["status"], "ok");
-  const auto missing = client.Get("/nope");
-  ASSERT_TRUE(missing);
-  EXPECT_EQ(missing->status, 404);
-  EXPECT_EQ(nlohmann::json::parse(missing->body)["error"]["code"], "not_found");
-  stopServing();
-  server.join();
-  EXPECT_EQ(rc, 0);
+  FAIL() << "the server could not listen on any of three free ports";
 }
 
 }  // namespace
