@@ -21,6 +21,8 @@ SeenObject continued(const SeenObject& first, const SeenObject& last) {
 }  // namespace
 
 void SceneMemory::update(const std::vector<perception::Track>& tracks, double t_s) {
+  std::erase_if(glimpses_,
+                [&](const SeenObject& o) { return t_s - o.last_seen_s > glimpse_keep_s; });
   for (const perception::Track& tr : tracks) {
     // Only tracks measured this frame: lost ones are where a person was
     // predicted to be, not where they were seen.

@@ -88,6 +88,9 @@ class SceneMemory {
   double rejoin_min_pace_mps = 0.8;  ///< a track seen standing may walk off at this pace
   double trail_step_m = 0.25;
   int glimpse_hits = 3;  ///< a tentative track measured this often, walking, is a glimpse
+  /// Glimpses not seen for this long are forgotten (what reads them looks back
+  /// 60 s at most; a server that runs for days does not keep every false one).
+  double glimpse_keep_s = 300.0;
   static constexpr std::size_t kTrailPoints = 200;
 
  private:

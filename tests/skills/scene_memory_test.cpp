@@ -343,6 +343,12 @@ TEST(SceneMemory, AWalkerOnlyGlimpsedIsRememberedButNotCounted) {
   // Tentative again after a reset, it stays the person seen, not a glimpse.
   m.update({tentative(1, {8, -1}, v, 0.6, 4, true)}, 0.6);
   EXPECT_TRUE(m.glimpsedBetween(perception::kClassPerson, 0.0, 1.0).empty());
+  // A glimpse unseen for longer than glimpse_keep_s is forgotten.
+  m.update({tentative(4, {1, 1}, v, 1.0, 4, true)}, 1.0);
+  m.update({}, 1.0 + m.glimpse_keep_s - 1.0);
+  EXPECT_EQ(m.glimpsedBetween(perception::kClassPerson, 0.0, 1e4).size(), 1u);
+  m.update({}, 1.0 + m.glimpse_keep_s + 1.0);
+  EXPECT_TRUE(m.glimpsedBetween(perception::kClassPerson, 0.0, 1e4).empty());
 }
 
 TEST(SceneMemory, AReportSaysTheCountWithItsDoubt) {
