@@ -574,14 +574,8 @@ void MissionExecutor::chooseTouchdown() {
   const GroundParams& g = params_.ground;
   const auto s = vehicle_.state();
   landing_.next_choice_s = t + 0.5;
-  TouchdownQuery q;
-  q.asked = landing_.asked;
-  q.wanted = landing_.wanted;
-  q.here = s.position_m;
-  q.t_s = t;
-  q.descent_s = descentTime(s.position_m.z());
-  q.geofence = world_.geofence;
-  q.fence_margin_m = world_.geofence_margin_m;
+  const TouchdownQuery q =
+      groundQuery(landing_.asked, landing_.wanted, s.position_m, descentTime(s.position_m.z()));
   const std::vector<Walkway> walkways = walkwaysSeen();
   const TouchdownChoice c = skills::chooseTouchdown(
       q, vehicle_.tracks(), landing_.ignore_walkways ? std::vector<Walkway>{} : walkways,
@@ -715,13 +709,9 @@ bool MissionExecutor::updateLanding() {
       // up stays in the way of anyone taller than abort_height_m (pillar
       // hall, seed 21, people varied: a walker 1.7 m tall met the vehicle
       // climbing back where it had aborted).
-      TouchdownQuery q;
-      q.asked = q.wanted = s.position_m.head<2>();
-      q.here = Eigen::Vector3d(s.position_m.x(), s.position_m.y(), up);
-      q.t_s = t;
-      q.descent_s = descentTime(up);
-      q.geofence = world_.geofence;
-      q.fence_margin_m = world_.geofence_margin_m;
+      const TouchdownQuery q =
+          groundQuery(s.position_m.head<2>(), s.position_m.head<2>(),
+                      Eigen::Vector3d(s.position_m.x(), s.position_m.y(), up), descentTime(up));
       const auto aside = refuge(q, vehicle_.tracks(),
                                 landing_.ignore_walkways ? std::vector<Walkway>{} : walkwaysSeen(),
                                 vehicle_.localMap(), horizon, g, g.abort_aside_gain_m);
@@ -772,6 +762,20 @@ void MissionExecutor::startInPlace(const Step& st) {
   }
 }
 
+TouchdownQuery MissionExecutor::groundQuery(const Eigen::Vector2d& asked,
+                                            const Eigen::Vector2d& wanted,
+                                            const Eigen::Vector3d& here, double descent_s) const {
+  TouchdownQuery q;
+  q.asked = asked;
+  q.wanted = wanted;
+  q.here = here;
+  q.t_s = vehicle_.time();
+  q.descent_s = descent_s;
+  q.geofence = world_.geofence;
+  q.fence_margin_m = world_.geofence_margin_m;
+  return q;
+}
+
 std::vector<Walkway> MissionExecutor::walkwaysSeen() const {
   const GroundParams& g = params_.ground;
   return extendToWalls(
@@ -781,20 +785,14 @@ std::vector<Walkway> MissionExecutor::walkwaysSeen() const {
 
 std::optional<Eigen::Vector3d> MissionExecutor::standAside(const Step& st) {
   const GroundParams& g = params_.ground;
-  const double t = vehicle_.time();
   const auto walkways = walkwaysSeen();
   const auto s = vehicle_.state();
   if (walkways.empty() ||
       walkwayDistance(s.position_m.head<2>(), walkways, g.walkway_extend_m) >= g.walkway_clear_m)
     return std::nullopt;
-  TouchdownQuery q;
-  q.asked = q.wanted = s.position_m.head<2>();
-  q.here = s.position_m;
-  q.t_s = t;
   VehicleSnapshot v = snapshot();
-  q.descent_s = std::min(10.0, expectedDuration(st, world_, v));
-  q.geofence = world_.geofence;
-  q.fence_margin_m = world_.geofence_margin_m;
+  const TouchdownQuery q = groundQuery(s.position_m.head<2>(), s.position_m.head<2>(), s.position_m,
+                                       std::min(10.0, expectedDuration(st, world_, v)));
   GroundParams near = g;
   near.land_search_radius_m = std::min(g.land_search_radius_m, 2.0);
   const TouchdownChoice c =

@@ -163,6 +163,9 @@ class MissionExecutor {
   std::optional<Eigen::Vector3d> standAside(const Step& st);
   /// Where people were seen walking lately, each way drawn on to the walls.
   std::vector<Walkway> walkwaysSeen() const;
+  /// A take-off or landing question asked now, in this site's geofence.
+  TouchdownQuery groundQuery(const Eigen::Vector2d& asked, const Eigen::Vector2d& wanted,
+                             const Eigen::Vector3d& here, double descent_s) const;
   bool updateTakeoffWait();
   bool updateGuard();
   /// A landing, by a step (`failsafe` false: it may give up) or a failsafe.
