@@ -142,6 +142,12 @@ std::string synthesizeSpeech(const std::string& text, const std::string& voice, 
   return s.str();
 }
 
+bool sameOutcome(const skills::Interpretation& said, const skills::Interpretation& heard) {
+  if (said.script) return heard.script && *said.script == *heard.script;
+  return said.understood && heard.understood && !heard.script && !said.stop && !heard.stop &&
+         !said.question && !heard.question && said.reply == heard.reply;
+}
+
 std::vector<SpokenResult> evaluateSpoken(Transcriber& transcriber, const skills::WorldInfo& world,
                                          const skills::VehicleSnapshot& landed,
                                          const skills::VehicleSnapshot& flying,
@@ -170,7 +176,7 @@ std::vector<SpokenResult> evaluateSpoken(Transcriber& transcriber, const skills:
     r.alternatives = heard.alternatives;
     const auto want = skills::interpret(cmd.text, world, v);
     const auto got = skills::interpret(r.transcript, world, v);
-    r.intended = want.script && got.script && *want.script == *got.script;
+    r.intended = sameOutcome(want, got);
     if (got.script) {
       r.doubt = doubtOf(heard, *got.script, voice, got.left_out);
       Transcript quiet = heard;

@@ -4,6 +4,7 @@
 // that the offline recognizer is measured on audio, end to end.
 
 #include "server/agent/transcriber.hpp"
+#include "skills/interpreter.hpp"
 #include "skills/script.hpp"
 
 #include <cstdint>
@@ -48,7 +49,7 @@ std::string synthesizeSpeech(const std::string& text, const std::string& voice =
 struct SpokenResult {
   std::string reference, transcript;
   WordErrors errors;
-  bool intended = false;       ///< the transcript's script equals the reference's
+  bool intended = false;       ///< sameOutcome() of the reference and the transcript
   std::string doubt;           ///< why the server would ask before flying it ("" = it would not)
   std::string doubt_in_quiet;  ///< the same with the noise not measured (no ask for the noise)
   std::vector<Alternative> alternatives;  ///< the close ones the transcriber compared
@@ -58,6 +59,11 @@ struct SpokenResult {
   double audio_s = 0.0, transcription_ms = 0.0;
   double snr_db = 0.0;  ///< the speech over the noise as measured (Audio::snr_db)
 };
+
+/// Whether what was heard comes to what was said: the same script, or both
+/// understood, neither with a script (nor a stop or a question), and refused
+/// in the same words ("move right two meters" beside the corridor's wall).
+bool sameOutcome(const skills::Interpretation& said, const skills::Interpretation& heard);
 
 /// Synthesizes each command, transcribes it and interprets both texts for a
 /// vehicle landed at `landed`, or hovering at `flying` when the command says so.

@@ -289,6 +289,30 @@ TEST(CommandGrammar, TellsItsSentencesFromEveryOtherWordSequence) {
                TranscriberError);
 }
 
+// A command that cannot be flown where the vehicle is, heard right, gets the
+// refusal it would have got typed: that is what was meant to happen. Heard as
+// another refusal, another script or a stop, it is not.
+TEST(SpokenCommands, ARefusalHeardRightIsTheOutcomeMeant) {
+  const auto world = corridorWorld();
+  skills::VehicleSnapshot flying;
+  flying.flying = true;
+  flying.position_m = Eigen::Vector3d(5, 0, 1.2);
+  flying.home_m = Eigen::Vector3d(0.5, 0, 0);
+  auto at = [&](const char* text) { return skills::interpret(text, world, flying); };
+  const auto said = at("move right two meters");  // to y = -2: past the corridor's wall
+  ASSERT_FALSE(said.script);
+  ASSERT_TRUE(said.understood);
+  EXPECT_TRUE(sameOutcome(said, at("move right two meters")));
+  EXPECT_TRUE(sameOutcome(said, at("move right two meter")));
+  EXPECT_FALSE(sameOutcome(said, at("move left two meters")));  // refused otherwise
+  EXPECT_FALSE(sameOutcome(said, at("move right one meter")));  // flies
+  EXPECT_FALSE(sameOutcome(said, at("stop")));
+  EXPECT_FALSE(sameOutcome(said, at("where are you")));
+  // A script still needs the same script.
+  EXPECT_TRUE(sameOutcome(at("move right one meter"), at("move right one meter")));
+  EXPECT_FALSE(sameOutcome(at("move right one meter"), at("move right two meters")));
+}
+
 // Measured figures are `safeflight bench voice`'s; this holds the recognizer
 // to a floor so that a regression (grammar, options, resampling) shows.
 TEST(SpokenCommands, MostSynthesizedCommandsGiveTheIntendedScript) {
