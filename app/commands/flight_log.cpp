@@ -84,7 +84,7 @@ nlohmann::json flightLogFrame(const sim::World& world, const autopilot::Autopilo
                       {"v", vec(world.people()[i].velocity_mps)}});
   frame["people"] = people;
   nlohmann::json tracks = nlohmann::json::array();
-  for (const auto& t : pilot.perception().tracker().tracks())
+  for (const auto& t : pilot.perception().tracker().tracks()) {
     tracks.push_back({{"id", t.id},
                       {"status", perception::to_string(t.status)},
                       {"motion", perception::to_string(t.motion)},
@@ -92,6 +92,9 @@ nlohmann::json flightLogFrame(const sim::World& world, const autopilot::Autopilo
                       {"v", vec(t.kf.velocity())},
                       {"width", t.width_m},
                       {"height", t.height_m}});
+    // Mostly lifted through structure: a pillar or a wall taken for a person.
+    if (t.mostlyThroughStructure()) tracks.back()["structure"] = true;
+  }
   frame["tracks"] = tracks;
   if (!pilot.trajectory().empty()) frame["trajectory"] = curve(pilot.trajectory());
   if (pilot.lastTimings().planned && pilot.lastPlan().status != planning::PlanStatus::kNoPath)

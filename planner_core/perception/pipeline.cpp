@@ -29,14 +29,41 @@ std::vector<const Track*> PerceptionPipeline::movingTracks() const {
   return out;
 }
 
+bool PerceptionPipeline::structureAbove(const Object3D& o, const Eigen::Vector3d& camera) const {
+  // Columns on the body's face toward the camera (its centre lies inside a
+  // pillar taken for a person, where no ray reaches), from the box's top up:
+  // a pillar goes on in most of them, a low ceiling starts higher, a person's
+  // head has air above it.
+  Eigen::Vector2d toward = camera.head<2>() - o.centroid_world.head<2>();
+  if (toward.norm() < 1e-6) return false;
+  toward.normalize();
+  const double top = o.box_world.max.z();
+  const double step = local_map_.params().resolution_m;
+  for (const double s : {0.15, 0.25, 0.35}) {
+    const Eigen::Vector2d q = o.centroid_world.head<2>() + s * toward;
+    int occupied = 0;
+    for (int k = 1; k <= 4; ++k) {
+      const Eigen::Vector3d x(q.x(), q.y(), top + k * step);
+      occupied += local_map_.isOccupied(x) &&
+                  local_map_.occupiedFrames(x) >= params_.structure_above_frames;
+    }
+    if (occupied >= 3) return true;
+  }
+  return false;
+}
+
 bool PerceptionPipeline::sweeps(const Track& t) const {
   return t.isMoving() && t.travelled_m >= params_.swept_min_travel_m;
 }
 
 std::vector<const Track*> PerceptionPipeline::dynamicTracks(int min_hits) const {
   std::vector<const Track*> out;
-  for (const Track& t : tracker_.tracks())
-    if (t.hits >= min_hits) out.push_back(&t);
+  for (const Track& t : tracker_.tracks()) {
+    if (t.hits < min_hits) continue;
+    if (params_.standing_structure_in_map_only && t.mostlyThroughStructure() && !t.isMoving())
+      continue;
+    out.push_back(&t);
+  }
   return out;
 }
 
@@ -76,7 +103,11 @@ void PerceptionPipeline::process(const sensor::RgbdFrame& frame) {
     if (d.score < params_.min_detection_score) continue;
     const sensor::RgbdFrame* f = frameOf(d.frame_sequence);
     if (!f) continue;
-    if (auto o = liftDetection(d, *f, params_.lift)) objects_.push_back(*o);
+    if (auto o = liftDetection(d, *f, params_.lift)) {
+      if (params_.structure_above_check && !o->through_structure)
+        o->through_structure = structureAbove(*o, f->T_world_camera.translation());
+      objects_.push_back(*o);
+    }
   }
   timings_.lift_ms = msSince(t0);
 

@@ -45,6 +45,22 @@ struct PerceptionParams {
   /// A track measured through a wall (a wall seen for keep_seen_frames lies
   /// between the camera and it) is impossible: the lift went wrong; dropped.
   bool drop_tracks_behind_walls = true;
+  /// Nothing stands on a person's head: a body lifted with static structure
+  /// (occupied voxels seen in structure_above_frames frames) rising from its
+  /// top, on its face toward the camera, is a pillar taken for a person, its
+  /// foot at the floor where the lifter's check cannot see past the box
+  /// (Object3D::through_structure: avoided, not counted, not watched).
+  bool structure_above_check = true;
+  int structure_above_frames = 3;
+  /// A track mostly lifted through structure that is not walking is the
+  /// map's: what stands there is in it (a track that has not moved claims
+  /// nothing), so it is not among the dynamic tracks the planner avoids,
+  /// predicts and watches. (Wall ends taken for people in the narrow
+  /// passage's opening, lost and drifting on a velocity made of noise, held
+  /// the vehicle in front of it for 30 s, udepth; one watched beside a pillar
+  /// turned the camera 110 degrees off the way while the vehicle flew on into
+  /// a walker, pillar hall, seed 9, sim-realistic.)
+  bool standing_structure_in_map_only = true;
   int history_frames = 4;  ///< frames kept to lift late detections
 };
 
@@ -76,6 +92,9 @@ class PerceptionPipeline {
   const std::vector<geometry::Aabb>& lastCleared() const { return cleared_; }
   /// Whether a track's body is kept out of the map (moving, and walked far enough).
   bool sweeps(const Track& t) const;
+  /// Whether static structure rises from the top of a lifted body seen from
+  /// `camera` (PerceptionParams::structure_above_check).
+  bool structureAbove(const Object3D& o, const Eigen::Vector3d& camera) const;
   double lastFrameTime() const { return last_stamp_s_; }
   /// Tracks dropped as impossible, since the start.
   int droppedTracks() const { return dropped_tracks_; }
@@ -86,7 +105,8 @@ class PerceptionPipeline {
   /// least `min_hits` measurements, confirmed or not (a person just seen is
   /// avoided before its velocity is certain; the prediction's uncertainty covers
   /// that), and static ones too (a person standing still may walk off, and a
-  /// duplicate track must not clear them from the map unnoticed).
+  /// duplicate track must not clear them from the map unnoticed), but not a
+  /// structure taken for a person and standing (standing_structure_in_map_only).
   std::vector<const Track*> dynamicTracks(int min_hits = 2) const;
 
  private:

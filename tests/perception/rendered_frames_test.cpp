@@ -495,5 +495,62 @@ TEST(PerceptionPipeline, APersonMeasuredThroughAWallIsDropped) {
   EXPECT_EQ(without.droppedTracks(), 0);
 }
 
+// A detector that reports one tall box from mid-image down to the floor at 2.5 m.
+class FootBoxDetector final : public Detector {
+ public:
+  std::vector<Detection> detect(const sensor::RgbdFrame& f) override {
+    return {{{72, 40, 88, 111}, kClassPerson, 0.9f, f.sequence}};
+  }
+  std::string_view name() const override { return "FootBoxDetector"; }
+};
+
+// The camera at 1.2 m looking along +x at a floor and, 2.5 m ahead, a column
+// filling the box's columns: a pillar to the top of the image (`pillar`), or a
+// body whose top is the box's (air above it).
+sensor::RgbdFrame columnFrame(bool pillar, std::int64_t seq) {
+  sensor::RgbdFrame f;
+  f.sequence = seq;
+  f.stamp_s = seq / 30.0;
+  f.intrinsics =
+      sensor::PinholeIntrinsics::fromFov(160, 120, geometry::deg2rad(87), geometry::deg2rad(58));
+  const auto& K = f.intrinsics;
+  auto mm = [](double d) { return static_cast<std::uint16_t>(std::lround(d * 1000)); };
+  f.depth_mm = sensor::DepthImageMm(160, 120, 1, 0);
+  for (int v = 0; v < 120; ++v)
+    for (int u = 0; u < 160; ++u) {
+      const double floor = v > K.cy ? 1.2 * K.fy / (v - K.cy) : 1e9;
+      double d = floor;
+      if (u >= 72 && u <= 88 && (pillar || v >= 40)) d = std::min(d, 2.5);
+      if (d < 6.0) f.depth_mm.at(u, v) = mm(d);
+    }
+  f.T_world_camera = geometry::forwardCameraPose(Eigen::Vector3d(0, 0, 1.2), 0.0);
+  return f;
+}
+
+TEST(PerceptionPipeline, APillarRisingFromABoxAtTheFloorIsStructureNotAPerson) {
+  // The box stands on the floor, where the lifter's own check cannot tell a
+  // pillar's foot from a person's feet; above its top the pillar goes on, and
+  // nothing stands on a person's head.
+  auto run = [](bool pillar, bool check) {
+    PerceptionParams params;
+    params.use_global_map = false;
+    params.local_map.pixel_stride = 1;
+    params.structure_above_check = check;
+    PerceptionPipeline pipeline(params, std::make_unique<FootBoxDetector>());
+    for (std::int64_t k = 0; k < 30; ++k) pipeline.process(columnFrame(pillar, k));
+    EXPECT_EQ(pipeline.tracker().tracks().size(), 1u);
+    const bool structure = !pipeline.tracker().tracks().empty() &&
+                           pipeline.tracker().tracks()[0].mostlyThroughStructure();
+    // Standing, a structure is the map's: not among the tracks the planner
+    // predicts and avoids (the pillar's face is in the map).
+    EXPECT_EQ(pipeline.dynamicTracks().empty(), structure);
+    if (structure) EXPECT_TRUE(pipeline.localMap().isOccupied({2.55, 0.0, 1.0}));
+    return structure;
+  };
+  EXPECT_TRUE(run(/*pillar=*/true, /*check=*/true)) << "a pillar taken for a person";
+  EXPECT_FALSE(run(/*pillar=*/false, /*check=*/true)) << "a person with air above the head";
+  EXPECT_FALSE(run(/*pillar=*/true, /*check=*/false)) << "control: the lifter alone passes it";
+}
+
 }  // namespace
 }  // namespace sf::perception

@@ -359,19 +359,21 @@ TEST(Autopilot, AWalkerAheadWhoTurnsRoundIsNotRunInto) {
   }
 }
 
-// The reflex: in the pillar hall (seed 7 of the suite; seed 30 until the
+// The reflex: in Scene II (seed 21 of the suite; the pillar hall's seed 7
+// until a pillar taken for a person was left to the map, seed 30 until the
 // local map marked the whole view seen, seed 2 until the tracker kept walkers
 // who turn round confirmed) walkers close in where no plan and no escape is
 // found; the motion primitive that keeps the most clearance gets the vehicle
 // out of the way, where braking would leave it in their path. Both directions
 // asserted. (Flights are chaotic: the seed is found again, by searching the
-// suite's scenes, when the flights change; seeds 7, 18 and 29 of 1-40 show it.)
+// suite's scenes, when the flights change; Scene II's seeds 21 and 26 of 1-30
+// show it, none of the pillar hall's 1-40 or the runner's 1-30 now.)
 TEST(Autopilot, TheReflexStepsAsideWhenNothingElseIsFound) {
   for (bool reflex : {true, false}) {
     FlightOptions o;
-    o.seed = 7;
+    o.seed = 21;
     o.autopilot.use_reflex = reflex;
-    const FlightResult r = fly(varied(load("pillar_hall.json"), 7), o);
+    const FlightResult r = fly(varied(load("scene2.json"), 21), o);
     EXPECT_EQ(r.collision, !reflex) << (reflex ? "with" : "without")
                                     << " the reflex, min clearance " << r.min_person_clearance_m;
     if (reflex) {

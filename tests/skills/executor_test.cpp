@@ -555,13 +555,14 @@ TEST(Executor, ASlowGotoPastAPersonStandingInTheWayIsNotCaughtUpFromBehind) {
 // round at the north wall unseen, and walked back south into the vehicle
 // from behind 5 s after they were last measured, their track forgotten.
 // Someone lost from view who may have turned back is now planned around on
-// their line and looked for. Both ways, at seed 8 since the reflex keeps the
-// geofence as a wall (seeds 6 and 8 of 1-15 show it).
+// their line and looked for. Both ways, at seed 22 since a pillar taken for a
+// person is the map's (seed 22 of 1-24 shows it; flights are chaotic, and the
+// seed is found again when they change).
 TEST(Executor, AWalkerLostFromViewWhoTurnedBackIsNotWalkedInto) {
-  const sim::Scenario s = variedScene("pillar_hall", 8);
+  const sim::Scenario s = variedScene("pillar_hall", 22);
   for (bool turn_back : {true, false}) {
     vehicle::SimVehicleOptions vo;
-    vo.seed = 8;
+    vo.seed = 22;
     vo.start_landed = true;
     vo.autopilot.turn_back.enabled = turn_back;
     vehicle::SimVehicle flight(s, vo);
