@@ -49,7 +49,8 @@ struct PerceptionParams {
   /// (occupied voxels seen in structure_above_frames frames) rising from its
   /// top, on its face toward the camera, is a pillar taken for a person, its
   /// foot at the floor where the lifter's check cannot see past the box
-  /// (Object3D::through_structure: avoided, not counted, not watched).
+  /// (Object3D::through_structure: not counted as a person, and while it
+  /// stands left to the map, below).
   bool structure_above_check = true;
   int structure_above_frames = 3;
   /// A track mostly lifted through structure that is not walking is the
