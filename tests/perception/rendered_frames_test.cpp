@@ -437,13 +437,18 @@ TEST(PerceptionPipeline, WalkingPersonLeavesNoTrailAndWallsStay) {
   (void)wall_without;
 }
 
-// A detector that reports one person box in the middle of every frame.
+// A detector that reports the same person box in every frame (by default in
+// the middle of the image).
 class FixedBoxDetector final : public Detector {
  public:
+  explicit FixedBoxDetector(Box2D box = {70, 40, 90, 80}) : box_(box) {}
   std::vector<Detection> detect(const sensor::RgbdFrame& f) override {
-    return {{{70, 40, 90, 80}, kClassPerson, 0.9f, f.sequence}};
+    return {{box_, kClassPerson, 0.9f, f.sequence}};
   }
   std::string_view name() const override { return "FixedBoxDetector"; }
+
+ private:
+  Box2D box_;
 };
 
 // A wall at depth `wall`, and a body at depth `body` filling the fixed box,
@@ -495,18 +500,10 @@ TEST(PerceptionPipeline, APersonMeasuredThroughAWallIsDropped) {
   EXPECT_EQ(without.droppedTracks(), 0);
 }
 
-// A detector that reports one tall box from mid-image down to the floor at 2.5 m.
-class FootBoxDetector final : public Detector {
- public:
-  std::vector<Detection> detect(const sensor::RgbdFrame& f) override {
-    return {{{72, 40, 88, 111}, kClassPerson, 0.9f, f.sequence}};
-  }
-  std::string_view name() const override { return "FootBoxDetector"; }
-};
-
 // The camera at 1.2 m looking along +x at a floor and, 2.5 m ahead, a column
-// filling the box's columns: a pillar to the top of the image (`pillar`), or a
-// body whose top is the box's (air above it).
+// filling the columns of the box u 72-88, v 40-111 (its foot at the floor): a
+// pillar to the top of the image (`pillar`), or a body whose top is the box's
+// (air above it).
 sensor::RgbdFrame columnFrame(bool pillar, std::int64_t seq) {
   sensor::RgbdFrame f;
   f.sequence = seq;
@@ -536,7 +533,7 @@ TEST(PerceptionPipeline, APillarRisingFromABoxAtTheFloorIsStructureNotAPerson) {
     params.use_global_map = false;
     params.local_map.pixel_stride = 1;
     params.structure_above_check = check;
-    PerceptionPipeline pipeline(params, std::make_unique<FootBoxDetector>());
+    PerceptionPipeline pipeline(params, std::make_unique<FixedBoxDetector>(Box2D{72, 40, 88, 111}));
     for (std::int64_t k = 0; k < 30; ++k) pipeline.process(columnFrame(pillar, k));
     EXPECT_EQ(pipeline.tracker().tracks().size(), 1u);
     const bool structure = !pipeline.tracker().tracks().empty() &&
