@@ -56,6 +56,9 @@ int run(const Args& args) {
       .flag("look-ahead-reach",
             "the way ahead is seen free only where no unseen person could have walked since "
             "(docs/planner.md; off)")
+      .flag("look-speed-cap",
+            "cap the speed toward space never seen that the camera does not face "
+            "(AutopilotParams::look_speed_cap, off; docs/planner.md)")
       .option("turn-back", "WHAT",
               "people lost from view who may have turned back (AutopilotParams::turn_back, off; "
               "docs/planner.md): 'both' planned around and looked for, 'plan', 'look', or 'off'",
@@ -79,6 +82,7 @@ int run(const Args& args) {
   vo.start_landed = !p.has("start-flying");
   vo.autopilot.look_around = p.has("look-around");
   vo.autopilot.look_ahead_reach = p.has("look-ahead-reach");
+  vo.autopilot.look_speed_cap = p.has("look-speed-cap");
   {
     const std::string tb = p.get("turn-back");
     if (tb != "both" && tb != "plan" && tb != "look" && tb != "off")
