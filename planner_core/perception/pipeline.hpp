@@ -93,9 +93,6 @@ class PerceptionPipeline {
   const std::vector<geometry::Aabb>& lastCleared() const { return cleared_; }
   /// Whether a track's body is kept out of the map (moving, and walked far enough).
   bool sweeps(const Track& t) const;
-  /// Whether static structure rises from the top of a lifted body seen from
-  /// `camera` (PerceptionParams::structure_above_check).
-  bool structureAbove(const Object3D& o, const Eigen::Vector3d& camera) const;
   double lastFrameTime() const { return last_stamp_s_; }
   /// Tracks dropped as impossible, since the start.
   int droppedTracks() const { return dropped_tracks_; }
@@ -111,6 +108,9 @@ class PerceptionPipeline {
   std::vector<const Track*> dynamicTracks(int min_hits = 2) const;
 
  private:
+  /// Whether static structure rises from the top of a lifted body seen from
+  /// `camera` (PerceptionParams::structure_above_check).
+  bool structureAbove(const Object3D& o, const Eigen::Vector3d& camera) const;
   PerceptionParams params_;
   std::unique_ptr<Detector> detector_;
   Tracker tracker_;
